@@ -1,0 +1,479 @@
+"""The object catalog: one TOML file per wiping object, validated at the boundary.
+
+A catalog file ``objects/<id>.toml`` holds an object's geometry and material only
+(shape, size in mm, mass, Young's modulus, Poisson ratio, friction and the hidden
+cleaning efficacy).  It never holds softness, amplitude or dirt level: those are
+measured by the robot's skills or learned by its models (learn-to-wipe, Sec. IV).
+
+Every file is checked when it is loaded; an invalid one raises `BadInput` with one
+line naming the file, the key, the value and what is allowed, e.g.
+``objects/can.toml: size_mm[2] = -5.0: must be > 0``.
+
+Units: the files use mm (as the paper's Table I does) and SI otherwise; the
+`ObjectSpec` properties ending in ``_m``, ``_m2``, ``_m3`` are SI for the simulator.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import json
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+from bootstrap.errors import BadInput
+
+DEFAULT_CATALOG_DIR: Path = Path(__file__).resolve().parent.parent / "objects"
+"""The shipped catalog: ``objects/`` at the repository root, next to ``bootstrap/``."""
+
+TABLE_I_ORDER: tuple[str, ...] = (
+    "sponge_s",
+    "sponge_m",
+    "sponge_l",
+    "styrofoam_cube_s",
+    "styrofoam_cube_l",
+    "rolled_towel",
+    "styrofoam_ball",
+    "cardboard_box",
+    "plastic_bottle",
+    "metal_can",
+    "toilet_paper",
+    "foam",
+)
+"""Ids of the 12 objects of learn-to-wipe Table I, in the paper's row order."""
+
+SAFE_HEIGHT_MM: tuple[float, float] = (50.0, 150.0)
+"""Inclusive object height range the arm may hold (mm).
+
+The paper restricts its object set to a height and weight range "in order to prevent
+damage to the robot" (learn-to-wipe, Sec. V) without giving numbers; these are ours.
+"""
+
+MAX_MASS_KG: float = 1.0
+"""Heaviest object the arm may hold (kg, inclusive); see `SAFE_HEIGHT_MM`."""
+
+SHAPES: tuple[str, ...] = ("box", "cylinder", "sphere", "tube")
+"""Allowed values of ``shape``."""
+
+SIZE_AXES: dict[str, tuple[str, ...]] = {
+    "box": ("x", "y", "height"),
+    "cylinder": ("diameter", "height"),
+    "sphere": ("diameter",),
+    "tube": ("outer_diameter", "inner_diameter", "height"),
+}
+"""Meaning of each entry of ``size_mm`` per shape (all in mm)."""
+
+_HEIGHT_INDEX: dict[str, int] = {"box": 2, "cylinder": 1, "sphere": 0, "tube": 2}
+
+REQUIRED_KEYS: tuple[str, ...] = (
+    "name",
+    "shape",
+    "size_mm",
+    "mass_kg",
+    "youngs_modulus_pa",
+    "poisson_ratio",
+    "friction",
+    "cleaning_efficacy",
+)
+"""Keys every catalog file must have; no others are allowed."""
+
+_NUMBER_KEYS: tuple[str, ...] = REQUIRED_KEYS[3:]
+
+_ID_PATTERN = re.compile(r"[a-z0-9_]+")
+
+_MAX_PARSE_MESSAGE_CHARS = 120
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """Geometry and material of one catalog object, as written in its TOML file.
+
+    Attributes
+    ----------
+    id : str
+        The file's stem (lowercase letters, digits, underscores), e.g. ``"sponge_s"``.
+    name : str
+        Display name as in the paper's Table I, e.g. ``"sponge (s)"``.
+    shape : str
+        One of `SHAPES`.
+    size_mm : tuple of float
+        Dimensions in mm, meaning per shape given by `SIZE_AXES`: box ``(x, y,
+        height)``, cylinder ``(diameter, height)``, sphere ``(diameter,)``, tube
+        ``(outer_diameter, inner_diameter, height)``.  Height is along the axis
+        normal to the table while wiping (the bottom face touches the table).
+    mass_kg : float
+        Mass (kg).
+    youngs_modulus_pa : float
+        Effective Young's modulus of the object as a whole (Pa), not of its raw
+        material: it sets both the probe's soft body and the wiping contact stiffness.
+    poisson_ratio : float
+        Poisson ratio in [0, 0.5).
+    friction : float
+        Coulomb friction coefficient in (0, 2] (PyBullet multiplies both bodies').
+    cleaning_efficacy : float
+        Hidden ground-truth factor in [0, 1]: how readily the object takes up dirt.
+    source : Path
+        The file the spec was read from.
+    """
+
+    id: str
+    name: str
+    shape: str
+    size_mm: tuple[float, ...]
+    mass_kg: float
+    youngs_modulus_pa: float
+    poisson_ratio: float
+    friction: float
+    cleaning_efficacy: float
+    source: Path
+
+    @property
+    def height_mm(self) -> float:
+        """Height normal to the table (mm).
+
+        Box and tube ``size_mm[2]``, cylinder ``size_mm[1]``, sphere ``size_mm[0]``.
+        """
+        return self.size_mm[_HEIGHT_INDEX[self.shape]]
+
+    @property
+    def height_m(self) -> float:
+        """Height normal to the table (m); see `height_mm`."""
+        return self.height_mm / 1000.0
+
+    @property
+    def size_m(self) -> tuple[float, ...]:
+        """`size_mm` in metres, same order and meaning."""
+        return tuple(value / 1000.0 for value in self.size_mm)
+
+    @property
+    def radius_m(self) -> float:
+        """Outer radius (m) of a cylinder, sphere or tube.
+
+        Raises
+        ------
+        ValueError
+            For a box, which has no radius (use `half_extents_m`).
+        """
+        if self.shape == "box":
+            raise ValueError(f"object {self.id!r} is a box and has no radius")
+        return self.size_m[0] / 2.0
+
+    @property
+    def inner_radius_m(self) -> float:
+        """Inner radius (m) of a tube's hole; 0.0 for the solid cylinder and sphere.
+
+        Raises
+        ------
+        ValueError
+            For a box, which has no radius.
+        """
+        if self.shape == "box":
+            raise ValueError(f"object {self.id!r} is a box and has no radius")
+        if self.shape == "tube":
+            return self.size_m[1] / 2.0
+        return 0.0
+
+    @property
+    def half_extents_m(self) -> tuple[float, float, float]:
+        """Half extents (m) of the object's axis-aligned bounding box, shape (3,).
+
+        Frame: the object's own, z along its height.  For a box these are the
+        box's half extents (as ``p.createCollisionShape(p.GEOM_BOX, ...)`` takes them);
+        for round shapes ``(r, r, height / 2)``.
+        """
+        if self.shape == "box":
+            x, y, height = self.size_m
+            return (x / 2.0, y / 2.0, height / 2.0)
+        radius = self.radius_m
+        return (radius, radius, self.height_m / 2.0)
+
+    @property
+    def footprint_area_m2(self) -> float:
+        """Nominal area (m^2) of the bottom face that touches the table while wiping.
+
+        Box ``x * y``; cylinder ``pi d^2 / 4``; tube the annulus
+        ``pi (d_o^2 - d_i^2) / 4``; sphere 0.0: a sphere touches a plane in a point,
+        so its contact footprint is not nominal but follows from how far it
+        penetrates the table under load (a disc of radius ``sqrt(2 r depth)``),
+        which the simulator computes from the contact.
+        """
+        size = self.size_m
+        if self.shape == "box":
+            return size[0] * size[1]
+        if self.shape == "cylinder":
+            return math.pi * size[0] ** 2 / 4.0
+        if self.shape == "tube":
+            return math.pi * (size[0] ** 2 - size[1] ** 2) / 4.0
+        return 0.0
+
+    @property
+    def volume_m3(self) -> float:
+        """Volume (m^3) of the nominal solid."""
+        if self.shape == "sphere":
+            return math.pi * self.size_m[0] ** 3 / 6.0
+        return self.footprint_area_m2 * self.height_m
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict of the spec: the file's keys plus ``id`` and ``source`` (str)."""
+        return {
+            "id": self.id,
+            "name": self.name,
+            "shape": self.shape,
+            "size_mm": list(self.size_mm),
+            "mass_kg": self.mass_kg,
+            "youngs_modulus_pa": self.youngs_modulus_pa,
+            "poisson_ratio": self.poisson_ratio,
+            "friction": self.friction,
+            "cleaning_efficacy": self.cleaning_efficacy,
+            "source": str(self.source),
+        }
+
+
+def load_object(path: str | Path) -> ObjectSpec:
+    """Read and validate one catalog file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``<id>.toml`` file; messages show it as given (relative to the working
+        directory when it lies below it).
+
+    Returns
+    -------
+    ObjectSpec
+
+    Raises
+    ------
+    BadInput
+        One line naming the file, the key, the value and what is allowed.
+    """
+    path = Path(path)
+    where = _display(path)
+    object_id = path.stem
+    if not _ID_PATTERN.fullmatch(object_id):
+        raise BadInput(
+            f"{where}: object id {object_id!r} (the file's stem) must consist of "
+            "lowercase letters, digits and underscores"
+        )
+    try:
+        raw = path.read_bytes()
+    except OSError as error:
+        raise BadInput(f"{where}: cannot read the object file: {error.strerror or error}") from None
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise BadInput(f"{where}: not valid TOML: the file is not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as error:
+        detail = str(error).splitlines()[0] if str(error) else "parse error"
+        if len(detail) > _MAX_PARSE_MESSAGE_CHARS:
+            # Keep tomllib's "(at line L, column C)" tail: the location matters most.
+            where_in_file = re.search(r"\s*\(at (line \d+, column \d+|end of document)\)$", detail)
+            tail = where_in_file.group(0) if where_in_file else ""
+            keep = max(_MAX_PARSE_MESSAGE_CHARS - len(tail) - 3, 20)
+            detail = detail[:keep] + "..." + tail
+        raise BadInput(f"{where}: not valid TOML: {detail}") from None
+    return _spec_from_table(data, object_id, path, where)
+
+
+def load_catalog(directory: str | Path = DEFAULT_CATALOG_DIR) -> dict[str, ObjectSpec]:
+    """Load every ``*.toml`` of a catalog directory, keyed and sorted by id.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The catalog folder (the CLI's ``--catalog``); default the shipped one.
+
+    Returns
+    -------
+    dict of str to ObjectSpec
+        In ascending id order.
+
+    Raises
+    ------
+    BadInput
+        The directory is missing or holds no ``*.toml``, or a file is invalid.
+    """
+    directory = Path(directory)
+    where = _display(directory)
+    if not directory.is_dir():
+        raise BadInput(f"--catalog {where}: no such directory")
+    files = sorted(directory.glob("*.toml"), key=lambda file: file.stem)
+    files = [file for file in files if file.is_file()]
+    if not files:
+        raise BadInput(f"--catalog {where}: the directory holds no *.toml object files")
+    specs = (load_object(file) for file in files)
+    return {spec.id: spec for spec in specs}
+
+
+def get_object(catalog: Mapping[str, ObjectSpec], object_id: str) -> ObjectSpec:
+    """Look up an object by id.
+
+    Raises
+    ------
+    BadInput
+        For an unknown id: close ids as suggestions (difflib) and the valid ids.
+    """
+    if object_id in catalog:
+        return catalog[object_id]
+    valid = sorted(catalog)
+    close = difflib.get_close_matches(str(object_id).lower(), valid, n=3, cutoff=0.6)
+    hint = f": did you mean {', '.join(close)}?" if close else ""
+    listing = f"(valid: {', '.join(valid)})" if valid else "(the catalog is empty)"
+    raise BadInput(f"unknown object {object_id!r}{hint} {listing}")
+
+
+def catalog_hash(catalog: Mapping[str, ObjectSpec]) -> str:
+    """SHA-256 (hex) of the catalog's files, for the run log.
+
+    The files are read now (not at load time) in ascending id order; each
+    contributes its id, its length and its bytes, so renaming a file or moving
+    bytes between files changes the hash as well as editing one.
+
+    Raises
+    ------
+    BadInput
+        A spec's source file can no longer be read.
+    """
+    digest = hashlib.sha256()
+    for object_id in sorted(catalog):
+        source = catalog[object_id].source
+        try:
+            content = Path(source).read_bytes()
+        except OSError as error:
+            raise BadInput(
+                f"{_display(Path(source))}: cannot read the object file: {error.strerror or error}"
+            ) from None
+        digest.update(object_id.encode("utf-8") + b"\0")
+        digest.update(str(len(content)).encode("ascii") + b"\0")
+        digest.update(content)
+    return digest.hexdigest()
+
+
+def _spec_from_table(data: dict[str, Any], object_id: str, path: Path, where: str) -> ObjectSpec:
+    """Validate a parsed TOML table and build its spec; first problem found wins."""
+    # Unknown keys first: a misspelt key is also a missing one, and the hint helps more.
+    for key in data:
+        if key not in REQUIRED_KEYS:
+            close = difflib.get_close_matches(key, REQUIRED_KEYS, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise BadInput(
+                f"{where}: unknown key {key!r} (allowed: {', '.join(REQUIRED_KEYS)}){hint}"
+            )
+    missing = [key for key in REQUIRED_KEYS if key not in data]
+    if missing:
+        names = ", ".join(repr(key) for key in missing)
+        noun = "key" if len(missing) == 1 else "keys"
+        raise BadInput(f"{where}: missing {noun} {names} (required: {', '.join(REQUIRED_KEYS)})")
+
+    name = data["name"]
+    if not isinstance(name, str):
+        raise BadInput(f"{where}: name = {_show(name)}: must be a string")
+    if not name.strip():
+        raise BadInput(f"{where}: name = {_show(name)}: must not be empty")
+
+    shape = data["shape"]
+    if not isinstance(shape, str):
+        raise BadInput(
+            f"{where}: shape = {_show(shape)}: must be a string, one of {', '.join(SHAPES)}"
+        )
+    if shape not in SHAPES:
+        raise BadInput(f"{where}: shape = {_show(shape)}: must be one of {', '.join(SHAPES)}")
+
+    size_raw = data["size_mm"]
+    if not isinstance(size_raw, list):
+        raise BadInput(f"{where}: size_mm = {_show(size_raw)}: must be an array of numbers (mm)")
+    size = tuple(_number(where, f"size_mm[{i}]", value) for i, value in enumerate(size_raw))
+    axes = SIZE_AXES[shape]
+    if len(size) != len(axes):
+        raise BadInput(
+            f"{where}: size_mm = {_show(list(size))}: a {shape} needs {len(axes)} "
+            f"value{'s' if len(axes) > 1 else ''} [{', '.join(axes)}] (mm)"
+        )
+    numbers = {key: _number(where, key, data[key]) for key in _NUMBER_KEYS}
+
+    for i, value in enumerate(size):
+        _require(where, f"size_mm[{i}]", value, value > 0, "must be > 0")
+    if shape == "tube":
+        outer, inner = size[0], size[1]
+        _require(
+            where, "size_mm[1]", inner, inner < outer,
+            f"a tube's inner_diameter must be < its outer_diameter size_mm[0] = {_show(outer)}",
+        )
+    mass = numbers["mass_kg"]
+    _require(where, "mass_kg", mass, mass > 0, "must be > 0")
+    _require(
+        where, "mass_kg", mass, mass <= MAX_MASS_KG,
+        f"must be <= {_show(MAX_MASS_KG)} kg, the heaviest object the arm may hold",
+    )
+    modulus = numbers["youngs_modulus_pa"]
+    _require(where, "youngs_modulus_pa", modulus, modulus > 0, "must be > 0")
+    nu = numbers["poisson_ratio"]
+    _require(where, "poisson_ratio", nu, 0.0 <= nu < 0.5, "must be in [0, 0.5)")
+    friction = numbers["friction"]
+    _require(where, "friction", friction, 0.0 < friction <= 2.0, "must be in (0, 2]")
+    efficacy = numbers["cleaning_efficacy"]
+    _require(where, "cleaning_efficacy", efficacy, 0.0 <= efficacy <= 1.0, "must be in [0, 1]")
+
+    height_index = _HEIGHT_INDEX[shape]
+    low, high = SAFE_HEIGHT_MM
+    height = size[height_index]
+    _require(
+        where, f"size_mm[{height_index}]", height, low <= height <= high,
+        f"the {shape}'s height must be within the arm's safe range "
+        f"[{_show(low)}, {_show(high)}] mm",
+    )
+
+    return ObjectSpec(
+        id=object_id,
+        name=name,
+        shape=shape,
+        size_mm=size,
+        mass_kg=mass,
+        youngs_modulus_pa=modulus,
+        poisson_ratio=nu,
+        friction=friction,
+        cleaning_efficacy=efficacy,
+        source=path,
+    )
+
+
+def _number(where: str, key: str, value: Any) -> float:
+    """A finite TOML number as float; ints are accepted, bools are not."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise BadInput(f"{where}: {key} = {_show(value)}: must be a number")
+    number = float(value)
+    if not math.isfinite(number):
+        raise BadInput(f"{where}: {key} = {_show(number)}: must be a finite number")
+    return number
+
+
+def _require(where: str, key: str, value: float, ok: bool, allowed: str) -> None:
+    if not ok:
+        raise BadInput(f"{where}: {key} = {_show(value)}: {allowed}")
+
+
+def _show(value: Any) -> str:
+    """Render a value as TOML spells it (strings in double quotes, true/false, arrays)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)  # escapes newlines: one line
+    if isinstance(value, list):
+        return "[" + ", ".join(_show(item) for item in value) + "]"
+    if isinstance(value, dict):
+        return "{...}"
+    return repr(value)
+
+
+def _display(path: Path) -> str:
+    """The path as given, or relative to the working directory when it lies below it."""
+    if path.is_absolute():
+        try:
+            return str(path.relative_to(Path.cwd()))
+        except ValueError:
+            return str(path)
+    return str(path)
