@@ -1,0 +1,44 @@
+"""Human-readable console output (Rich tables) for the CLI's non-JSON mode."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+from rich.console import Console
+from rich.table import Table
+
+
+def print_objects(rows: Sequence[dict[str, Any]]) -> None:
+    """Print the catalog as a table: id, name, shape, height (mm)."""
+    table = Table(title="Object catalog")
+    for column in ("id", "name", "shape", "height (mm)"):
+        table.add_column(column, justify="right" if column.startswith("height") else "left")
+    for row in rows:
+        table.add_row(row["id"], row["name"], row["shape"], f"{row['height_mm']:.0f}")
+    Console().print(table)
+
+
+def print_wipe(result: Any) -> None:
+    """Print one wiping experiment: per-period figures, then the summary."""
+    data = result.to_dict()
+    console = Console()
+    table = Table(title=f"Wiping with {data['object']} (a0 = {data['amplitude_start']:.3f})")
+    table.add_column("period", justify="right")
+    table.add_column("amplitude", justify="right")
+    table.add_column("force mean (N)", justify="right")
+    table.add_column("in band", justify="right")
+    table.add_column("dirt (truth)", justify="right")
+    for i, period in enumerate(data["per_period"], start=1):
+        table.add_row(
+            str(i),
+            f"{period['amplitude']:.3f}",
+            f"{period['force_mean_n']:.1f}",
+            f"{period['force_in_band']:.0%}",
+            f"{period['dirt_truth']:.3f}",
+        )
+    console.print(table)
+    console.print(
+        f"amplitude a = {data['amplitude']:.3f}, force in band (last period) = {data['force_in_band']:.0%}, "
+        f"dirt {data['dirt_truth_start']:.3f} -> {data['dirt_truth']:.3f}; "
+        f"{data['sim_s']:.1f} s simulated in {data['wall_s']:.1f} s ({data['physics_steps']} physics steps)"
+    )

@@ -1,0 +1,181 @@
+"""The ground-truth dirt field on the table: a grid of dirt mass, removed under the tool.
+
+Pure numpy: the world passes the held object's footprint (from its pose, geometry and
+penetration), its normal force and sliding speed; nothing here imports PyBullet.  The
+robot never reads this field: the head camera sees it only as pixels (perception
+issue) and the haptic estimator infers it from forces.  For contrast, robosuite's Wipe
+task deletes visual markers by tool geometry alone; here removal depends on pressure,
+sliding speed and material, so force (amplitude), coverage (pattern size), footprint
+(shape) and material all decide the effect.
+
+Removal law per cell under the footprint, per control step dt::
+
+    m <- m * exp(-eta * max(0, p - p_min) / p_ref * v * dt / l)
+
+with p = F_n / A the mean contact pressure, v the footprint's sliding speed,
+eta the object's cleaning efficacy and l the sliding length that removes 1/e of the
+dirt at the reference pressure with eta = 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+CELL_M = 0.002
+VISIBLE_MASS = 0.25
+"""A cell counts as visibly dirty while it holds more than this share of a full cell."""
+
+
+@dataclass(frozen=True)
+class DirtParameters:
+    """Constants of the removal law (SI units)."""
+
+    reference_pressure_pa: float = 4600.0  # 25 N over the reference sponge's 90 x 60 mm face
+    threshold_pressure_pa: float = 300.0  # below this, the tool glides over the sand
+    removal_length_m: float = 0.12
+    visible_mass: float = VISIBLE_MASS
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """Where the held object touches the table, world frame (m).
+
+    ``kind`` is "box" (half extents along the object's own x, y axes), "disk"
+    (outer radius) or "annulus" (outer and inner radius); ``yaw_rad`` is the object
+    x axis's angle to the world x axis.
+    """
+
+    kind: str
+    centre_xy: tuple[float, float]
+    yaw_rad: float
+    half_x_m: float = 0.0
+    half_y_m: float = 0.0
+    radius_m: float = 0.0
+    inner_radius_m: float = 0.0
+
+    @property
+    def area_m2(self) -> float:
+        """Contact area (m^2)."""
+        if self.kind == "box":
+            return 4.0 * self.half_x_m * self.half_y_m
+        return float(np.pi * (self.radius_m**2 - self.inner_radius_m**2))
+
+    @property
+    def reach_m(self) -> float:
+        """Radius (m) of a circle around the centre that contains the footprint."""
+        if self.kind == "box":
+            return float(np.hypot(self.half_x_m, self.half_y_m))
+        return self.radius_m
+
+
+def footprint_mask(footprint: Footprint, cell_x: np.ndarray, cell_y: np.ndarray) -> np.ndarray:
+    """Boolean mask of cells (cell centres ``cell_x`` (nx,), ``cell_y`` (ny,), m) under a footprint.
+
+    Returns an array (ny, nx), rows along y.
+    """
+    dx = cell_x[None, :] - footprint.centre_xy[0]
+    dy = cell_y[:, None] - footprint.centre_xy[1]
+    if footprint.kind == "box":
+        c, s = np.cos(footprint.yaw_rad), np.sin(footprint.yaw_rad)
+        u = c * dx + s * dy
+        v = -s * dx + c * dy
+        return (np.abs(u) <= footprint.half_x_m) & (np.abs(v) <= footprint.half_y_m)
+    r2 = dx * dx + dy * dy
+    mask = r2 <= footprint.radius_m**2
+    if footprint.kind == "annulus":
+        mask &= r2 >= footprint.inner_radius_m**2
+    return mask
+
+
+def removal_factor(
+    pressure_pa: float, speed_m_s: float, dt_s: float, efficacy: float, params: DirtParameters
+) -> float:
+    """Multiplicative factor (0, 1] applied to the dirt under the footprint for one step."""
+    excess = max(0.0, pressure_pa - params.threshold_pressure_pa) / params.reference_pressure_pa
+    return float(np.exp(-efficacy * excess * speed_m_s * dt_s / params.removal_length_m))
+
+
+def initial_patch(
+    rng: np.random.Generator, shape: tuple[int, int], centre_cell: tuple[float, float], radii_cells: tuple[float, float]
+) -> np.ndarray:
+    """A blob of pink sand (ny, nx): mass 0.75-1 inside an irregular ellipse, 0 outside.
+
+    The boundary radius is modulated by a few random harmonics so that the patch is
+    not its own bounding box, as a poured heap of sand is not.
+    """
+    ny, nx = shape
+    yy, xx = np.mgrid[0:ny, 0:nx].astype(float)
+    u = (xx - centre_cell[0]) / radii_cells[0]
+    v = (yy - centre_cell[1]) / radii_cells[1]
+    angle = np.arctan2(v, u)
+    radius = np.hypot(u, v)
+    boundary = np.ones_like(angle)
+    for harmonic in (2, 3, 5):
+        boundary += rng.uniform(0.03, 0.08) * np.cos(harmonic * angle + rng.uniform(0, 2 * np.pi))
+    mass = rng.uniform(0.75, 1.0, size=shape)
+    return np.where(radius <= boundary, mass, 0.0)
+
+
+class DirtField:
+    """Dirt mass per 2 mm cell over a rectangle of the table top (world x-y, m)."""
+
+    def __init__(
+        self,
+        origin_xy: tuple[float, float],
+        size_xy_m: tuple[float, float],
+        rng: np.random.Generator,
+        patch_centre_xy: tuple[float, float],
+        patch_radii_m: tuple[float, float],
+        params: DirtParameters = DirtParameters(),
+    ) -> None:
+        self.params = params
+        self.origin = np.asarray(origin_xy, dtype=float)
+        nx = int(round(size_xy_m[0] / CELL_M))
+        ny = int(round(size_xy_m[1] / CELL_M))
+        self.cell_x = self.origin[0] + (np.arange(nx) + 0.5) * CELL_M
+        self.cell_y = self.origin[1] + (np.arange(ny) + 0.5) * CELL_M
+        centre_cell = ((patch_centre_xy[0] - origin_xy[0]) / CELL_M - 0.5, (patch_centre_xy[1] - origin_xy[1]) / CELL_M - 0.5)
+        radii = (patch_radii_m[0] / CELL_M, patch_radii_m[1] / CELL_M)
+        self.mass = initial_patch(rng, (ny, nx), centre_cell, radii)
+        self.initial_mass = self.mass.copy()
+        rows, cols = np.nonzero(self.initial_mass > params.visible_mass)
+        # Bounding box of the initial patch, cell index ranges [lo, hi).
+        self.box_rows = (int(rows.min()), int(rows.max()) + 1)
+        self.box_cols = (int(cols.min()), int(cols.max()) + 1)
+
+    @property
+    def box_world(self) -> tuple[float, float, float, float]:
+        """Initial patch bounding box (x_min, y_min, x_max, y_max), world frame (m)."""
+        return (
+            float(self.origin[0] + self.box_cols[0] * CELL_M),
+            float(self.origin[1] + self.box_rows[0] * CELL_M),
+            float(self.origin[0] + self.box_cols[1] * CELL_M),
+            float(self.origin[1] + self.box_rows[1] * CELL_M),
+        )
+
+    def dirt_level(self) -> float:
+        """Fraction of the initial patch's bounding box that is still visibly dirty."""
+        box = self.mass[self.box_rows[0] : self.box_rows[1], self.box_cols[0] : self.box_cols[1]]
+        return float(np.count_nonzero(box > self.params.visible_mass) / box.size)
+
+    def wipe(self, footprint: Footprint, normal_force_n: float, speed_m_s: float, dt_s: float, efficacy: float) -> None:
+        """Remove dirt under ``footprint`` for one control step (see the module's law)."""
+        area = footprint.area_m2
+        if normal_force_n <= 0.0 or area <= 0.0:
+            return
+        factor = removal_factor(normal_force_n / area, speed_m_s, dt_s, efficacy, self.params)
+        if factor >= 1.0:
+            return
+        reach = footprint.reach_m
+        cx, cy = footprint.centre_xy
+        c0 = max(0, int(np.floor((cx - reach - self.origin[0]) / CELL_M)))
+        c1 = min(self.mass.shape[1], int(np.ceil((cx + reach - self.origin[0]) / CELL_M)) + 1)
+        r0 = max(0, int(np.floor((cy - reach - self.origin[1]) / CELL_M)))
+        r1 = min(self.mass.shape[0], int(np.ceil((cy + reach - self.origin[1]) / CELL_M)) + 1)
+        if c0 >= c1 or r0 >= r1:
+            return
+        mask = footprint_mask(footprint, self.cell_x[c0:c1], self.cell_y[r0:r1])
+        window = self.mass[r0:r1, c0:c1]
+        window[mask] *= factor

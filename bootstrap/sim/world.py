@@ -1,0 +1,277 @@
+"""The wiping world: ARMAR-like arm on a torso, kitchen table, held object, dirt field.
+
+The only room that talks to PyBullet.  Everything is explicit about its client id;
+DIRECT (headless) is the default and ``gui=True`` opens the viewer.  Skills use the
+named methods below (`set_tcp_target`, `step`, `wrist_force`, `tcp_position`, ...),
+never PyBullet itself.
+
+Frames: world z up, x to the robot's right, y forward (ARMAR's convention); the table
+top is the plane z = `WorldConfig.table_top_z_m`.  The tool centre point (TCP) is the
+centre of the held object's bottom face, which is kept level.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet
+
+from bootstrap.sim.arm_model import (
+    LEVEL_FLANGE_MATRIX,
+    ArmMount,
+    arm_urdf,
+    contact_points_per_body,
+    flange_to_object_bottom,
+    object_height_m,
+)
+from bootstrap.sim.compliance import ContactCompliance, contact_compliance
+from bootstrap.sim.dirt import DirtField, Footprint
+from bootstrap.sim.kinematics import KinematicModel
+
+ARM_JOINTS = list(range(7))
+FLANGE_LINK = 7  # the hand, child of the wrist force/torque sensor joint
+FT_JOINT = 7
+OBJECT_LINK = 8
+JOINT_FORCE_NM = [150.0, 150.0, 100.0, 80.0, 40.0, 30.0, 30.0]
+
+SURFACE_FRICTION = {"wood": 0.5, "glass": 0.25}
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Physical and control settings of the wiping world (SI units)."""
+
+    physics_hz: int = 240
+    control_hz: int = 80
+    table_top_z_m: float = 0.80
+    shoulder_xyz_m: tuple[float, float, float] = (0.0, 0.0, 1.20)
+    wipe_centre_xy_m: tuple[float, float] = (0.10, 0.365)
+    patch_radii_m: tuple[float, float] = (0.095, 0.085)
+    grip_stiffness_n_m: float = 6.0e3
+    contact_damping_ratio: float = 0.7
+    effective_tool_mass_kg: float = 3.0
+    surface: str = "wood"
+    force_noise_n: float = 0.3
+
+    @property
+    def control_substeps(self) -> int:
+        """Physics steps per control step."""
+        return self.physics_hz // self.control_hz
+
+    @property
+    def control_dt_s(self) -> float:
+        """Control period (s)."""
+        return self.control_substeps / self.physics_hz
+
+
+class World:
+    """One PyBullet scene holding one catalog object in the hand.
+
+    Parameters
+    ----------
+    spec
+        The held object (a `bootstrap.catalog.ObjectSpec`).
+    config
+        World settings.
+    rng
+        The generator for everything random in the world (dirt patch, sensor noise).
+    gui
+        Open the PyBullet viewer instead of running headless.
+    """
+
+    def __init__(self, spec, config: WorldConfig, rng: np.random.Generator, gui: bool = False) -> None:
+        self.spec = spec
+        self.config = config
+        self.rng = rng
+        self.physics_steps = 0
+        self._client = pybullet.connect(pybullet.GUI if gui else pybullet.DIRECT)
+        cid = self._client
+        pybullet.setTimeStep(1.0 / config.physics_hz, physicsClientId=cid)
+        pybullet.setGravity(0, 0, -9.81, physicsClientId=cid)
+        self._build_table()
+        mount = ArmMount(config.shoulder_xyz_m)
+        with tempfile.TemporaryDirectory(prefix="wipe-bootstrap-") as tmp:
+            arm_path = Path(tmp) / "arm_with_object.urdf"
+            arm_path.write_text(arm_urdf(spec, mount))
+            bare_path = Path(tmp) / "arm.urdf"
+            bare_path.write_text(arm_urdf(None, mount))
+            self.arm = pybullet.loadURDF(str(arm_path), useFixedBase=True, physicsClientId=cid)
+            self.kinematics = KinematicModel(mount, str(bare_path))
+        for joint in ARM_JOINTS:
+            # No joint friction motors from URDF defaults; position motors set below.
+            pybullet.changeDynamics(self.arm, joint, linearDamping=0.0, angularDamping=0.0, physicsClientId=cid)
+        pybullet.enableJointForceTorqueSensor(self.arm, FT_JOINT, True, physicsClientId=cid)
+        self.compliance: ContactCompliance = contact_compliance(
+            spec, config.grip_stiffness_n_m, config.effective_tool_mass_kg, config.contact_damping_ratio
+        )
+        points = contact_points_per_body(spec)
+        pybullet.changeDynamics(
+            self.arm,
+            OBJECT_LINK,
+            contactStiffness=self.compliance.stiffness_n_m / points,
+            contactDamping=self.compliance.damping_n_s_m / points,
+            lateralFriction=spec.friction,
+            physicsClientId=cid,
+        )
+        self._object_in_flange = flange_to_object_bottom(spec)
+        self.object_height_m = object_height_m(spec)
+        self.dirt = DirtField(
+            origin_xy=(config.wipe_centre_xy_m[0] - 0.16, config.wipe_centre_xy_m[1] - 0.16),
+            size_xy_m=(0.32, 0.32),
+            rng=rng,
+            patch_centre_xy=config.wipe_centre_xy_m,
+            patch_radii_m=config.patch_radii_m,
+        )
+        self.q_command = np.zeros(7)
+        self._tare = np.zeros(3)
+        self._last_normal_force = 0.0
+
+    # ----------------------------------------------------------------- scene
+    def _build_table(self) -> None:
+        cid = self._client
+        top = self.config.table_top_z_m
+        half = [0.6, 0.45, top / 2]
+        shape = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half, physicsClientId=cid)
+        colour = [0.62, 0.45, 0.3, 1] if self.config.surface == "wood" else [0.75, 0.85, 0.9, 1]
+        visual = pybullet.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=colour, physicsClientId=cid)
+        self.table = pybullet.createMultiBody(
+            0, shape, visual, basePosition=[0.1, 0.55, top / 2], physicsClientId=cid
+        )
+        pybullet.changeDynamics(
+            self.table, -1, lateralFriction=SURFACE_FRICTION[self.config.surface], physicsClientId=cid
+        )
+
+    def close(self) -> None:
+        """Disconnect both PyBullet clients."""
+        self.kinematics.close()
+        if self._client >= 0:
+            pybullet.disconnect(physicsClientId=self._client)
+            self._client = -1
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # --------------------------------------------------------------- control
+    def flange_target(self, tcp_position: np.ndarray) -> np.ndarray:
+        """Flange position (3,) that puts the TCP at ``tcp_position`` with the object level."""
+        return tcp_position - LEVEL_FLANGE_MATRIX @ self._object_in_flange[:3, 3]
+
+    def place_tcp(self, tcp_position: np.ndarray) -> None:
+        """Teleport the arm (no physics) so that the TCP is at ``tcp_position``; used for setup."""
+        q = self.kinematics.solve(self.q_command, self.flange_target(tcp_position), LEVEL_FLANGE_MATRIX)
+        for joint in ARM_JOINTS:
+            pybullet.resetJointState(self.arm, joint, float(q[joint]), 0.0, physicsClientId=self._client)
+        self.q_command = q
+        self._command_joints()
+
+    def set_tcp_target(self, tcp_position: np.ndarray) -> None:
+        """Command the TCP toward ``tcp_position`` (3,), world frame, object kept level."""
+        self.q_command = self.kinematics.ik_step(
+            self.q_command, self.flange_target(tcp_position), LEVEL_FLANGE_MATRIX
+        )
+        self._command_joints()
+
+    def _command_joints(self) -> None:
+        pybullet.setJointMotorControlArray(
+            self.arm,
+            ARM_JOINTS,
+            pybullet.POSITION_CONTROL,
+            targetPositions=self.q_command.tolist(),
+            forces=JOINT_FORCE_NM,
+            physicsClientId=self._client,
+        )
+
+    def step(self, wipe: bool = True) -> None:
+        """Advance one control period (several physics steps) and let the tool act on the dirt."""
+        for _ in range(self.config.control_substeps):
+            pybullet.stepSimulation(physicsClientId=self._client)
+        self.physics_steps += self.config.control_substeps
+        if wipe:
+            self._wipe_dirt()
+
+    def settle(self, seconds: float) -> None:
+        """Hold the current command for ``seconds`` of simulated time."""
+        for _ in range(max(1, int(round(seconds / self.config.control_dt_s)))):
+            self.step(wipe=False)
+
+    # --------------------------------------------------------------- sensing
+    def tare_force_sensor(self) -> None:
+        """Zero the wrist sensor in free air (removes the hand's and object's weight)."""
+        self._tare = self._raw_wrist_force()
+
+    def _raw_wrist_force(self) -> np.ndarray:
+        reaction = pybullet.getJointState(self.arm, FT_JOINT, physicsClientId=self._client)[2]
+        state = pybullet.getLinkState(self.arm, FLANGE_LINK, physicsClientId=self._client)
+        rotation = np.array(pybullet.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        return rotation @ np.asarray(reaction[:3])
+
+    def wrist_force(self) -> np.ndarray:
+        """Force (3,) the environment exerts on the hand, world frame (N), with sensor noise."""
+        noise = self.rng.normal(0.0, self.config.force_noise_n, 3)
+        return self._raw_wrist_force() - self._tare + noise
+
+    def tcp_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """TCP position (3,) and linear velocity (3,), world frame."""
+        state = pybullet.getLinkState(
+            self.arm, OBJECT_LINK, computeLinkVelocity=1, physicsClientId=self._client
+        )
+        return np.asarray(state[4]), np.asarray(state[6])
+
+    def tcp_position(self) -> np.ndarray:
+        """TCP position (3,), world frame (m)."""
+        return self.tcp_state()[0]
+
+    def joint_positions(self) -> np.ndarray:
+        """Measured arm joint angles (7,), rad."""
+        states = pybullet.getJointStates(self.arm, ARM_JOINTS, physicsClientId=self._client)
+        return np.array([s[0] for s in states])
+
+    def table_contact(self) -> tuple[float, float]:
+        """Ground truth of the object-table contact: total normal force (N), max penetration (m)."""
+        points = pybullet.getContactPoints(
+            self.arm, self.table, OBJECT_LINK, -1, physicsClientId=self._client
+        )
+        if not points:
+            return 0.0, 0.0
+        force = sum(p[9] for p in points)
+        depth = max(-p[8] for p in points)
+        return float(force), float(max(depth, 0.0))
+
+    # ------------------------------------------------------------------ dirt
+    def footprint(self, tcp: np.ndarray, penetration_m: float) -> Footprint:
+        """Contact footprint of the held object with its bottom at ``tcp`` (3,)."""
+        spec = self.spec
+        size = np.asarray(spec.size_mm, dtype=float) / 1000.0
+        # Object x axis = flange z = world +y for the level grasp.
+        yaw = math.pi / 2
+        centre = (float(tcp[0]), float(tcp[1]))
+        if spec.shape == "box":
+            return Footprint("box", centre, yaw, half_x_m=size[0] / 2, half_y_m=size[1] / 2)
+        if spec.shape == "cylinder":
+            return Footprint("disk", centre, yaw, radius_m=size[0] / 2)
+        if spec.shape == "tube":
+            return Footprint("annulus", centre, yaw, radius_m=size[0] / 2, inner_radius_m=size[1] / 2)
+        radius = size[0] / 2
+        depth = min(penetration_m, radius)
+        return Footprint("disk", centre, yaw, radius_m=math.sqrt(max(2 * radius * depth - depth * depth, 0.0)))
+
+    def _wipe_dirt(self) -> None:
+        force, depth = self.table_contact()
+        self._last_normal_force = force
+        if force <= 0.0:
+            return
+        tcp, velocity = self.tcp_state()
+        speed = float(math.hypot(velocity[0], velocity[1]))
+        self.dirt.wipe(self.footprint(tcp, depth), force, speed, self.config.control_dt_s, self.spec.cleaning_efficacy)
+
+    @property
+    def last_normal_force(self) -> float:
+        """Ground-truth normal force (N) at the last control step."""
+        return self._last_normal_force

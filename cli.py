@@ -1,0 +1,131 @@
+"""Command line of wipe-bootstrap (console script ``bootstrap``; also ``python cli.py``).
+
+Thin by design: parse, call one library function, print.  Exit codes: 0 success,
+2 bad input (one line on stderr naming the file or option, the value and what is
+allowed; nothing written), 1 anything else.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Optional
+
+import click
+import typer
+
+from bootstrap.errors import BadInput, BootstrapError
+
+app = typer.Typer(
+    name="bootstrap",
+    help=(
+        "Structural bootstrapping of robotic wiping in PyBullet: an ARMAR-like arm learns, "
+        "object after object, which DMP amplitude to wipe with and what dirt level to expect."
+    ),
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+)
+
+CATALOG_HELP = "Directory of object TOML files (default: the shipped objects/)."
+
+
+def _catalog(catalog: Optional[Path]):
+    from bootstrap.catalog import DEFAULT_CATALOG_DIR, load_catalog
+
+    return load_catalog(catalog if catalog is not None else DEFAULT_CATALOG_DIR)
+
+
+@app.command("objects")
+def objects_command(
+    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
+) -> None:
+    """List the object catalog: id, name, shape and height."""
+    from bootstrap.console import print_objects
+
+    objects = _catalog(catalog)
+    rows = [
+        {"id": spec.id, "name": spec.name, "shape": spec.shape, "height_mm": spec.height_mm}
+        for spec in objects.values()
+    ]
+    if as_json:
+        print(json.dumps({"objects": rows}))
+    else:
+        print_objects(rows)
+
+
+def _positive_amplitude(value: Optional[float]) -> Optional[float]:
+    if value is not None and (not math.isfinite(value) or value <= 0):
+        raise BadInput(f"--amplitude = {value}: must be a finite number > 0")
+    return value
+
+
+@app.command("wipe")
+def wipe_command(
+    object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object to wipe with."),
+    amplitude: Optional[float] = typer.Option(
+        None, "--amplitude", help="Starting amplitude a0 of the wiping DMP (default 1.0, the reference sponge's)."
+    ),
+    adapt: bool = typer.Option(
+        True, "--adapt/--no-adapt", help="Explore the amplitude online by the force rule, eq. (5)."
+    ),
+    periods: int = typer.Option(6, "--periods", help="Number of wiping periods (at least 1)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of everything random (dirt patch, sensor noise)."),
+    gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
+    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the trial's figures."),
+) -> None:
+    """Run one wiping experiment: ground the action with the reference sponge, then wipe with OBJECT."""
+    from bootstrap.catalog import get_object
+    from bootstrap.experiment import WipeOptions, run_wipe
+    from bootstrap.console import print_wipe
+
+    _positive_amplitude(amplitude)
+    if periods < 1:
+        raise BadInput(f"--periods = {periods}: must be an integer >= 1")
+    if seed < 0:
+        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    objects = _catalog(catalog)
+    spec = get_object(objects, object_id)
+    options = WipeOptions(
+        amplitude_start=1.0 if amplitude is None else amplitude,
+        adapt=adapt,
+        periods=periods,
+        seed=seed,
+        gui=gui,
+    )
+    result = run_wipe(spec, objects, options)
+    if as_json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print_wipe(result)
+
+
+def main(argv: Optional[list[str]] = None) -> None:
+    """Entry point: run the app and map failures to exit codes 2 (bad input) and 1."""
+    args = sys.argv[1:] if argv is None else argv
+    try:
+        app(args=args, prog_name="bootstrap", standalone_mode=False)
+    except click.exceptions.NoArgsIsHelpError as error:
+        print(error.ctx.get_help() if error.ctx else str(error), file=sys.stderr)
+        sys.exit(2)
+    except click.exceptions.UsageError as error:
+        message = error.format_message().replace("\n", " ")
+        print(f"bootstrap: {message}", file=sys.stderr)
+        sys.exit(2)
+    except BadInput as error:
+        print(f"bootstrap: {error}", file=sys.stderr)
+        sys.exit(2)
+    except (click.exceptions.Abort, KeyboardInterrupt):
+        print("bootstrap: interrupted", file=sys.stderr)
+        sys.exit(130)
+    except BootstrapError as error:
+        print(f"bootstrap: {error}", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
