@@ -233,14 +233,21 @@ def contact_points_per_body(spec: ShapeSpec) -> int:
     return 4
 
 
-def flange_to_object_bottom(spec: ShapeSpec) -> np.ndarray:
-    """Transform (4, 4) from the flange frame to the object frame (bottom centre, z up)."""
-    height = object_height_m(spec)
+def tool_in_flange(height_m: float) -> np.ndarray:
+    """Transform (4, 4) from the flange to the bottom centre of a held object of ``height_m``.
+
+    The object frame has z up (flange -x), x forward (flange z), origin at the bottom face.
+    """
     transform = np.eye(4)
     # object z (up) = flange -x; object x = flange z (forward); object y = z cross x.
     transform[:3, :3] = np.column_stack(([0, 0, 1.0], [0, 1.0, 0], [-1.0, 0, 0]))
-    transform[:3, 3] = OBJECT_MOUNT_IN_FLANGE_M + np.array([height, 0.0, 0.0])
+    transform[:3, 3] = OBJECT_MOUNT_IN_FLANGE_M + np.array([height_m, 0.0, 0.0])
     return transform
+
+
+def flange_to_object_bottom(spec: ShapeSpec) -> np.ndarray:
+    """Transform (4, 4) from the flange frame to the held object's frame (bottom centre, z up)."""
+    return tool_in_flange(object_height_m(spec))
 
 
 def object_height_m(spec: ShapeSpec) -> float:
@@ -324,11 +331,16 @@ def arm_urdf(spec: ShapeSpec | None, mount: ArmMount) -> str:
         links.append(
             '<link name="held_object">'
             f'<inertial>{_origin(inertial)}<mass value="{spec.mass_kg}"/>{_box_inertia(spec.mass_kg, extent)}</inertial>'
-            + "".join(object_geometry_xml(spec, np.zeros(3)))
+            + "\n".join(object_geometry_xml(spec, np.zeros(3)))
             + "</link>"
         )
         joints.append(
             '<joint name="object_mount" type="fixed"><parent link="hand"/><child link="held_object"/>'
             f"{_origin(mount_transform)}</joint>"
         )
-    return '<?xml version="1.0"?><robot name="armar_like_right_arm">' + "".join(links + joints) + "</robot>"
+    # One element per line: PyBullet's URDF reader silently corrupts attributes on
+    # very long lines (seen here: a one-line file with a 10-box tube parsed wrong joint
+    # origins; 7 boxes failed to parse).
+    body = "\n".join(links + joints)
+    return f'<?xml version="1.0"?>\n<robot name="armar_like_right_arm">\n{body}\n</robot>\n'
+

@@ -25,8 +25,8 @@ from bootstrap.sim.arm_model import (
     ArmMount,
     arm_urdf,
     contact_points_per_body,
-    flange_to_object_bottom,
     object_height_m,
+    tool_in_flange,
 )
 from bootstrap.sim.compliance import ContactCompliance, contact_compliance
 from bootstrap.sim.dirt import DirtField, Footprint
@@ -117,7 +117,6 @@ class World:
             lateralFriction=spec.friction,
             physicsClientId=cid,
         )
-        self._object_in_flange = flange_to_object_bottom(spec)
         self.object_height_m = object_height_m(spec)
         self.dirt = DirtField(
             origin_xy=(config.wipe_centre_xy_m[0] - 0.16, config.wipe_centre_xy_m[1] - 0.16),
@@ -159,22 +158,34 @@ class World:
         self.close()
 
     # --------------------------------------------------------------- control
-    def flange_target(self, tcp_position: np.ndarray) -> np.ndarray:
-        """Flange position (3,) that puts the TCP at ``tcp_position`` with the object level."""
-        return tcp_position - LEVEL_FLANGE_MATRIX @ self._object_in_flange[:3, 3]
+    def flange_target(self, tcp_position: np.ndarray, tool_height_m: float | None = None) -> np.ndarray:
+        """Flange position (3,) that puts a level TCP at ``tcp_position`` (3,), world frame.
 
-    def place_tcp(self, tcp_position: np.ndarray) -> None:
+        ``tool_height_m`` is the height of the tool the controller *believes* it holds
+        (default: the held object's).  The learned wiping movement is expressed for the
+        reference object, so it passes that object's height: a taller object then presses
+        deeper for the same command, as on the robot, where the DMP lives in hand
+        coordinates.
+        """
+        height = self.object_height_m if tool_height_m is None else tool_height_m
+        return tcp_position - LEVEL_FLANGE_MATRIX @ tool_in_flange(height)[:3, 3]
+
+    def place_tcp(self, tcp_position: np.ndarray, tool_height_m: float | None = None) -> None:
         """Teleport the arm (no physics) so that the TCP is at ``tcp_position``; used for setup."""
-        q = self.kinematics.solve(self.q_command, self.flange_target(tcp_position), LEVEL_FLANGE_MATRIX)
+        target = self.flange_target(tcp_position, tool_height_m)
+        q = self.kinematics.solve(self.q_command, target, LEVEL_FLANGE_MATRIX)
         for joint in ARM_JOINTS:
             pybullet.resetJointState(self.arm, joint, float(q[joint]), 0.0, physicsClientId=self._client)
         self.q_command = q
         self._command_joints()
 
-    def set_tcp_target(self, tcp_position: np.ndarray) -> None:
-        """Command the TCP toward ``tcp_position`` (3,), world frame, object kept level."""
+    def set_tcp_target(self, tcp_position: np.ndarray, tool_height_m: float | None = None) -> None:
+        """Command the TCP toward ``tcp_position`` (3,), world frame, object kept level.
+
+        One differential-IK step per call (see `bootstrap.sim.kinematics`).
+        """
         self.q_command = self.kinematics.ik_step(
-            self.q_command, self.flange_target(tcp_position), LEVEL_FLANGE_MATRIX
+            self.q_command, self.flange_target(tcp_position, tool_height_m), LEVEL_FLANGE_MATRIX
         )
         self._command_joints()
 
