@@ -50,12 +50,21 @@ def test_wipe_only_touches_cells_under_the_footprint():
     """Wiping lowers the dirt under the footprint and leaves every other cell as it was."""
     field = _field()
     before = field.mass.copy()
-    fp = Footprint("disk", (0.1, 0.1), 0.0, radius_m=0.02)
+    fp = Footprint("disk", (0.101, 0.101), 0.0, radius_m=0.0195)  # centred on a cell: no snapping
     field.wipe(fp, 25.0, 0.2, 0.05, 0.9)
     mask = footprint_mask(fp, field.cell_x, field.cell_y)
     assert np.all(field.mass[~mask] == before[~mask])
     dirty = mask & (before > 0)
     assert np.all(field.mass[dirty] < before[dirty])
+
+
+def test_wipe_at_the_field_edge_clips_the_footprint():
+    """A footprint hanging over the field's edge wipes the cells inside and raises nothing."""
+    field = _field()
+    fp = Footprint("box", (0.001, 0.199), 0.3, half_x_m=0.045, half_y_m=0.03)
+    field.wipe(fp, 25.0, 0.2, 0.05, 0.9)
+    far = Footprint("box", (5.0, 5.0), 0.0, half_x_m=0.045, half_y_m=0.03)
+    field.wipe(far, 25.0, 0.2, 0.05, 0.9)
 
 
 def test_dirt_level_is_share_of_visible_cells_in_the_box():

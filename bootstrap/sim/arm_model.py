@@ -70,6 +70,7 @@ HAND_WIDTH_M = 0.09
 PALM_THICKNESS_M = 0.04
 HAND_MASS_KG = 0.8
 TUBE_RING_SEGMENTS = 10
+CYLINDER_STAR_BOXES = 3
 # Where the held object's top face sits in the flange frame: below the palm, at the
 # middle of the hand's length.
 OBJECT_MOUNT_IN_FLANGE_M = np.array([PALM_THICKNESS_M / 2 + 0.005, 0.0, 0.075])
@@ -183,13 +184,21 @@ def object_geometry_xml(spec: ShapeSpec, origin_in_object: np.ndarray) -> list[s
     keeps the annular footprint that decides where the tube wipes.
     """
     size = np.asarray(spec.size_mm, dtype=float) / 1000.0
-    parts: list[tuple[np.ndarray, float, str]] = []
+    parts: list[tuple[np.ndarray, float, str] | tuple[np.ndarray, float, str, str]] = []
     if spec.shape == "box":
         x, y, h = size
         parts.append((np.array([0, 0, h / 2]), 0.0, f'<box size="{x:.5f} {y:.5f} {h:.5f}"/>'))
     elif spec.shape == "cylinder":
+        # Collision: a star of boxes.  Bullet's cylinder-box contact keeps 1-4 points
+        # that come and go while sliding, so its soft-contact force jumps by a factor
+        # of 2-4 (measured here); box-box contact keeps 4 points per box every step.
         d, h = size
-        parts.append((np.array([0, 0, h / 2]), 0.0, f'<cylinder radius="{d / 2:.5f}" length="{h:.5f}"/>'))
+        n = CYLINDER_STAR_BOXES
+        width = d * np.tan(np.pi / (2 * n))
+        for k in range(n):
+            geometry = f'<box size="{d:.5f} {width:.5f} {h:.5f}"/>'
+            parts.append((np.array([0, 0, h / 2]), np.pi * k / n, geometry, "collision"))
+        parts.append((np.array([0, 0, h / 2]), 0.0, f'<cylinder radius="{d / 2:.5f}" length="{h:.5f}"/>', "visual"))
     elif spec.shape == "sphere":
         (d,) = size
         parts.append((np.array([0, 0, d / 2]), 0.0, f'<sphere radius="{d / 2:.5f}"/>'))
@@ -206,14 +215,14 @@ def object_geometry_xml(spec: ShapeSpec, origin_in_object: np.ndarray) -> list[s
     else:  # validated by the catalog; kept as a typed failure for programmatic callers
         raise ValueError(f"unknown shape {spec.shape!r}")
     xml = []
-    for centre, yaw, geometry in parts:
+    for centre, yaw, geometry, *role in parts:
         frame = np.eye(4)
         frame[:3, :3] = Rotation.from_euler("z", yaw).as_matrix()
         frame[:3, 3] = centre + origin_in_object
-        xml.append(
-            f'<visual>{_origin(frame)}<geometry>{geometry}</geometry><material name="object"/></visual>'
-            f"<collision>{_origin(frame)}<geometry>{geometry}</geometry></collision>"
-        )
+        if not role or role[0] == "visual":
+            xml.append(f'<visual>{_origin(frame)}<geometry>{geometry}</geometry><material name="object"/></visual>')
+        if not role or role[0] == "collision":
+            xml.append(f"<collision>{_origin(frame)}<geometry>{geometry}</geometry></collision>")
     return xml
 
 
@@ -223,13 +232,16 @@ def contact_points_per_body(spec: ShapeSpec) -> int:
     """How many contact points Bullet keeps for the object's bottom on a plane.
 
     Bullet keeps at most 4 points per manifold, one manifold per collision shape: a
-    flat face gives 4, a sphere 1, the tube's ring of boxes 4 per box.  Contact
+    flat face gives 4, a sphere 1, the cylinder's star and the tube's ring of boxes 4
+    per box.  Contact
     stiffness acts per point, so the total stiffness is split by this count.
     """
     if spec.shape == "sphere":
         return 1
     if spec.shape == "tube":
         return 4 * TUBE_RING_SEGMENTS
+    if spec.shape == "cylinder":
+        return 4 * CYLINDER_STAR_BOXES
     return 4
 
 

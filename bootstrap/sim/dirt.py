@@ -144,6 +144,7 @@ class DirtField:
         # Bounding box of the initial patch, cell index ranges [lo, hi).
         self.box_rows = (int(rows.min()), int(rows.max()) + 1)
         self.box_cols = (int(cols.min()), int(cols.max()) + 1)
+        self._stencils: dict[tuple, np.ndarray] = {}
 
     @property
     def box_world(self) -> tuple[float, float, float, float]:
@@ -168,14 +169,44 @@ class DirtField:
         factor = removal_factor(normal_force_n / area, speed_m_s, dt_s, efficacy, self.params)
         if factor >= 1.0:
             return
-        reach = footprint.reach_m
-        cx, cy = footprint.centre_xy
-        c0 = max(0, int(np.floor((cx - reach - self.origin[0]) / CELL_M)))
-        c1 = min(self.mass.shape[1], int(np.ceil((cx + reach - self.origin[0]) / CELL_M)) + 1)
-        r0 = max(0, int(np.floor((cy - reach - self.origin[1]) / CELL_M)))
-        r1 = min(self.mass.shape[0], int(np.ceil((cy + reach - self.origin[1]) / CELL_M)) + 1)
-        if c0 >= c1 or r0 >= r1:
+        stencil = self._stencil(footprint)
+        half = stencil.shape[0] // 2
+        # The footprint is placed on the cell grid at its centre's cell (2 mm resolution).
+        col = int(np.floor((footprint.centre_xy[0] - self.origin[0]) / CELL_M))
+        row = int(np.floor((footprint.centre_xy[1] - self.origin[1]) / CELL_M))
+        r0, c0 = row - half, col - half
+        r1, c1 = r0 + stencil.shape[0], c0 + stencil.shape[1]
+        rows, cols = self.mass.shape
+        if r1 <= 0 or c1 <= 0 or r0 >= rows or c0 >= cols:
             return
-        mask = footprint_mask(footprint, self.cell_x[c0:c1], self.cell_y[r0:r1])
-        window = self.mass[r0:r1, c0:c1]
-        window[mask] *= factor
+        sr0, sc0 = max(0, -r0), max(0, -c0)
+        sr1 = stencil.shape[0] - max(0, r1 - rows)
+        sc1 = stencil.shape[1] - max(0, c1 - cols)
+        window = self.mass[max(r0, 0) : min(r1, rows), max(c0, 0) : min(c1, cols)]
+        window[stencil[sr0:sr1, sc0:sc1]] *= factor
+
+    def _stencil(self, footprint: Footprint) -> np.ndarray:
+        """Cached mask (2n+1, 2n+1) of the footprint centred on a cell.
+
+        Keyed by the exact dimensions: callers quantise varying ones (the sphere's
+        contact radius) so that the cache stays small.
+        """
+        key = (
+            footprint.kind,
+            footprint.half_x_m,
+            footprint.half_y_m,
+            footprint.radius_m,
+            footprint.inner_radius_m,
+            footprint.yaw_rad,
+        )
+        stencil = self._stencils.get(key)
+        if stencil is None:
+            n = int(np.ceil(footprint.reach_m / CELL_M)) + 1
+            offsets = np.arange(-n, n + 1) * CELL_M
+            centred = Footprint(
+                footprint.kind, (0.0, 0.0), footprint.yaw_rad, footprint.half_x_m,
+                footprint.half_y_m, footprint.radius_m, footprint.inner_radius_m,
+            )
+            stencil = footprint_mask(centred, offsets, offsets)
+            self._stencils[key] = stencil
+        return stencil

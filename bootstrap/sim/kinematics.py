@@ -17,28 +17,30 @@ chain in numpy costs 100 us); the step itself is the pure function `dls_step`.
 from __future__ import annotations
 
 import numpy as np
-import pybullet
+from bootstrap.sim.bullet import pybullet
 
 from bootstrap.errors import ControlError
 from bootstrap.sim.arm_model import JOINT_LIMITS_DEG, ArmMount, arm_urdf
 
 LOWER_RAD = np.radians([lim[0] for lim in JOINT_LIMITS_DEG])
 UPPER_RAD = np.radians([lim[1] for lim in JOINT_LIMITS_DEG])
-_NEXT = [1, 2, 0]
-_PREV = [2, 0, 1]
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of (..., 3) arrays; ``np.cross`` costs 30 us on these sizes."""
-    return a[..., _NEXT] * b[..., _PREV] - a[..., _PREV] * b[..., _NEXT]
 
 
 def pose_error(
     position: np.ndarray, rotation: np.ndarray, target_position: np.ndarray, target_rotation: np.ndarray
 ) -> np.ndarray:
-    """Stacked position (m) and small-angle orientation (rad) error (6,), world frame."""
-    orientation = 0.5 * _cross(rotation.T, target_rotation.T).sum(axis=0)
-    return np.concatenate([target_position - position, orientation])
+    """Stacked position (m) and small-angle orientation (rad) error (6,), world frame.
+
+    The orientation part is the vee of the skew part of R_target R^T, i.e.
+    0.5 * sum_i r_i x t_i over the columns, which is the rotation vector for small errors.
+    """
+    e = target_rotation @ rotation.T
+    error = np.empty(6)
+    error[:3] = target_position - position
+    error[3] = 0.5 * (e[2, 1] - e[1, 2])
+    error[4] = 0.5 * (e[0, 2] - e[2, 0])
+    error[5] = 0.5 * (e[1, 0] - e[0, 1])
+    return error
 
 
 def dls_step(q_rad: np.ndarray, jacobian: np.ndarray, error: np.ndarray, damping: float) -> np.ndarray:
@@ -46,7 +48,8 @@ def dls_step(q_rad: np.ndarray, jacobian: np.ndarray, error: np.ndarray, damping
 
     ``jacobian`` is (6, 7) (linear rows first), ``error`` (6,) from `pose_error`.
     """
-    jjt = jacobian @ jacobian.T + damping * damping * np.eye(6)
+    jjt = jacobian @ jacobian.T
+    jjt.flat[::7] += damping * damping
     return np.clip(q_rad + jacobian.T @ np.linalg.solve(jjt, error), LOWER_RAD, UPPER_RAD)
 
 

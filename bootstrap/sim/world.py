@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pybullet
+from bootstrap.sim.bullet import pybullet
 
 from bootstrap.sim.arm_model import (
     LEVEL_FLANGE_MATRIX,
@@ -56,6 +56,7 @@ class WorldConfig:
     effective_tool_mass_kg: float = 3.0
     surface: str = "wood"
     force_noise_n: float = 0.3
+    solver_iterations: int = 20
 
     @property
     def control_substeps(self) -> int:
@@ -78,12 +79,22 @@ class World:
     config
         World settings.
     rng
-        The generator for everything random in the world (dirt patch, sensor noise).
+        The generator of the sensor noise.
+    dirt_rng
+        The generator of the dirt patch (default: ``rng``).  Pass the same seed for
+        every object so that objects are compared on the same patch.
     gui
         Open the PyBullet viewer instead of running headless.
     """
 
-    def __init__(self, spec, config: WorldConfig, rng: np.random.Generator, gui: bool = False) -> None:
+    def __init__(
+        self,
+        spec,
+        config: WorldConfig,
+        rng: np.random.Generator,
+        gui: bool = False,
+        dirt_rng: np.random.Generator | None = None,
+    ) -> None:
         self.spec = spec
         self.config = config
         self.rng = rng
@@ -92,6 +103,9 @@ class World:
         cid = self._client
         pybullet.setTimeStep(1.0 / config.physics_hz, physicsClientId=cid)
         pybullet.setGravity(0, 0, -9.81, physicsClientId=cid)
+        # 20 iterations instead of the default 50 halve the cost of a step; forces and
+        # tracking are unchanged within 0.1 N and 0.01 mm on the pressing test.
+        pybullet.setPhysicsEngineParameter(numSolverIterations=config.solver_iterations, physicsClientId=cid)
         self._build_table()
         mount = ArmMount(config.shoulder_xyz_m)
         with tempfile.TemporaryDirectory(prefix="wipe-bootstrap-") as tmp:
@@ -118,10 +132,12 @@ class World:
             physicsClientId=cid,
         )
         self.object_height_m = object_height_m(spec)
+        self._object_to_flange_rotation = tool_in_flange(self.object_height_m)[:3, :3].T
+        self._object_state: tuple | None = None
         self.dirt = DirtField(
             origin_xy=(config.wipe_centre_xy_m[0] - 0.16, config.wipe_centre_xy_m[1] - 0.16),
             size_xy_m=(0.32, 0.32),
-            rng=rng,
+            rng=rng if dirt_rng is None else dirt_rng,
             patch_centre_xy=config.wipe_centre_xy_m,
             patch_radii_m=config.patch_radii_m,
         )
@@ -176,6 +192,7 @@ class World:
         q = self.kinematics.solve(self.q_command, target, LEVEL_FLANGE_MATRIX)
         for joint in ARM_JOINTS:
             pybullet.resetJointState(self.arm, joint, float(q[joint]), 0.0, physicsClientId=self._client)
+        self._object_state = None
         self.q_command = q
         self._command_joints()
 
@@ -204,6 +221,7 @@ class World:
         for _ in range(self.config.control_substeps):
             pybullet.stepSimulation(physicsClientId=self._client)
         self.physics_steps += self.config.control_substeps
+        self._object_state = None
         if wipe:
             self._wipe_dirt()
 
@@ -217,11 +235,19 @@ class World:
         """Zero the wrist sensor in free air (removes the hand's and object's weight)."""
         self._tare = self._raw_wrist_force()
 
+    def _held_object_state(self) -> tuple:
+        """PyBullet link state of the held object, read once per control step."""
+        if self._object_state is None:
+            self._object_state = pybullet.getLinkState(
+                self.arm, OBJECT_LINK, computeLinkVelocity=1, physicsClientId=self._client
+            )
+        return self._object_state
+
     def _raw_wrist_force(self) -> np.ndarray:
         reaction = pybullet.getJointState(self.arm, FT_JOINT, physicsClientId=self._client)[2]
-        state = pybullet.getLinkState(self.arm, FLANGE_LINK, physicsClientId=self._client)
-        rotation = np.array(pybullet.getMatrixFromQuaternion(state[5])).reshape(3, 3)
-        return rotation @ np.asarray(reaction[:3])
+        # The sensor frame is the hand's, rigidly fixed to the held object's frame.
+        object_rotation = np.array(pybullet.getMatrixFromQuaternion(self._held_object_state()[5])).reshape(3, 3)
+        return object_rotation @ self._object_to_flange_rotation @ np.asarray(reaction[:3])
 
     def wrist_force(self) -> np.ndarray:
         """Force (3,) the environment exerts on the hand, world frame (N), with sensor noise."""
@@ -230,9 +256,7 @@ class World:
 
     def tcp_state(self) -> tuple[np.ndarray, np.ndarray]:
         """TCP position (3,) and linear velocity (3,), world frame."""
-        state = pybullet.getLinkState(
-            self.arm, OBJECT_LINK, computeLinkVelocity=1, physicsClientId=self._client
-        )
+        state = self._held_object_state()
         return np.asarray(state[4]), np.asarray(state[6])
 
     def tcp_position(self) -> np.ndarray:
@@ -271,7 +295,9 @@ class World:
             return Footprint("annulus", centre, yaw, radius_m=size[0] / 2, inner_radius_m=size[1] / 2)
         radius = size[0] / 2
         depth = min(penetration_m, radius)
-        return Footprint("disk", centre, yaw, radius_m=math.sqrt(max(2 * radius * depth - depth * depth, 0.0)))
+        # Spherical cap on the plane, quantised to half a dirt cell (1 mm) for the stencil cache.
+        contact_radius = math.sqrt(max(2 * radius * depth - depth * depth, 0.0))
+        return Footprint("disk", centre, yaw, radius_m=round(contact_radius * 1000.0) / 1000.0)
 
     def _wipe_dirt(self) -> None:
         force, depth = self.table_contact()

@@ -1,0 +1,122 @@
+"""One wiping experiment, as `bootstrap wipe OBJECT` runs it.
+
+Grounds the action with the reference object (iteration 1 of the learning cycle: DMP
+from the demonstration, surface adaptation with sponge_s), then wipes with the chosen
+object in a fresh world with the same seed-derived dirt patch.  Seeds come from one
+`numpy.random.SeedSequence` keyed by what they are for, so the same seed gives the
+same result.
+"""
+
+from __future__ import annotations
+
+import time
+import zlib
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial, ground_action, wipe_trial
+from bootstrap.sim.world import World, WorldConfig
+
+REFERENCE_OBJECT = "sponge_s"
+
+
+@dataclass(frozen=True)
+class WipeOptions:
+    """What the user chose for one experiment."""
+
+    amplitude_start: float = 1.0
+    adapt: bool = True
+    periods: int = 6
+    seed: int = 0
+    gui: bool = False
+
+
+@dataclass
+class WipeResult:
+    """The figures of one experiment (see `to_dict` for the JSON keys)."""
+
+    trial: WipeTrial
+    action: GroundedAction
+    params: WipeParameters
+    wall_s: float
+    grounding_sim_s: float
+    grounding_physics_steps: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: the keys `bootstrap wipe --json` prints."""
+        trial = self.trial
+        periods = [
+            {
+                "period": p.index + 1,
+                "amplitude": p.amplitude,
+                "force_mean_n": p.force_mean_n,
+                "force_in_band": p.force_in_band,
+                "dirt_truth": p.dirt_truth,
+            }
+            for p in trial.periods
+        ]
+        last = trial.periods[-1]
+        return {
+            "object": trial.object_id,
+            "reference_object": self.action.reference_object,
+            "amplitude_start": trial.amplitude_start,
+            "amplitude": trial.amplitude,
+            "adapt": trial.adapt,
+            "periods": len(trial.periods),
+            "force_target_n": self.params.force_target_n,
+            "force_band_n": self.params.force_band_n,
+            "force_mean_n": last.force_mean_n,
+            "force_in_band": last.force_in_band,
+            "dirt_truth_start": trial.dirt_truth_start,
+            "dirt_truth": trial.dirt_truth,
+            "dirt_truth_per_period": [p.dirt_truth for p in trial.periods],
+            "per_period": periods,
+            "sim_s": trial.sim_s,
+            "wall_s": self.wall_s,
+            "physics_steps": trial.physics_steps,
+            "grounding_sim_s": self.grounding_sim_s,
+            "grounding_physics_steps": self.grounding_physics_steps,
+        }
+
+
+def stage_rng(seed: int, *key: str) -> np.random.Generator:
+    """A generator for one purpose, derived from the run seed and a key path."""
+    words = [zlib.crc32(part.encode()) for part in key]
+    return np.random.default_rng(np.random.SeedSequence([seed, *words]))
+
+
+def ground_reference(
+    catalog: Mapping[str, Any], seed: int, config: WorldConfig = WorldConfig(), params: WipeParameters = WipeParameters()
+) -> tuple[GroundedAction, int]:
+    """Iteration 1: learn and surface-adapt the wiping DMP with the reference object.
+
+    Returns the action and the physics steps it took.
+    """
+    with World(catalog[REFERENCE_OBJECT], config, stage_rng(seed, REFERENCE_OBJECT, "ground")) as world:
+        action, _ = ground_action(world, params)
+        return action, world.physics_steps
+
+
+def run_wipe(
+    spec: Any,
+    catalog: Mapping[str, Any],
+    options: WipeOptions,
+    config: WorldConfig = WorldConfig(),
+    params: WipeParameters = WipeParameters(),
+) -> WipeResult:
+    """Ground the action with the reference object, then run one wiping trial with ``spec``."""
+    started = time.perf_counter()
+    action, grounding_steps = ground_reference(catalog, options.seed, config, params)
+    noise = stage_rng(options.seed, spec.id, "wipe")
+    with World(spec, config, noise, gui=options.gui, dirt_rng=stage_rng(options.seed, "dirt_patch")) as world:
+        trial = wipe_trial(world, action, options.amplitude_start, options.adapt, options.periods, params)
+    return WipeResult(
+        trial=trial,
+        action=action,
+        params=params,
+        wall_s=time.perf_counter() - started,
+        grounding_sim_s=grounding_steps / config.physics_hz,
+        grounding_physics_steps=grounding_steps,
+    )
