@@ -13,8 +13,14 @@ import sys
 from pathlib import Path
 from typing import Optional
 
-import click
 import typer
+
+from typer import Abort
+
+try:  # Typer >= 0.25 vendors Click; its exceptions are not the installed click's
+    from typer._click.exceptions import NoArgsIsHelpError, UsageError
+except ImportError:  # pragma: no cover - older Typer on plain Click
+    from click.exceptions import NoArgsIsHelpError, UsageError
 
 from bootstrap.errors import BadInput, BootstrapError
 
@@ -104,22 +110,35 @@ def wipe_command(
         print_wipe(result)
 
 
+def _offending_value(args: list[str], param: object) -> Optional[str]:
+    """The command-line token given for ``param`` (for messages that do not quote it)."""
+    for name in getattr(param, "opts", None) or []:
+        for i, token in enumerate(args):
+            if token == name and i + 1 < len(args):
+                return args[i + 1]
+            if token.startswith(name + "="):
+                return token[len(name) + 1 :]
+    return None
+
+
 def main(argv: Optional[list[str]] = None) -> None:
     """Entry point: run the app and map failures to exit codes 2 (bad input) and 1."""
     args = sys.argv[1:] if argv is None else argv
     try:
         app(args=args, prog_name="bootstrap", standalone_mode=False)
-    except click.exceptions.NoArgsIsHelpError as error:
-        print(error.ctx.get_help() if error.ctx else str(error), file=sys.stderr)
-        sys.exit(2)
-    except click.exceptions.UsageError as error:
+    except NoArgsIsHelpError:
+        sys.exit(2)  # Typer has printed the help already
+    except UsageError as error:
         message = error.format_message().replace("\n", " ")
+        value = _offending_value(args, getattr(error, "param", None))
+        if value is not None and repr(value) not in message:
+            message = f"{message} (got {value!r})"
         print(f"bootstrap: {message}", file=sys.stderr)
         sys.exit(2)
     except BadInput as error:
         print(f"bootstrap: {error}", file=sys.stderr)
         sys.exit(2)
-    except (click.exceptions.Abort, KeyboardInterrupt):
+    except (Abort, KeyboardInterrupt):
         print("bootstrap: interrupted", file=sys.stderr)
         sys.exit(130)
     except BootstrapError as error:

@@ -1,0 +1,156 @@
+"""The command line: catalog listing and bad input (exit 2, one line, no traceback, nothing written)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+CLI = [sys.executable, str(ROOT / "cli.py")]
+
+GOOD = """name = "test can"
+shape = "cylinder"
+size_mm = [66.0, 86.0]
+mass_kg = 0.05
+youngs_modulus_pa = 1.2e5
+poisson_ratio = 0.3
+friction = 0.3
+cleaning_efficacy = 0.15
+"""
+
+
+def run_process(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    """Run the CLI as its own process (what a user sees, tracebacks included)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run(CLI + args, cwd=cwd, capture_output=True, text=True, env=env, timeout=120)
+
+
+@pytest.fixture
+def run(capsys, monkeypatch):
+    """Run the CLI in this process (fast); returns a CompletedProcess-like result."""
+    sys.path.insert(0, str(ROOT))
+    import cli
+
+    def invoke(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+        monkeypatch.chdir(cwd)
+        capsys.readouterr()
+        code = 0
+        try:
+            cli.main(args)
+        except SystemExit as exit_:
+            code = int(exit_.code or 0)
+        out, err = capsys.readouterr()
+        return subprocess.CompletedProcess(args, code, out, err)
+
+    return invoke
+
+
+def assert_bad_input(result: subprocess.CompletedProcess, *fragments: str) -> None:
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    assert result.stdout == ""
+    for fragment in fragments:
+        assert fragment in lines[0], lines[0]
+
+
+def test_objects_json_lists_the_catalog(tmp_path, run):
+    """`objects --json` lists the 12 Table I objects with id, name, shape and height."""
+    result = run(["objects", "--json"], tmp_path)
+    assert result.returncode == 0, result.stderr
+    rows = json.loads(result.stdout)["objects"]
+    assert len(rows) == 12
+    assert {"id", "name", "shape", "height_mm"} <= set(rows[0])
+    assert {r["id"]: r["height_mm"] for r in rows}["sponge_s"] == 79.0
+
+
+def test_objects_table_is_readable(tmp_path, run):
+    """Without --json, `objects` prints a table naming every object."""
+    result = run(["objects"], tmp_path)
+    assert result.returncode == 0
+    assert "styrofoam_ball" in result.stdout and "sphere" in result.stdout
+
+
+def test_unknown_object_suggests_close_names(tmp_path):
+    """An unknown object exits 2 and suggests the close ids (as a real process: no traceback)."""
+    result = run_process(["wipe", "sponge_x"], tmp_path)
+    assert_bad_input(result, "sponge_x", "sponge_s")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "args, fragments",
+    [
+        (["--amplitude", "0"], ["--amplitude", "0"]),
+        (["--amplitude", "-1.5"], ["--amplitude", "-1.5"]),
+        (["--amplitude", "nan"], ["--amplitude", "nan"]),
+        (["--amplitude", "inf"], ["--amplitude", "inf"]),
+        (["--periods", "0"], ["--periods", "0", ">= 1"]),
+        (["--periods", "two"], ["two"]),
+        (["--seed", "-3"], ["--seed", "-3"]),
+        (["--colour", "red"], ["--colour"]),
+    ],
+)
+def test_bad_wipe_options(tmp_path, run, args, fragments):
+    """Each bad option exits 2 with one line naming the option and the value."""
+    assert_bad_input(run(["wipe", "sponge_s", *args], tmp_path), *fragments)
+    assert list(tmp_path.iterdir()) == []
+
+
+def _catalog_with(tmp_path: Path, text: str, name: str = "can") -> Path:
+    catalog = tmp_path / "catalog"
+    catalog.mkdir()
+    (catalog / f"{name}.toml").write_text(text)
+    return catalog
+
+
+def _replace(key: str, value: str) -> str:
+    lines = [line if not line.startswith(f"{key} =") else f"{key} = {value}" for line in GOOD.splitlines()]
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize(
+    "text, fragments",
+    [
+        (GOOD.replace('friction = 0.3\n', ''), ["friction", "missing"]),
+        (GOOD + "colour = \"red\"\n", ["colour"]),
+        (_replace("mass_kg", '"light"'), ["mass_kg", "light"]),
+        (_replace("size_mm", "[66.0, -5.0]"), ["size_mm[1]", "-5.0", "> 0"]),
+        (_replace("size_mm", "[66.0]"), ["size_mm", "cylinder"]),
+        (_replace("shape", '"tube"').replace("[66.0, 86.0]", "[40.0, 60.0, 90.0]"), ["inner"]),
+        (_replace("poisson_ratio", "0.5"), ["poisson_ratio", "0.5"]),
+        (_replace("cleaning_efficacy", "1.5"), ["cleaning_efficacy", "1.5"]),
+        (_replace("size_mm", "[66.0, 200.0]"), ["200.0", "50", "150"]),
+        (GOOD.replace("mass_kg = 0.05", "mass_kg = = 0.05"), ["can.toml"]),
+    ],
+    ids=["missing", "unknown", "type", "negative", "arity", "inner", "poisson", "efficacy", "height", "toml"],
+)
+def test_bad_catalog_files(tmp_path, run, text, fragments):
+    """A bad catalog file exits 2 with one line naming the file, the key and the value."""
+    catalog = _catalog_with(tmp_path, text)
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    result = run(["wipe", "can", "--catalog", str(catalog)], tmp_path)
+    assert_bad_input(result, "can.toml", *fragments)
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before
+    assert (catalog / "can.toml").read_text() == text
+
+
+def test_missing_catalog_directory(tmp_path, run):
+    """A --catalog that does not exist exits 2 naming the option."""
+    assert_bad_input(run(["objects", "--catalog", str(tmp_path / "nowhere")], tmp_path), "--catalog")
+
+
+def test_help_explains_commands(tmp_path):
+    """`--help` lists the commands and `wipe --help` explains its options."""
+    top = run_process(["--help"], tmp_path)
+    assert top.returncode == 0 and "wipe" in top.stdout and "objects" in top.stdout
+    wipe = run_process(["wipe", "--help"], tmp_path)
+    assert wipe.returncode == 0
+    for option in ("--amplitude", "--adapt", "--periods", "--seed", "--gui", "--json", "--catalog"):
+        assert option in wipe.stdout
