@@ -96,6 +96,10 @@ def wipe_command(
         raise BadInput(f"--seed = {seed}: must be an integer >= 0")
     objects = _catalog(catalog)
     spec = get_object(objects, object_id)
+    if gui:
+        from bootstrap.sim.world import check_gui_available
+
+        check_gui_available()
     options = WipeOptions(
         amplitude_start=1.0 if amplitude is None else amplitude,
         adapt=adapt,

@@ -95,10 +95,13 @@ def test_unknown_object_suggests_close_names(tmp_path):
         (["--periods", "two"], ["two"]),
         (["--seed", "-3"], ["--seed", "-3"]),
         (["--colour", "red"], ["--colour"]),
+        (["--gui"], ["--gui", "DISPLAY"]),
     ],
 )
-def test_bad_wipe_options(tmp_path, run, args, fragments):
+def test_bad_wipe_options(tmp_path, run, monkeypatch, args, fragments):
     """Each bad option exits 2 with one line naming the option and the value."""
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert_bad_input(run(["wipe", "sponge_s", *args], tmp_path), *fragments)
     assert list(tmp_path.iterdir()) == []
 

@@ -13,13 +13,17 @@ centre of the held object's bottom face, which is kept level.
 from __future__ import annotations
 
 import math
+import os
+import sys
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from bootstrap.sim.bullet import pybullet
 
+from bootstrap.errors import BadInput
 from bootstrap.sim.arm_model import (
     LEVEL_FLANGE_MATRIX,
     ArmMount,
@@ -39,6 +43,12 @@ OBJECT_LINK = 8
 JOINT_FORCE_NM = [150.0, 150.0, 100.0, 80.0, 40.0, 30.0, 30.0]
 
 SURFACE_FRICTION = {"wood": 0.5, "glass": 0.25}
+
+
+def check_gui_available() -> None:
+    """Raise BadInput if the PyBullet viewer cannot open (PyBullet would kill the process)."""
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise BadInput("--gui: no display to open the PyBullet viewer on (DISPLAY is not set); run without --gui")
 
 
 @dataclass(frozen=True)
@@ -99,7 +109,9 @@ class World:
         self.config = config
         self.rng = rng
         self.physics_steps = 0
-        self._client = pybullet.connect(pybullet.GUI if gui else pybullet.DIRECT)
+        self._client = self._connect(gui)
+        self._gui = gui
+        self._wall_start = time.perf_counter()
         cid = self._client
         pybullet.setTimeStep(1.0 / config.physics_hz, physicsClientId=cid)
         pybullet.setGravity(0, 0, -9.81, physicsClientId=cid)
@@ -146,6 +158,18 @@ class World:
         self._last_normal_force = 0.0
 
     # ----------------------------------------------------------------- scene
+    @staticmethod
+    def _connect(gui: bool) -> int:
+        if not gui:
+            return pybullet.connect(pybullet.DIRECT)
+        check_gui_available()
+        client = pybullet.connect(pybullet.GUI)
+        if client < 0:
+            raise BadInput("--gui: cannot open the PyBullet viewer here; run without --gui")
+        pybullet.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0, physicsClientId=client)
+        pybullet.resetDebugVisualizerCamera(1.1, 200, -35, [0.1, 0.35, 0.85], physicsClientId=client)
+        return client
+
     def _build_table(self) -> None:
         cid = self._client
         top = self.config.table_top_z_m
@@ -222,6 +246,10 @@ class World:
             pybullet.stepSimulation(physicsClientId=self._client)
         self.physics_steps += self.config.control_substeps
         self._object_state = None
+        if self._gui:  # the viewer runs at real time so that a person can follow it
+            ahead = self.physics_steps / self.config.physics_hz - (time.perf_counter() - self._wall_start)
+            if ahead > 0:
+                time.sleep(ahead)
         if wipe:
             self._wipe_dirt()
 
