@@ -43,7 +43,8 @@ class WipeParameters:
     force_band_n : rho of eq. (5): the force counts as optimal within f0 +- rho.
     b_minus : b- of eq. (5), per control step; b+ = 2 - b-.
     surface_gain_m_s_n : k_f of eq. (2).
-    clearance_m : approach height of the reference object's bottom above the table.
+    clearance_m : approach height of the reference object's bottom above the table; it
+        must exceed the tallest safe object's height minus the reference's (71 mm).
     adaptation_periods : periods per reproduction during surface adaptation.
     adaptation_max_reproductions : bound on the reproductions of surface adaptation.
     adaptation_band_fraction : share of in-band contact samples that ends adaptation.
@@ -190,7 +191,8 @@ def ground_action(world: World, params: WipeParameters = WipeParameters()) -> tu
     config = world.config
     planar = learn_from_demonstration(load_demonstration()).translated(np.asarray(config.wipe_centre_xy_m))
     height = world.object_height_m
-    approach_z = config.table_top_z_m + height + params.clearance_m
+    # The TCP is the object's bottom face: the approach starts `clearance_m` above the table.
+    approach_z = config.table_top_z_m + params.clearance_m
     dt = config.control_dt_s
     transient_s = float(planar.parameters.transient_s)
     period_s = float(planar.parameters.period_s)

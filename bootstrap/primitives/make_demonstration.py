@@ -1,0 +1,43 @@
+"""Regenerate the shipped demonstration, ``bootstrap/primitives/data/demonstration.csv``.
+
+Usage: ``python -m bootstrap.primitives.make_demonstration [output.csv]``
+
+Synthesises the demonstration with the fixed `DEMONSTRATION_SEED`, writes it as CSV
+(columns t_s, x_m, y_m, after one ``#`` provenance line) and prints what the automatic
+segmentation finds next to the generation truth.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from bootstrap.primitives.demonstration import (
+    DEMONSTRATION_SEED,
+    shipped_demonstration_path,
+    generate_demonstration,
+    save_demonstration,
+    segment_demonstration,
+)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Write the demonstration file; returns the exit code."""
+    args = sys.argv[1:] if argv is None else argv
+    path = Path(args[0]) if args else shipped_demonstration_path()
+    demo = generate_demonstration(DEMONSTRATION_SEED)
+    comment = (
+        f"synthetic wiping demonstration, bootstrap.primitives.make_demonstration, seed {DEMONSTRATION_SEED}, "
+        f"true period {demo.true_period_s:.4f} s, true transient end {demo.true_transient_end_s:.4f} s"
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    save_demonstration(demo, path, comment)
+    segmentation = segment_demonstration(demo.t_s, demo.xy_m)
+    print(f"wrote {path}: {demo.t_s.size} samples, {demo.t_s[-1]:.2f} s")
+    print(f"period: true {demo.true_period_s:.4f} s, segmented {segmentation.period_s:.4f} s")
+    print(f"transient end: true {demo.true_transient_end_s:.3f} s, segmented {segmentation.transient_end_s:.3f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
