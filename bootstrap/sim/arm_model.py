@@ -69,7 +69,7 @@ HAND_LENGTH_M = 0.14
 HAND_WIDTH_M = 0.09
 PALM_THICKNESS_M = 0.04
 HAND_MASS_KG = 0.8
-TUBE_RING_SEGMENTS = 10
+TUBE_RING_SEGMENTS = 6
 CYLINDER_STAR_BOXES = 3
 # Where the held object's top face sits in the flange frame: below the palm, at the
 # middle of the hand's length.

@@ -34,7 +34,7 @@ class DirtParameters:
 
     reference_pressure_pa: float = 4600.0  # 25 N over the reference sponge's 90 x 60 mm face
     threshold_pressure_pa: float = 300.0  # below this, the tool glides over the sand
-    removal_length_m: float = 0.12
+    removal_length_m: float = 0.06
     visible_mass: float = VISIBLE_MASS
 
 

@@ -116,15 +116,17 @@ class Telemetry:
     force_n: list[np.ndarray] = field(default_factory=list)
     amplitude: list[float] = field(default_factory=list)
     period: list[int] = field(default_factory=list)
+    normal_force_truth_n: list[float] = field(default_factory=list)
 
-    def append(self, t: float, command: np.ndarray, tcp: np.ndarray, force: np.ndarray, amplitude: float, period: int) -> None:
-        """Add one control step."""
+    def append(self, world: World, t: float, command: np.ndarray, force: np.ndarray, amplitude: float, period: int) -> None:
+        """Add one control step (the TCP pose and the true contact force are read from ``world``)."""
         self.t_s.append(t)
         self.command_m.append(command)
-        self.tcp_m.append(tcp)
+        self.tcp_m.append(world.tcp_position())
         self.force_n.append(force)
         self.amplitude.append(amplitude)
         self.period.append(period)
+        self.normal_force_truth_n.append(world.last_normal_force)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The record as numpy arrays: t_s (T,), command_m (T, 3), tcp_m (T, 3), force_n (T, 3), ..."""
@@ -135,6 +137,7 @@ class Telemetry:
             "force_n": np.asarray(self.force_n).reshape(-1, 3),
             "amplitude": np.asarray(self.amplitude),
             "period": np.asarray(self.period, dtype=int),
+            "normal_force_truth_n": np.asarray(self.normal_force_truth_n),
         }
 
 
@@ -218,7 +221,7 @@ def ground_action(world: World, params: WipeParameters = WipeParameters()) -> tu
             # Eqs. (2)-(3): integrate the force error into the height correction.
             correction += surface_velocity(float(np.linalg.norm(force)), params.force_target_n, params.surface_gain_m_s_n) * dt
             times[k], z_trace[k] = t, command[2]
-            telemetry.append(t, command, world.tcp_position(), force, 1.0, _period_of(t, transient_s, period_s))
+            telemetry.append(world, t, command, force, 1.0, _period_of(t, transient_s, period_s))
         arrays = telemetry.arrays()
         last = arrays["period"] == params.adaptation_periods - 1
         norm = np.linalg.norm(arrays["force_n"], axis=1)
@@ -281,7 +284,7 @@ def wipe_trial(
                 if stop is not None and stop(records):
                     break
             current_period, period_start = index, len(telemetry.t_s)
-        telemetry.append(t, position, world.tcp_position(), force, amplitude, index)
+        telemetry.append(world, t, position, force, amplitude, index)
     else:
         records.append(_period_record(telemetry, period_start, current_period, world, params))
     arrays = telemetry.arrays()
