@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 CELL_M = 0.002
-VISIBLE_MASS = 0.25
+VISIBLE_MASS = 0.4
 """A cell counts as visibly dirty while it holds more than this share of a full cell."""
 
 
@@ -183,7 +183,7 @@ class DirtField:
         sr1 = stencil.shape[0] - max(0, r1 - rows)
         sc1 = stencil.shape[1] - max(0, c1 - cols)
         window = self.mass[max(r0, 0) : min(r1, rows), max(c0, 0) : min(c1, cols)]
-        window[stencil[sr0:sr1, sc0:sc1]] *= factor
+        np.multiply(window, factor, out=window, where=stencil[sr0:sr1, sc0:sc1])
 
     def _stencil(self, footprint: Footprint) -> np.ndarray:
         """Cached mask (2n+1, 2n+1) of the footprint centred on a cell.

@@ -1,67 +1,54 @@
-"""Differential inverse kinematics of the arm for control at the control rate.
+"""Inverse kinematics of the arm for control at the control rate.
 
-Why not PyBullet's ``calculateInverseKinematics``: one call runs a damped least-squares
-step from the body's *current* joint state, so inside a control loop it either
-disturbs the simulated state (``resetJointState``) or leaves a residual of 0.3-1.5 mm
-(measured here with ``currentPositions``), and at 2 x 80 us per control step it would
-be the most expensive thing in the loop.  A millimetre matters: with a stiff held
-object it is 20 N of contact force.
+PyBullet's ``calculateInverseKinematics`` runs damped least-squares steps from the
+body's *current* joint state.  Called on the simulated arm inside a control loop it
+either disturbs the simulation (``resetJointState``) or, seeded with
+``currentPositions`` and its default damping, leaves a residual of 0.3-1.5 mm (measured
+here).  A millimetre matters: with a stiff held object it is 20 N of contact force.
 
-Here the controller keeps its own commanded configuration and does one damped Newton
-step per control step toward the moving target, which tracks a wiping pattern to
-about 0.01 mm.  Forward kinematics and the Jacobian come from a kinematic copy of the
-arm in a second PyBullet client that is never stepped (13 us per query, where the same
-chain in numpy costs 100 us); the step itself is the pure function `dls_step`.
+So the controller keeps its own commanded configuration in a kinematic copy of the arm
+(a second PyBullet client that is never stepped) and runs two IK iterations per control
+step from there with a small joint damping: the flange tracks a wiping pattern to
+about 0.01 mm at 26 us per step (measured here; the same in numpy took 90 us).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 from bootstrap.sim.bullet import pybullet
 
 from bootstrap.errors import ControlError
-from bootstrap.sim.arm_model import JOINT_LIMITS_DEG, ArmMount, arm_urdf
+from bootstrap.sim.arm_model import JOINT_LIMITS_DEG, ArmMount
 
+IK_JOINT_DAMPING = 1e-3  # PyBullet's default 0.1 leaves millimetres of residual per step
 LOWER_RAD = np.radians([lim[0] for lim in JOINT_LIMITS_DEG])
 UPPER_RAD = np.radians([lim[1] for lim in JOINT_LIMITS_DEG])
 
 
 def pose_error(
     position: np.ndarray, rotation: np.ndarray, target_position: np.ndarray, target_rotation: np.ndarray
-) -> np.ndarray:
-    """Stacked position (m) and small-angle orientation (rad) error (6,), world frame.
+) -> tuple[float, float]:
+    """Position error (m) and small-angle orientation error (rad) of a pose against a target.
 
-    The orientation part is the vee of the skew part of R_target R^T, i.e.
-    0.5 * sum_i r_i x t_i over the columns, which is the rotation vector for small errors.
+    The orientation part is the norm of the vee of the skew part of R_target R^T.
     """
     e = target_rotation @ rotation.T
-    error = np.empty(6)
-    error[:3] = target_position - position
-    error[3] = 0.5 * (e[2, 1] - e[1, 2])
-    error[4] = 0.5 * (e[0, 2] - e[2, 0])
-    error[5] = 0.5 * (e[1, 0] - e[0, 1])
-    return error
-
-
-def dls_step(q_rad: np.ndarray, jacobian: np.ndarray, error: np.ndarray, damping: float) -> np.ndarray:
-    """Damped least-squares joint update q + J^T (J J^T + lambda^2 I)^-1 e, clipped to the limits.
-
-    ``jacobian`` is (6, 7) (linear rows first), ``error`` (6,) from `pose_error`.
-    """
-    jjt = jacobian @ jacobian.T
-    jjt.flat[::7] += damping * damping
-    return np.clip(q_rad + jacobian.T @ np.linalg.solve(jjt, error), LOWER_RAD, UPPER_RAD)
+    angle = 0.5 * np.sqrt((e[2, 1] - e[1, 2]) ** 2 + (e[0, 2] - e[2, 0]) ** 2 + (e[1, 0] - e[0, 1]) ** 2)
+    return float(np.linalg.norm(target_position - position)), float(angle)
 
 
 class KinematicModel:
-    """A never-stepped copy of the arm in its own PyBullet client, for FK and Jacobians."""
+    """A never-stepped copy of the arm in its own PyBullet client, for FK and IK."""
 
     def __init__(self, mount: ArmMount, urdf_path: str) -> None:
         self._client = pybullet.connect(pybullet.DIRECT)
         self._body = pybullet.loadURDF(urdf_path, useFixedBase=True, physicsClientId=self._client)
         self._joints = list(range(7))
         self._flange = 7
-        self._zeros = [0.0] * 7
+        self._damping = [IK_JOINT_DAMPING] * 7
+        self._last_rotation: np.ndarray | None = None
+        self._last_quaternion: list[float] = []
 
     def close(self) -> None:
         """Disconnect the kinematic client."""
@@ -69,29 +56,45 @@ class KinematicModel:
             pybullet.disconnect(physicsClientId=self._client)
             self._client = -1
 
-    def flange(self, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Flange position (3,), rotation (3, 3) and Jacobian (6, 7) at ``q_rad``, world frame."""
-        q = [float(v) for v in q_rad]
+    def flange(self, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flange position (3,) and rotation (3, 3) at joint angles ``q_rad`` (7,), world frame."""
         pybullet.resetJointStatesMultiDof(
-            self._body, self._joints, [[v] for v in q], physicsClientId=self._client
+            self._body, self._joints, [[float(v)] for v in q_rad], physicsClientId=self._client
         )
         state = pybullet.getLinkState(
             self._body, self._flange, computeForwardKinematics=1, physicsClientId=self._client
         )
-        linear, angular = pybullet.calculateJacobian(
-            self._body, self._flange, [0.0, 0.0, 0.0], q, self._zeros, self._zeros,
-            physicsClientId=self._client,
-        )
         rotation = np.array(pybullet.getMatrixFromQuaternion(state[5])).reshape(3, 3)
-        jacobian = np.vstack([np.asarray(linear), np.asarray(angular)])
-        return np.asarray(state[4]), rotation, jacobian
+        return np.array(state[4]), rotation
 
     def ik_step(
-        self, q_rad: np.ndarray, target_position: np.ndarray, target_rotation: np.ndarray, damping: float = 1e-3
+        self, q_rad: np.ndarray, target_position: np.ndarray, target_rotation: np.ndarray, iterations: int = 2
     ) -> np.ndarray:
-        """One damped Newton step of the flange toward a target pose; returns q (7,)."""
-        position, rotation, jacobian = self.flange(q_rad)
-        return dls_step(q_rad, jacobian, pose_error(position, rotation, target_position, target_rotation), damping)
+        """Joint angles (7,) that move the flange from ``q_rad`` toward a target pose.
+
+        Two damped least-squares iterations from ``q_rad`` (in the kinematic copy),
+        clipped to the joint limits.
+        """
+        pybullet.resetJointStatesMultiDof(
+            self._body, self._joints, [[float(v)] for v in q_rad], physicsClientId=self._client
+        )
+        solution = pybullet.calculateInverseKinematics(
+            self._body,
+            self._flange,
+            target_position.tolist(),
+            self._quaternion(target_rotation),
+            jointDamping=self._damping,
+            maxNumIterations=iterations,
+            residualThreshold=1e-9,
+            physicsClientId=self._client,
+        )
+        return np.minimum(np.maximum(np.array(solution), LOWER_RAD), UPPER_RAD)
+
+    def _quaternion(self, rotation: np.ndarray) -> list[float]:
+        if self._last_rotation is None or not np.array_equal(rotation, self._last_rotation):
+            self._last_rotation = rotation.copy()
+            self._last_quaternion = Rotation.from_matrix(rotation).as_quat().tolist()  # x, y, z, w like PyBullet
+        return self._last_quaternion
 
     def solve(
         self,
@@ -99,18 +102,17 @@ class KinematicModel:
         target_position: np.ndarray,
         target_rotation: np.ndarray,
         tolerance_m: float = 1e-5,
-        max_iterations: int = 200,
+        max_iterations: int = 100,
     ) -> np.ndarray:
         """Iterate to a flange pose; raise ControlError when the pose is out of reach."""
         q = np.asarray(q_seed, dtype=float)
         residual = np.inf
         for _ in range(max_iterations):
-            position, rotation, jacobian = self.flange(q)
-            error = pose_error(position, rotation, target_position, target_rotation)
-            residual = float(np.linalg.norm(error[:3]))
-            if residual < tolerance_m and np.linalg.norm(error[3:]) < 1e-5:
+            position, rotation = self.flange(q)
+            residual, angle = pose_error(position, rotation, target_position, target_rotation)
+            if residual < tolerance_m and angle < 1e-5:
                 return q
-            q = dls_step(q, jacobian, error, damping=1e-2)
+            q = self.ik_step(q, target_position, target_rotation, iterations=5)
         raise ControlError(
             f"inverse kinematics did not reach flange position {np.round(target_position, 4).tolist()} m "
             f"within {max_iterations} iterations (residual {residual * 1000:.2f} mm): "

@@ -56,7 +56,7 @@ class WorldConfig:
     """Physical and control settings of the wiping world (SI units)."""
 
     physics_hz: int = 240
-    control_hz: int = 80
+    control_hz: int = 60
     table_top_z_m: float = 0.80
     shoulder_xyz_m: tuple[float, float, float] = (0.0, 0.0, 1.20)
     wipe_centre_xy_m: tuple[float, float] = (0.10, 0.365)
@@ -147,6 +147,8 @@ class World:
         self.object_height_m = object_height_m(spec)
         self._object_to_flange_rotation = tool_in_flange(self.object_height_m)[:3, :3].T
         self._object_state: tuple | None = None
+        self._object_rotation: np.ndarray | None = None
+        self._tcp_offsets: dict[float, np.ndarray] = {}
         self.dirt = DirtField(
             origin_xy=(config.wipe_centre_xy_m[0] - 0.16, config.wipe_centre_xy_m[1] - 0.16),
             size_xy_m=(0.32, 0.32),
@@ -209,7 +211,10 @@ class World:
         coordinates.
         """
         height = self.object_height_m if tool_height_m is None else tool_height_m
-        return tcp_position - LEVEL_FLANGE_MATRIX @ tool_in_flange(height)[:3, 3]
+        offset = self._tcp_offsets.get(height)
+        if offset is None:
+            offset = self._tcp_offsets[height] = LEVEL_FLANGE_MATRIX @ tool_in_flange(height)[:3, 3]
+        return tcp_position - offset
 
     def place_tcp(self, tcp_position: np.ndarray, tool_height_m: float | None = None) -> None:
         """Teleport the arm (no physics) so that the TCP is at ``tcp_position``; used for setup."""
@@ -218,6 +223,7 @@ class World:
         for joint in ARM_JOINTS:
             pybullet.resetJointState(self.arm, joint, float(q[joint]), 0.0, physicsClientId=self._client)
         self._object_state = None
+        self._object_rotation = None
         self.q_command = q
         self._command_joints()
 
@@ -254,6 +260,7 @@ class World:
             pybullet.stepSimulation(physicsClientId=self._client)
         self.physics_steps += self.config.control_substeps
         self._object_state = None
+        self._object_rotation = None
         if self._gui:  # the viewer runs at real time so that a person can follow it
             ahead = self.physics_steps / self.config.physics_hz - (time.perf_counter() - self._wall_start)
             if ahead > 0:
@@ -282,8 +289,10 @@ class World:
     def _raw_wrist_force(self) -> np.ndarray:
         reaction = pybullet.getJointState(self.arm, FT_JOINT, physicsClientId=self._client)[2]
         # The sensor frame is the hand's, rigidly fixed to the held object's frame.
-        object_rotation = np.array(pybullet.getMatrixFromQuaternion(self._held_object_state()[5])).reshape(3, 3)
-        return object_rotation @ self._object_to_flange_rotation @ np.asarray(reaction[:3])
+        if self._object_rotation is None:
+            object_rotation = np.array(pybullet.getMatrixFromQuaternion(self._held_object_state()[5])).reshape(3, 3)
+            self._object_rotation = object_rotation @ self._object_to_flange_rotation
+        return self._object_rotation @ np.asarray(reaction[:3])
 
     def wrist_force(self) -> np.ndarray:
         """Force (3,) the environment exerts on the hand, world frame (N), with sensor noise."""

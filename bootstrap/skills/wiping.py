@@ -54,7 +54,7 @@ class WipeParameters:
 
     force_target_n: float = 25.0
     force_band_n: float = 2.5
-    b_minus: float = 0.996
+    b_minus: float = 0.995
     surface_gain_m_s_n: float = 0.004
     clearance_m: float = 0.08
     adaptation_periods: int = 2
