@@ -81,6 +81,10 @@ def wipe_command(
     periods: int = typer.Option(6, "--periods", help="Number of wiping periods (at least 1)."),
     seed: int = typer.Option(0, "--seed", help="Seed of everything random (dirt patch, sensor noise)."),
     gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
+    frames: Optional[Path] = typer.Option(
+        None, "--frames", help="Directory to save the head camera's PNG into, once per period (created if needed)."
+    ),
+    video: Optional[Path] = typer.Option(None, "--video", help="Write the trial as seen by the head camera to FILE.mp4."),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the trial's figures."),
 ) -> None:
@@ -100,12 +104,18 @@ def wipe_command(
         from bootstrap.sim.world import check_gui_available
 
         check_gui_available()
+    from bootstrap.report.media import check_frames_dir, check_video_path
+
+    frames_dir = None if frames is None else check_frames_dir(frames)
+    video_path = None if video is None else check_video_path(video)
     options = WipeOptions(
         amplitude_start=1.0 if amplitude is None else amplitude,
         adapt=adapt,
         periods=periods,
         seed=seed,
         gui=gui,
+        frames_dir=frames_dir,
+        video_path=video_path,
     )
     result = run_wipe(spec, objects, options)
     if as_json:

@@ -12,10 +12,12 @@ from __future__ import annotations
 import time
 import zlib
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
+from bootstrap.report.media import MediaRecorder
 from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial, ground_action, wipe_trial
 from bootstrap.sim.world import World, WorldConfig
 
@@ -31,6 +33,8 @@ class WipeOptions:
     periods: int = 6
     seed: int = 0
     gui: bool = False
+    frames_dir: Path | None = None
+    video_path: Path | None = None
 
 
 @dataclass
@@ -110,8 +114,19 @@ def run_wipe(
     started = time.perf_counter()
     action, grounding_steps = ground_reference(catalog, options.seed, config, params)
     noise = stage_rng(options.seed, spec.id, "wipe")
+    recorder = None
+    observers = []
+    if options.frames_dir is not None or options.video_path is not None:
+        recorder = MediaRecorder(options.frames_dir, options.video_path)
+        observers.append(recorder)
     with World(spec, config, noise, gui=options.gui, dirt_rng=stage_rng(options.seed, "dirt_patch")) as world:
-        trial = wipe_trial(world, action, options.amplitude_start, options.adapt, options.periods, params)
+        try:
+            trial = wipe_trial(
+                world, action, options.amplitude_start, options.adapt, options.periods, params, observers=observers
+            )
+        finally:
+            if recorder is not None:
+                recorder.close()
     return WipeResult(
         trial=trial,
         action=action,

@@ -32,6 +32,7 @@ from bootstrap.sim.arm_model import (
     object_height_m,
     tool_in_flange,
 )
+from bootstrap.sim.camera import CameraConfig, HeadCamera
 from bootstrap.sim.compliance import ContactCompliance, contact_compliance
 from bootstrap.sim.dirt import DirtField, Footprint
 from bootstrap.sim.kinematics import KinematicModel
@@ -67,6 +68,7 @@ class WorldConfig:
     surface: str = "wood"
     force_noise_n: float = 0.3
     solver_iterations: int = 20
+    camera: CameraConfig = CameraConfig()
     joint_position_gain: float = 0.3
 
     @property
@@ -156,6 +158,7 @@ class World:
             patch_centre_xy=config.wipe_centre_xy_m,
             patch_radii_m=config.patch_radii_m,
         )
+        self.camera = HeadCamera(cid, self.table, config.table_top_z_m, self.dirt, config.camera)
         self.q_command = np.zeros(7)
         self._tare = np.zeros(3)
         self._last_normal_force = 0.0

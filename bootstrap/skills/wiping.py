@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any, Callable, Protocol, Sequence
 
 import numpy as np
 
@@ -150,6 +150,22 @@ class PeriodRecord:
     force_mean_n: float
     force_in_band: float
     dirt_truth: float
+    readings: dict[str, float | None] = field(default_factory=dict)
+
+
+class TrialObserver(Protocol):
+    """Something that watches a trial: an effect sensor, a recorder.
+
+    `start` is called once the arm is at its start pose, `step` after every control
+    step, `end_period` when a period of the periodic part ends; the readings it returns
+    (e.g. ``{"dirt_camera": 0.31}``) are kept in that period's `PeriodRecord`.
+    """
+
+    def start(self, world: World) -> None: ...
+
+    def step(self, world: World, t_s: float, period: int) -> None: ...
+
+    def end_period(self, world: World, period: int) -> dict[str, float | None]: ...
 
 
 @dataclass
@@ -245,9 +261,11 @@ def wipe_trial(
     periods: int,
     params: WipeParameters = WipeParameters(),
     stop: Callable[[list[PeriodRecord]], bool] | None = None,
+    observers: Sequence[TrialObserver] = (),
 ) -> WipeTrial:
     """Wipe for up to ``periods`` periods from ``amplitude_start``, adapting it by eq. (5) if ``adapt``.
 
+    ``observers`` watch every control step and report per period (see `TrialObserver`).
     ``stop`` is called after each period with the records so far; returning True ends
     the trial early (the dirt-level convergence rule, eq. (1), plugs in here).
     """
@@ -265,6 +283,15 @@ def wipe_trial(
     n_steps = int(math.ceil((transient_s + periods * period_s) / dt))
     current_period = -1
     period_start = 0
+    for observer in observers:
+        observer.start(world)
+
+    def close_period() -> None:
+        readings: dict[str, float | None] = {}
+        for observer in observers:
+            readings.update(observer.end_period(world, current_period))
+        records.append(_period_record(telemetry, period_start, current_period, world, params, readings))
+
     for k in range(n_steps):
         position, _ = integrator.step(dt, amplitude)
         world.set_tcp_target(position, action.reference_height_m)
@@ -280,13 +307,15 @@ def wipe_trial(
             )
         if index != current_period:
             if current_period >= 0:
-                records.append(_period_record(telemetry, period_start, current_period, world, params))
+                close_period()
                 if stop is not None and stop(records):
                     break
             current_period, period_start = index, len(telemetry.t_s)
         telemetry.append(world, t, position, force, amplitude, index)
+        for observer in observers:
+            observer.step(world, t, index)
     else:
-        records.append(_period_record(telemetry, period_start, current_period, world, params))
+        close_period()
     arrays = telemetry.arrays()
     periodic = arrays["period"] >= 0
     mean_amplitude = float(arrays["amplitude"][periodic].mean()) if periodic.any() else amplitude
@@ -303,7 +332,9 @@ def wipe_trial(
     )
 
 
-def _period_record(telemetry: Telemetry, start: int, index: int, world: World, params: WipeParameters) -> PeriodRecord:
+def _period_record(
+    telemetry: Telemetry, start: int, index: int, world: World, params: WipeParameters, readings: dict[str, float | None]
+) -> PeriodRecord:
     force = np.linalg.norm(np.asarray(telemetry.force_n[start:]), axis=1)
     amplitude = np.asarray(telemetry.amplitude[start:])
     contact = force > params.contact_threshold_n
@@ -313,4 +344,5 @@ def _period_record(telemetry: Telemetry, start: int, index: int, world: World, p
         force_mean_n=float(force[contact].mean()) if contact.any() else 0.0,
         force_in_band=fraction_in_band(force, contact, params.force_target_n, params.force_band_n),
         dirt_truth=world.dirt.dirt_level(),
+        readings=readings,
     )

@@ -1,0 +1,1 @@
+"""Outputs people read: results tables, figures, frames and videos."""
