@@ -85,6 +85,14 @@ def wipe_command(
         None, "--frames", help="Directory to save the head camera's PNG into, once per period (created if needed)."
     ),
     video: Optional[Path] = typer.Option(None, "--video", help="Write the trial as seen by the head camera to FILE.mp4."),
+    camera: bool = typer.Option(
+        False,
+        "--camera",
+        help=(
+            "Also measure the dirt level with the head camera (eqs. 20-21) and stop when it converges (eq. 1). "
+            "Work in progress: not yet within 0.05 of the ground truth for every object."
+        ),
+    ),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the trial's figures."),
 ) -> None:
@@ -116,6 +124,7 @@ def wipe_command(
         gui=gui,
         frames_dir=frames_dir,
         video_path=video_path,
+        camera=camera,
     )
     result = run_wipe(spec, objects, options)
     if as_json:

@@ -18,6 +18,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from bootstrap.report.media import MediaRecorder
+from bootstrap.skills.camera_effect import CameraDirtSensor
 from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial, ground_action, wipe_trial
 from bootstrap.sim.world import World, WorldConfig
 
@@ -35,6 +36,7 @@ class WipeOptions:
     gui: bool = False
     frames_dir: Path | None = None
     video_path: Path | None = None
+    camera: bool = False
 
 
 @dataclass
@@ -42,6 +44,7 @@ class WipeResult:
     """The figures of one experiment (see `to_dict` for the JSON keys)."""
 
     trial: WipeTrial
+    camera: CameraDirtSensor | None
     action: GroundedAction
     params: WipeParameters
     wall_s: float
@@ -82,6 +85,19 @@ class WipeResult:
             "physics_steps": trial.physics_steps,
             "grounding_sim_s": self.grounding_sim_s,
             "grounding_physics_steps": self.grounding_physics_steps,
+            **self._camera_keys(),
+        }
+
+    def _camera_keys(self) -> dict[str, Any]:
+        if self.camera is None:
+            return {}
+        per_period = [p.readings.get("dirt_camera") for p in self.trial.periods]
+        return {
+            "dirt_camera_start": self.camera.dirt_start,
+            "dirt_camera": per_period[-1] if per_period else None,
+            "dirt_camera_per_period": per_period,
+            "camera_frames": self.camera.monitor.frames_observed,
+            "camera_frames_skipped": self.camera.frames_skipped,
         }
 
 
@@ -119,15 +135,22 @@ def run_wipe(
     if options.frames_dir is not None or options.video_path is not None:
         recorder = MediaRecorder(options.frames_dir, options.video_path)
         observers.append(recorder)
+    camera = CameraDirtSensor(action.period_s) if options.camera else None
     with World(spec, config, noise, gui=options.gui, dirt_rng=stage_rng(options.seed, "dirt_patch")) as world:
+        stop = None
+        if camera is not None:
+            camera.localize(world)
+            observers.append(camera)
+            stop = lambda _records: camera.converged()  # noqa: E731 - eq. (1) on the camera's periods
         try:
             trial = wipe_trial(
-                world, action, options.amplitude_start, options.adapt, options.periods, params, observers=observers
+                world, action, options.amplitude_start, options.adapt, options.periods, params, stop, observers
             )
         finally:
             if recorder is not None:
                 recorder.close()
     return WipeResult(
+        camera=camera,
         trial=trial,
         action=action,
         params=params,

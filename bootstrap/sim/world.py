@@ -230,6 +230,11 @@ class World:
         self.q_command = q
         self._command_joints()
 
+    def park_arm(self) -> None:
+        """Teleport the arm to a pose right of the dirt patch, out of the head camera's view of it."""
+        cx, cy = self.config.wipe_centre_xy_m
+        self.place_tcp(np.array([cx + 0.18, cy - 0.165, self.config.table_top_z_m + 0.15]))
+
     def set_tcp_target(self, tcp_position: np.ndarray, tool_height_m: float | None = None) -> None:
         """Command the TCP toward ``tcp_position`` (3,), world frame, object kept level.
 
