@@ -1,0 +1,40 @@
+"""The resumable experiment log: one run folder, one SQLite database, one writer.
+
+``RunLog.open(run_dir, config)`` creates or resumes a run under its `RunConfig`;
+every finished stage is one transaction keyed by (object, iteration, stage) with a
+JSON payload and optional telemetry arrays; `stage_seed` derives each stage's
+randomness from the run seed.  See `bootstrap.runlog.log` for the guarantees and
+`bootstrap.runlog.database` for the schema.
+"""
+
+from bootstrap.runlog.config import RunConfig, compare
+from bootstrap.runlog.database import DATABASE_NAME, SCHEMA_VERSION, TELEMETRY_DIR_NAME
+from bootstrap.runlog.lease import (
+    HEARTBEAT_INTERVAL_S,
+    STALE_AFTER_S,
+    Lease,
+    LeaseHolder,
+    LeaseLost,
+    acquire,
+    pid_alive,
+)
+from bootstrap.runlog.log import RunLog, StageAlreadyRecorded, StageRecord, stage_seed
+
+__all__ = [
+    "DATABASE_NAME",
+    "HEARTBEAT_INTERVAL_S",
+    "SCHEMA_VERSION",
+    "STALE_AFTER_S",
+    "TELEMETRY_DIR_NAME",
+    "Lease",
+    "LeaseHolder",
+    "LeaseLost",
+    "RunConfig",
+    "RunLog",
+    "StageAlreadyRecorded",
+    "StageRecord",
+    "acquire",
+    "compare",
+    "pid_alive",
+    "stage_seed",
+]
