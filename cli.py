@@ -63,6 +63,35 @@ def objects_command(
         print_objects(rows)
 
 
+@app.command("probe")
+def probe_command(
+    object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object to probe."),
+    gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
+    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a sentence."),
+) -> None:
+    """Measure OBJECT's softness and height: squeeze a deformable (FEM) copy of it between two fingertips."""
+    from bootstrap.catalog import get_object
+
+    spec = get_object(_catalog(catalog), object_id)
+    if gui:
+        from bootstrap.sim.world import check_gui_available
+
+        check_gui_available()
+    from bootstrap.skills.probe import probe_object
+
+    result = probe_object(spec, gui=gui)
+    if as_json:
+        print(json.dumps(result.to_dict()))
+    else:
+        low, high = result.grip_forces_n
+        print(
+            f"{result.object_id}: softness s = {result.softness_m:.4f} m "
+            f"(fingertip distance at {low:g} N minus at {high:g} N), height h = {result.height_mm:.1f} mm "
+            f"({result.wall_s:.1f} s)"
+        )
+
+
 def _positive_amplitude(value: Optional[float]) -> Optional[float]:
     if value is not None and (not math.isfinite(value) or value <= 0):
         raise BadInput(f"--amplitude = {value}: must be a finite number > 0")

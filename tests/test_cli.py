@@ -149,6 +149,21 @@ def test_missing_catalog_directory(tmp_path, run):
     assert_bad_input(run(["objects", "--catalog", str(tmp_path / "nowhere")], tmp_path), "--catalog")
 
 
+def test_probe_json_has_the_issue_keys(tmp_path, run):
+    """`probe --json` prints object, softness_m, height_mm, grip_forces_n and wall_s."""
+    result = run(["probe", "sponge_s", "--json"], tmp_path)
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert set(data) == {"object", "softness_m", "height_mm", "grip_forces_n", "wall_s"}
+    assert data["object"] == "sponge_s" and data["softness_m"] > 0
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_probe_unknown_object(tmp_path, run):
+    """`probe` of an unknown object exits 2 with suggestions."""
+    assert_bad_input(run(["probe", "metal_cann"], tmp_path), "metal_cann", "metal_can")
+
+
 def test_help_explains_commands(tmp_path):
     """`--help` lists the commands and `wipe --help` explains its options."""
     top = run_process(["--help"], tmp_path)

@@ -92,6 +92,13 @@ def test_column_stiffness_and_grip_in_series():
     assert compliance.damping_n_s_m > 0
 
 
+def test_column_never_compresses_more_than_its_strain_limit():
+    """A laterally soft hollow object still compresses by at most 40 % of its height at 25 N."""
+    bottle = SimpleNamespace(shape="cylinder", size_mm=[65, 87], youngs_modulus_pa=6.7e3, poisson_ratio=0.4)
+    k = object_stiffness(bottle)
+    assert 25.0 / k == pytest.approx(0.4 * 0.087)
+
+
 def test_sphere_stiffness_is_hertz_slope_at_nominal_force():
     """The sphere's linearised stiffness is the Hertz slope where F = 25 N."""
     ball = SimpleNamespace(shape="sphere", size_mm=[100], youngs_modulus_pa=1.6e5, poisson_ratio=0.1)

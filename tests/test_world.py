@@ -96,6 +96,7 @@ def test_soft_contact_force_matches_stiffness(object_id):
             world.step(wipe=False)
         world.settle(1.0)
         normal, _ = world.table_contact()
-        measured = np.linalg.norm(world.wrist_force())
+        wrist = world.wrist_force()
         assert normal == pytest.approx(25.0, rel=0.15)
-        assert measured == pytest.approx(normal, rel=0.1)
+        # Pressing down reads f_z < 0 at the wrist; residual friction only adds sideways.
+        assert -wrist[2] == pytest.approx(normal, rel=0.05)

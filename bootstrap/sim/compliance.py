@@ -11,6 +11,13 @@ Derivation of the stiffness, pressing along the object's height h:
 * A sphere of radius R on a flat table is a Hertz contact, F = 4/3 E* sqrt(R) d^1.5
   with E* = E / (1 - nu^2), which is stiffening.  We linearise it at the nominal
   wiping force f0 = 25 N: d0 = (3 f0 / (4 E* sqrt(R)))^(2/3) and k = dF/dd = 2 E* sqrt(R d0).
+* The column is linear only at moderate strain: a foam densifies, a hollow bottle's
+  wall folds and stiffens, and no object compresses by more than its height.  So the
+  stiffness is at least f0 / (MAX_NOMINAL_STRAIN h): at the nominal force no object
+  compresses by more than 40 % of its height.  This matters for hollow objects that
+  the probe finds laterally soft (the plastic bottle's effective modulus gives 254 N/m,
+  which would need 10 cm of compression for 25 N on an 87 mm bottle); solid foams and
+  sponges are unaffected.
 * The object is held by ARMAR's pneumatic hand, whose grasp is itself compliant.  It
   acts in series, k = 1 / (1/k_object + 1/k_grip), and bounds the stiffness of hard
   objects (a metal can is not infinitely stiff in the hand).  k_grip is a world setting.
@@ -29,6 +36,7 @@ from dataclasses import dataclass
 from typing import Protocol, Sequence
 
 NOMINAL_FORCE_N = 25.0
+MAX_NOMINAL_STRAIN = 0.4
 
 
 class MaterialSpec(Protocol):
@@ -66,7 +74,7 @@ def object_stiffness(spec: MaterialSpec) -> float:
         area, height = math.pi * (size[0] ** 2 - size[1] ** 2) / 4, size[2]
     else:
         raise ValueError(f"unknown shape {spec.shape!r}")
-    return youngs * area / height
+    return max(youngs * area / height, NOMINAL_FORCE_N / (MAX_NOMINAL_STRAIN * height))
 
 
 def contact_compliance(

@@ -303,7 +303,11 @@ class World:
         return self._object_rotation @ np.asarray(reaction[:3])
 
     def wrist_force(self) -> np.ndarray:
-        """Force (3,) the environment exerts on the hand, world frame (N), with sensor noise."""
+        """Wrist force (3,), world frame (N), tared, with sensor noise.
+
+        PyBullet's joint reaction on the sensor joint: the load the hand and tool put on
+        the wrist beyond their tared weight, so pressing down on the table reads f_z < 0.
+        """
         noise = self.rng.normal(0.0, self.config.force_noise_n, 3)
         return self._raw_wrist_force() - self._tare + noise
 
