@@ -162,6 +162,106 @@ def wipe_command(
         print_wipe(result)
 
 
+RUN_HELP = "Run directory (created if needed); an existing one is resumed."
+
+
+def _object_list(text: Optional[str], catalog) -> list[str]:
+    from bootstrap.catalog import get_object
+    from bootstrap.cycle.engine import DEFAULT_CAMPAIGN
+
+    if text is None:
+        missing = [o for o in DEFAULT_CAMPAIGN if o not in catalog]
+        if missing:
+            raise BadInput(f"--objects: the catalog lacks {', '.join(missing)} of the default campaign; name the objects")
+        return list(DEFAULT_CAMPAIGN)
+    ids = [part.strip() for part in text.split(",") if part.strip()]
+    if not ids:
+        raise BadInput(f"--objects {text!r}: give a comma-separated list of catalog ids")
+    if len(set(ids)) != len(ids):
+        raise BadInput(f"--objects {text!r}: names an object twice")
+    return [get_object(catalog, object_id).id for object_id in ids]
+
+
+@app.command("cycle")
+def cycle_command(
+    object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object of this iteration."),
+    run: Path = typer.Option(..., "--run", help=RUN_HELP),
+    sensor: str = typer.Option("camera", "--sensor", help="Effect sensor the cycle learns from: camera."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
+    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+    as_json: bool = typer.Option(False, "--json", help="Print the object's row as one JSON object."),
+) -> None:
+    """Run one iteration of the learning cycle for OBJECT (explore, experiment, ground, model).
+
+    If OBJECT is already done in the run, print its row and do nothing.
+    """
+    from bootstrap.catalog import get_object
+    from bootstrap.cycle.engine import TABLE_COLUMNS, run_objects
+    from bootstrap.report.table import format_table
+
+    if seed < 0:
+        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    objects = _catalog(catalog)
+    spec = get_object(objects, object_id)
+    row = run_objects(run, objects, [spec.id], seed, sensor)[0]
+    print(json.dumps(row) if as_json else format_table([row], TABLE_COLUMNS, "markdown"))
+
+
+@app.command("campaign")
+def campaign_command(
+    run: Path = typer.Option(..., "--run", help=RUN_HELP),
+    objects_text: Optional[str] = typer.Option(
+        None, "--objects", help="Comma-separated catalog ids, in order (default: the 12 of Table I, sponge_s first)."
+    ),
+    sensor: str = typer.Option("camera", "--sensor", help="Effect sensor the cycle learns from: camera."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
+    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+    as_json: bool = typer.Option(False, "--json", help="Print run, rows, wall_s as one JSON object."),
+) -> None:
+    """Run the learning cycle over a list of objects; running it again on the same --run resumes."""
+    import time
+
+    from bootstrap.console import campaign_progress
+    from bootstrap.cycle.engine import TABLE_COLUMNS, open_cycle
+    from bootstrap.report.table import format_table
+
+    if seed < 0:
+        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    objects = _catalog(catalog)
+    ids = _object_list(objects_text, objects)
+    started = time.perf_counter()
+    with open_cycle(run, objects, seed, sensor) as cycle:
+        with campaign_progress(len(ids), enabled=not as_json) as progress:
+            cycle.ctx.progress = progress
+            rows = [cycle.run_object(object_id) for object_id in ids]
+    wall = time.perf_counter() - started
+    if as_json:
+        print(json.dumps({"run": str(run), "rows": rows, "wall_s": wall}))
+    else:
+        print(format_table(rows, TABLE_COLUMNS, "markdown"))
+
+
+@app.command("table")
+def table_command(
+    run: Path = typer.Option(..., "--run", help="Run directory to read (not modified)."),
+    fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
+) -> None:
+    """Print the results table (Table I and more) of a run from its log."""
+    from bootstrap.cycle.engine import TABLE_COLUMNS, table_rows
+    from bootstrap.report.table import FORMATS, format_table
+    from bootstrap.runlog import RunLog
+
+    if fmt not in FORMATS:
+        raise BadInput(f"--format {fmt}: must be one of {', '.join(FORMATS)}")
+    if not (run / "log.sqlite").is_file():
+        raise BadInput(f"--run {run}: no run log there (expected {run / 'log.sqlite'})")
+    log = RunLog.read(run)
+    try:
+        print(format_table(table_rows(log), TABLE_COLUMNS, fmt))
+    finally:
+        log.close()
+
+
 def _offending_value(args: list[str], param: object) -> Optional[str]:
     """The command-line token given for ``param`` (for messages that do not quote it)."""
     for name in getattr(param, "opts", None) or []:

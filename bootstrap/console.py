@@ -4,7 +4,11 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
+from contextlib import contextmanager
+from typing import Callable, Iterator
+
 from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 
@@ -42,3 +46,44 @@ def print_wipe(result: Any) -> None:
         f"dirt {data['dirt_truth_start']:.3f} -> {data['dirt_truth']:.3f}; "
         f"{data['sim_s']:.1f} s simulated in {data['wall_s']:.1f} s ({data['physics_steps']} physics steps)"
     )
+
+
+@contextmanager
+def campaign_progress(n_objects: int, enabled: bool = True) -> Iterator[Callable[..., None] | None]:
+    """A Rich progress bar over a campaign's objects, showing object, stage, trial and elapsed time.
+
+    Yields the callback the engine reports to (None when disabled).
+    """
+    if not enabled:
+        yield None
+        return
+    progress = Progress(
+        TextColumn("[bold]{task.fields[object]}"),
+        TextColumn("{task.fields[stage]}"),
+        TextColumn("{task.fields[trial]}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} objects"),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+    )
+    task = progress.add_task("campaign", total=n_objects, object="", stage="", trial="")
+    seen: list[str] = []
+
+    def report(object: str | None = None, stage: str | None = None, trial: str | None = None) -> None:
+        fields = {}
+        if object is not None:
+            if object not in seen:
+                if seen:
+                    progress.advance(task)
+                seen.append(object)
+            fields["object"] = object
+            fields["trial"] = ""
+        if stage is not None:
+            fields["stage"] = stage
+        if trial is not None:
+            fields["trial"] = trial
+        progress.update(task, **fields)
+
+    with progress:
+        yield report
+        progress.update(task, completed=n_objects)

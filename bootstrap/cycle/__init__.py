@@ -1,0 +1,1 @@
+"""The learning-cycle engine: stages explore -> experiment -> ground -> model on a run log."""

@@ -1,0 +1,136 @@
+"""The learning-cycle engine: runs the stages object by object on a resumable run log.
+
+Every finished stage is one logged transaction keyed by (object, iteration, stage); the
+engine runs only the stages that are missing, so repeating a command never repeats
+work and a killed run resumes where it stopped, drawing the same numbers (each stage's
+seed comes from the run seed and its key).  The models are refit from the logged
+samples whenever a stage needs them; nothing is pickled.
+
+Iterations: the objects are numbered in the order the run takes them, from 1; the
+wiping action is grounded once, with the reference sponge, as part of iteration 1.
+"""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Iterator, Mapping, Sequence
+
+from bootstrap import __version__
+from bootstrap.catalog import TABLE_I_ORDER, catalog_hash
+from bootstrap.cycle.stages import (
+    OBJECT_STAGES,
+    REFERENCE_OBJECT,
+    CycleContext,
+    CycleSettings,
+    ExperimentStage,
+    ExploreStage,
+    GroundActionStage,
+    ModelStage,
+)
+from bootstrap.errors import BadInput
+from bootstrap.runlog import RunConfig, RunLog
+
+SENSORS = ("camera",)
+TABLE_COLUMNS = ("object", "h_mm", "s", "a_hat", "a", "d_hat", "d", "d_truth", "periods", "trials")
+
+
+def run_config(catalog: Mapping[str, Any], seed: int, sensor: str, settings: CycleSettings) -> RunConfig:
+    """The settings a run is started with and must be resumed with."""
+    if sensor not in SENSORS:
+        raise BadInput(f"--sensor {sensor}: must be one of {', '.join(SENSORS)}")
+    return RunConfig(seed, catalog_hash(catalog), sensor, {"cycle": settings.to_dict()}, __version__)
+
+
+@dataclass
+class LearningCycle:
+    """Runs objects through the cycle's stages on one open run log."""
+
+    ctx: CycleContext
+
+    def done(self) -> list[str]:
+        """Objects whose last stage is logged, in the order they were run."""
+        return self.ctx.log.objects_done(ModelStage.name)
+
+    def iteration_of(self, object_id: str) -> int:
+        """The object's iteration: its place in the run's order (from 1)."""
+        started = []
+        for record in self.ctx.log.stages(stage=ExploreStage.name):
+            if record.object not in started:
+                started.append(record.object)
+        if object_id in started:
+            return started.index(object_id) + 1
+        return len(started) + 1
+
+    def run_object(self, object_id: str) -> dict[str, Any]:
+        """Run (or resume) every stage of one object; returns its table row."""
+        log = self.ctx.log
+        if not log.has_stage(REFERENCE_OBJECT, 1, GroundActionStage.name):
+            self._run(GroundActionStage(), REFERENCE_OBJECT, 1)
+        iteration = self.iteration_of(object_id)
+        for stage in OBJECT_STAGES:
+            if not log.has_stage(object_id, iteration, stage.name):
+                self._run(stage, object_id, iteration)
+        return table_row(log, object_id, iteration)
+
+    def _run(self, stage, object_id: str, iteration: int) -> None:
+        self.ctx.report(object=object_id, stage=stage.name)
+        payload, telemetry = stage.run(self.ctx, object_id, iteration)
+        self.ctx.log.record_stage(object_id, iteration, stage.name, payload, telemetry)
+
+
+def table_row(log: RunLog, object_id: str, iteration: int) -> dict[str, Any]:
+    """One row of the results table (Table I and more) from the log."""
+    experiment = log.get_stage(object_id, iteration, ExperimentStage.name) or {}
+    main = experiment.get("main", {})
+    return {
+        "object": object_id,
+        "h_mm": experiment.get("height_mm"),
+        "s": experiment.get("softness_m"),
+        "a_hat": experiment.get("amplitude_hat"),
+        "a": main.get("amplitude"),
+        "d_hat": experiment.get("dirt_level_hat"),
+        "d": main.get("dirt_level"),
+        "d_truth": main.get("dirt_truth"),
+        "periods": main.get("periods"),
+        "trials": 2 + len(experiment.get("exploration", [])) if experiment else None,
+    }
+
+
+def table_rows(log: RunLog) -> list[dict[str, Any]]:
+    """All finished objects' rows, in run order."""
+    cycle = LearningCycle(CycleContext(log, {}))
+    return [table_row(log, obj, cycle.iteration_of(obj)) for obj in cycle.done()]
+
+
+@contextmanager
+def open_cycle(
+    run_dir: Path,
+    catalog: Mapping[str, Any],
+    seed: int,
+    sensor: str = "camera",
+    settings: CycleSettings = CycleSettings(),
+) -> Iterator[LearningCycle]:
+    """Open (create or resume) a run for writing; bad settings raise BadInput before any work."""
+    config = run_config(catalog, seed, sensor, settings)
+    with RunLog.open(run_dir, config) as log:
+        yield LearningCycle(CycleContext(log, catalog, settings, sensor=sensor))
+
+
+def run_objects(
+    run_dir: Path,
+    catalog: Mapping[str, Any],
+    objects: Sequence[str],
+    seed: int,
+    sensor: str = "camera",
+    settings: CycleSettings = CycleSettings(),
+    progress: Callable[..., None] | None = None,
+) -> list[dict[str, Any]]:
+    """Run (or resume) the cycle for ``objects`` in order; returns their rows."""
+    with open_cycle(run_dir, catalog, seed, sensor, settings) as cycle:
+        cycle.ctx.progress = progress
+        return [cycle.run_object(object_id) for object_id in objects]
+
+
+DEFAULT_CAMPAIGN = TABLE_I_ORDER

@@ -1,0 +1,96 @@
+"""The learning-cycle engine on a real run log: rows, resume, kill-and-resume equality (slow)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from bootstrap.catalog import load_catalog
+from bootstrap.cycle.engine import TABLE_COLUMNS, run_objects, table_rows
+from bootstrap.runlog import RunLog
+
+pytestmark = pytest.mark.slow
+
+ROOT = Path(__file__).resolve().parent.parent
+CATALOG = load_catalog()
+OBJECTS = ["sponge_s", "styrofoam_ball", "foam"]
+
+
+def _stage_keys(run: Path) -> list[tuple]:
+    with sqlite3.connect(run / "log.sqlite") as db:
+        return db.execute("SELECT object, iteration, stage FROM stages ORDER BY seq").fetchall()
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    """A 3-object run from start to end, and its table."""
+    run = tmp_path_factory.mktemp("runs") / "a"
+    rows = run_objects(run, CATALOG, OBJECTS, seed=0)
+    return run, rows
+
+
+def test_rows_are_filled(uninterrupted):
+    """Every row has the table's columns; a_hat and d_hat exist once two samples are grounded."""
+    _, rows = uninterrupted
+    assert [r["object"] for r in rows] == OBJECTS
+    for row in rows:
+        assert set(row) == set(TABLE_COLUMNS)
+        for column in ("h_mm", "s", "a", "d", "d_truth", "periods", "trials"):
+            assert row[column] is not None
+    assert rows[0]["a_hat"] is None and rows[1]["a_hat"] is None  # fewer than two samples before them
+    assert rows[2]["a_hat"] is not None and rows[2]["d_hat"] is not None
+
+
+def test_repeating_does_no_work_and_logs_nothing_twice(uninterrupted):
+    """Running the same objects again returns the same rows and logs no stage twice."""
+    run, rows = uninterrupted
+    before = _stage_keys(run)
+    assert len(before) == len(set(before))
+    again = run_objects(run, CATALOG, OBJECTS, seed=0)
+    assert again == rows
+    assert _stage_keys(run) == before
+
+
+def test_table_reads_the_log(uninterrupted):
+    """table_rows from a read-only log equals the rows the run returned."""
+    run, rows = uninterrupted
+    log = RunLog.read(run)
+    try:
+        assert table_rows(log) == rows
+    finally:
+        log.close()
+
+
+def test_killed_and_resumed_equals_uninterrupted(uninterrupted, tmp_path):
+    """SIGKILL in the middle of a campaign, then resume: the same table, no stage logged twice."""
+    reference_run, reference_rows = uninterrupted
+    run = tmp_path / "b"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    command = [sys.executable, str(ROOT / "cli.py"), "campaign", "--run", str(run), "--objects", ",".join(OBJECTS), "--json"]
+    for kill_after_stages in (3, 8):
+        process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.time() + 120
+        while time.time() < deadline and process.poll() is None:
+            if (run / "log.sqlite").exists():
+                try:
+                    if len(_stage_keys(run)) >= kill_after_stages:
+                        break
+                except sqlite3.OperationalError:
+                    pass
+            time.sleep(0.05)
+        process.send_signal(signal.SIGKILL)
+        process.wait()
+    result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["rows"] == json.loads(json.dumps(reference_rows))
+    keys = _stage_keys(run)
+    assert len(keys) == len(set(keys))
+    assert keys == _stage_keys(reference_run)
