@@ -20,7 +20,9 @@ def format_table(rows: Sequence[dict[str, Any]], columns: Sequence[str], fmt: st
         return json.dumps([{column: row.get(column) for column in columns} for row in rows])
     frame = pd.DataFrame([{column: row.get(column) for column in columns} for row in rows], columns=list(columns))
     if fmt == "markdown":
-        return frame.to_markdown(index=False, floatfmt=".4g", missingval="")
+        # Empty cells, not "nan", where no model existed yet.
+        cells = frame.astype(object).where(frame.notna(), "")
+        return cells.to_markdown(index=False, floatfmt=".4g")
     if fmt == "csv":
         return frame.to_csv(index=False)
     return frame.to_latex(index=False, float_format="%.4g", na_rep="")
