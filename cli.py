@@ -75,7 +75,7 @@ def probe_command(
 
     spec = get_object(_catalog(catalog), object_id)
     if gui:
-        from bootstrap.sim.world import check_gui_available
+        from bootstrap.sim.bullet import check_gui_available
 
         check_gui_available()
     from bootstrap.skills.probe import probe_object
@@ -138,7 +138,7 @@ def wipe_command(
     objects = _catalog(catalog)
     spec = get_object(objects, object_id)
     if gui:
-        from bootstrap.sim.world import check_gui_available
+        from bootstrap.sim.bullet import check_gui_available
 
         check_gui_available()
     from bootstrap.report.media import check_frames_dir, check_video_path

@@ -69,7 +69,7 @@ from typing import Iterator, Protocol
 import numpy as np
 
 from bootstrap.errors import BadInput, ControlError
-from bootstrap.sim.bullet import pybullet
+from bootstrap.sim.bullet import connect, pybullet
 from bootstrap.sim.tetmesh import GripPatch, ShapeSpec, TetMesh, boundary_nodes, mesh_for, write_vtk
 
 RIGID_COLLISION_MARGIN_M = 0.001
@@ -239,7 +239,7 @@ class SoftBodyProbeScene:
         self.steps = 0
         self.mu_pa, self.lambda_pa = lame_parameters(spec.youngs_modulus_pa, spec.poisson_ratio)
         self.mesh: TetMesh = mesh_for(spec, setup.max_nodes_per_axis, setup.patch)
-        self._client = self._connect(gui)
+        self._client = connect(gui, (0.35, 30, -25, (0.0, 0.0, 0.05)))
         self._pads: int | None = None
         self._grip_force_n = 0.0
         self.grasped_nodes: tuple[np.ndarray, ...] = ()
@@ -250,20 +250,6 @@ class SoftBodyProbeScene:
             raise
 
     # ----------------------------------------------------------------- scene
-    @staticmethod
-    def _connect(gui: bool) -> int:
-        if not gui:
-            return pybullet.connect(pybullet.DIRECT)
-        from bootstrap.sim.world import check_gui_available
-
-        check_gui_available()
-        client = pybullet.connect(pybullet.GUI)
-        if client < 0:
-            raise BadInput("--gui: cannot open the PyBullet viewer here; run without --gui")
-        pybullet.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0, physicsClientId=client)
-        pybullet.resetDebugVisualizerCamera(0.35, 30, -25, [0, 0, 0.05], physicsClientId=client)
-        return client
-
     def _build(self) -> None:
         cid, setup, spec = self._client, self.setup, self.spec
         pybullet.resetSimulation(pybullet.RESET_USE_DEFORMABLE_WORLD, physicsClientId=cid)

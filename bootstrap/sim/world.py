@@ -13,17 +13,14 @@ centre of the held object's bottom face, which is kept level.
 from __future__ import annotations
 
 import math
-import os
-import sys
 import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from bootstrap.sim.bullet import pybullet
+from bootstrap.sim.bullet import connect, pybullet
 
-from bootstrap.errors import BadInput
 from bootstrap.sim.arm_model import (
     LEVEL_FLANGE_MATRIX,
     ArmMount,
@@ -44,12 +41,6 @@ OBJECT_LINK = 8
 JOINT_FORCE_NM = [150.0, 150.0, 100.0, 80.0, 40.0, 30.0, 30.0]
 
 SURFACE_FRICTION = {"wood": 0.5, "glass": 0.25}
-
-
-def check_gui_available() -> None:
-    """Raise BadInput if the PyBullet viewer cannot open (PyBullet would kill the process)."""
-    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise BadInput("--gui: no display to open the PyBullet viewer on (DISPLAY is not set); run without --gui")
 
 
 @dataclass(frozen=True)
@@ -112,7 +103,7 @@ class World:
         self.config = config
         self.rng = rng
         self.physics_steps = 0
-        self._client = self._connect(gui)
+        self._client = connect(gui, (1.1, 200, -35, (0.1, 0.35, 0.85)))
         self._gui = gui
         self._wall_start = time.perf_counter()
         cid = self._client
@@ -164,18 +155,6 @@ class World:
         self._last_normal_force = 0.0
 
     # ----------------------------------------------------------------- scene
-    @staticmethod
-    def _connect(gui: bool) -> int:
-        if not gui:
-            return pybullet.connect(pybullet.DIRECT)
-        check_gui_available()
-        client = pybullet.connect(pybullet.GUI)
-        if client < 0:
-            raise BadInput("--gui: cannot open the PyBullet viewer here; run without --gui")
-        pybullet.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0, physicsClientId=client)
-        pybullet.resetDebugVisualizerCamera(1.1, 200, -35, [0.1, 0.35, 0.85], physicsClientId=client)
-        return client
-
     def _build_table(self) -> None:
         cid = self._client
         top = self.config.table_top_z_m
