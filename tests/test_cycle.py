@@ -94,3 +94,18 @@ def test_killed_and_resumed_equals_uninterrupted(uninterrupted, tmp_path):
     keys = _stage_keys(run)
     assert len(keys) == len(set(keys))
     assert keys == _stage_keys(reference_run)
+
+
+@pytest.mark.parametrize("fmt", ["markdown", "csv", "latex", "json"])
+def test_table_formats(uninterrupted, fmt):
+    """Every --format renders the run's rows; json is a list of objects with exactly the table's keys."""
+    from bootstrap.report.table import format_table
+
+    _, rows = uninterrupted
+    text = format_table(rows, TABLE_COLUMNS, fmt)
+    assert "styrofoam_ball" in text
+    if fmt == "json":
+        parsed = json.loads(text)
+        assert [list(row) for row in parsed] == [list(TABLE_COLUMNS)] * len(rows)
+    if fmt == "markdown":
+        assert "nan" not in text
