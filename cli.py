@@ -222,7 +222,7 @@ def campaign_command(
     import time
 
     from bootstrap.console import campaign_progress
-    from bootstrap.cycle.engine import TABLE_COLUMNS, open_cycle
+    from bootstrap.cycle.engine import TABLE_COLUMNS, campaign_summary, open_cycle
     from bootstrap.report.table import format_table
 
     if seed < 0:
@@ -236,7 +236,7 @@ def campaign_command(
             rows = [cycle.run_object(object_id) for object_id in ids]
     wall = time.perf_counter() - started
     if as_json:
-        print(json.dumps({"run": str(run), "rows": rows, "wall_s": wall}))
+        print(json.dumps(campaign_summary(run, rows, wall)))
     else:
         print(format_table(rows, TABLE_COLUMNS, "markdown"))
 

@@ -24,25 +24,14 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from baseline import bare_stepping_s  # noqa: E402
 
 from bootstrap.catalog import load_catalog  # noqa: E402
 from bootstrap.experiment import WipeOptions, ground_reference, run_wipe, stage_rng  # noqa: E402
-from bootstrap.sim.bullet import pybullet  # noqa: E402
 from bootstrap.sim.world import World, WorldConfig  # noqa: E402
 from bootstrap.skills.wiping import wipe_trial  # noqa: E402
-
-
-def bare_stepping_s(spec, config: WorldConfig, steps: int) -> float:
-    """Wall time of ``steps`` bare physics steps with the object pressed on the table."""
-    with World(spec, config, np.random.default_rng(0)) as world:
-        top = config.table_top_z_m
-        world.place_tcp(np.array([*config.wipe_centre_xy_m, top - 25.0 / world.compliance.stiffness_n_m]))
-        for _ in range(50):
-            pybullet.stepSimulation(physicsClientId=world._client)
-        started = time.perf_counter()
-        for _ in range(steps):
-            pybullet.stepSimulation(physicsClientId=world._client)
-        return time.perf_counter() - started
 
 
 def main() -> None:

@@ -31,6 +31,7 @@ from bootstrap.cycle.stages import (
 )
 from bootstrap.errors import BadInput
 from bootstrap.runlog import RunConfig, RunLog
+from bootstrap.sim.world import WorldConfig
 
 SENSORS = ("camera",)
 TABLE_COLUMNS = ("object", "h_mm", "s", "a_hat", "a", "d_hat", "d", "d_truth", "periods", "trials")
@@ -98,6 +99,23 @@ def table_row(log: RunLog, object_id: str, iteration: int) -> dict[str, Any]:
     }
 
 
+def simulated_totals(log: RunLog, physics_hz: int) -> tuple[float, int]:
+    """Simulated seconds and physics steps of every wiping world the run logged.
+
+    Counts the surface adaptation and every trial (the probe's FEM scene is not
+    included: it steps a different world at 1 kHz).
+    """
+    steps = 0
+    for record in log.stages():
+        payload = record.payload
+        if record.stage == GroundActionStage.name:
+            steps += int(payload.get("physics_steps", 0))
+        elif record.stage == ExperimentStage.name:
+            trials = [payload["main"], payload["execution"], *payload.get("exploration", [])]
+            steps += sum(int(t["physics_steps"]) for t in trials)
+    return steps / physics_hz, steps
+
+
 def table_rows(log: RunLog) -> list[dict[str, Any]]:
     """All finished objects' rows, in run order."""
     cycle = LearningCycle(CycleContext(log, {}))
@@ -116,6 +134,16 @@ def open_cycle(
     config = run_config(catalog, seed, sensor, settings)
     with RunLog.open(run_dir, config) as log:
         yield LearningCycle(CycleContext(log, catalog, settings, sensor=sensor))
+
+
+def campaign_summary(run_dir: Path, rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
+    """The `campaign --json` object: run, rows, wall_s, sim_s, physics_steps."""
+    log = RunLog.read(run_dir)
+    try:
+        sim_s, steps = simulated_totals(log, WorldConfig().physics_hz)
+    finally:
+        log.close()
+    return {"run": str(run_dir), "rows": rows, "wall_s": wall_s, "sim_s": sim_s, "physics_steps": steps}
 
 
 def run_objects(
