@@ -262,6 +262,23 @@ def table_command(
         log.close()
 
 
+@app.command("plot")
+def plot_command(
+    run: Path = typer.Option(..., "--run", help="Run directory to read (not modified)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Directory for the PNGs (default: DIR/plots)."),
+) -> None:
+    """Write the run's figures: force and dirt per phase (Fig. 5), predictions against measurements, dirt fields."""
+    from bootstrap.report.plots import plot_run
+
+    if not (run / "log.sqlite").is_file():
+        raise BadInput(f"--run {run}: no run log there (expected {run / 'log.sqlite'})")
+    target = out if out is not None else run / "plots"
+    if target.exists() and not target.is_dir():
+        raise BadInput(f"--out {target}: exists and is not a directory")
+    for path in plot_run(run, target):
+        print(path)
+
+
 def _offending_value(args: list[str], param: object) -> Optional[str]:
     """The command-line token given for ``param`` (for messages that do not quote it)."""
     for name in getattr(param, "opts", None) or []:

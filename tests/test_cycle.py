@@ -109,3 +109,20 @@ def test_table_formats(uninterrupted, fmt):
         assert [list(row) for row in parsed] == [list(TABLE_COLUMNS)] * len(rows)
     if fmt == "markdown":
         assert "nan" not in text
+
+
+def test_plot_writes_the_figures(uninterrupted, tmp_path):
+    """`plot` writes the phases and dirt figures per object and the predictions figure, as PNGs."""
+    import cv2
+
+    from bootstrap.report.plots import plot_run
+
+    run, rows = uninterrupted
+    written = plot_run(run, tmp_path / "plots")
+    names = {path.name for path in written}
+    for row in rows:
+        assert f"phases_{row['object']}.png" in names and f"dirt_{row['object']}.png" in names
+    assert "predictions.png" in names
+    for path in written:
+        image = cv2.imread(str(path))
+        assert image is not None and image.shape[0] > 100 and image.std() > 1.0

@@ -172,7 +172,8 @@ def _trial_summary(trial: WipeTrial, perceived: float | None) -> dict[str, Any]:
 
 
 def _telemetry(prefix: str, trial: WipeTrial) -> dict[str, np.ndarray]:
-    return {f"{prefix}_{name}": array for name, array in trial.telemetry.arrays().items()}
+    arrays = {**trial.telemetry.arrays(), **{f"dirt_{k}": v for k, v in trial.dirt_fields.items()}}
+    return {f"{prefix}_{name}": array for name, array in arrays.items()}
 
 
 class GroundActionStage:

@@ -181,6 +181,8 @@ class WipeTrial:
     telemetry: Telemetry
     sim_s: float
     physics_steps: int
+    dirt_fields: dict[str, np.ndarray] = field(default_factory=dict)
+    """Ground-truth dirt mass grids ``before`` and ``after`` the trial, (ny, nx) float32, for plots."""
 
     @property
     def dirt_truth(self) -> float:
@@ -277,6 +279,7 @@ def wipe_trial(
     _move_to_start(world, action.dmp.start_position_m.copy(), action.reference_height_m)
     steps_before = world.physics_steps
     dirt_start = world.dirt.dirt_level()
+    field_before = world.dirt.mass.astype(np.float32)
     telemetry = Telemetry()
     records: list[PeriodRecord] = []
     amplitude = float(amplitude_start)
@@ -329,6 +332,7 @@ def wipe_trial(
         telemetry=telemetry,
         sim_s=(world.physics_steps - steps_before) / config.physics_hz,
         physics_steps=world.physics_steps - steps_before,
+        dirt_fields={"before": field_before, "after": world.dirt.mass.astype(np.float32)},
     )
 
 

@@ -1,0 +1,98 @@
+"""Figures of a run, from its log (matplotlib, Agg backend): `bootstrap plot --run DIR`.
+
+* ``phases_<object>.png``: wrist force and dirt level over time in the learning
+  (surface adaptation with the reference sponge), adaptation (the object's main trial)
+  and execution (a_hat, no adaptation) phases: the paper's Fig. 5.
+* ``predictions.png``: a_hat against a, and d_hat against d, per object.
+* ``dirt_<object>.png``: the ground-truth dirt field before and after the main trial.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from bootstrap.cycle.engine import LearningCycle, table_rows  # noqa: E402
+from bootstrap.cycle.stages import REFERENCE_OBJECT, CycleContext, ExperimentStage, GroundActionStage  # noqa: E402
+from bootstrap.runlog import RunLog  # noqa: E402
+
+FORCE_TARGET_N = 25.0
+
+
+def _phase(ax_force, ax_dirt, arrays: dict[str, np.ndarray], prefix: str, label: str, t0: float, periods: list[dict] | None) -> float:
+    t = arrays[f"{prefix}_t_s"] + t0
+    force = np.linalg.norm(arrays[f"{prefix}_force_n"], axis=1)
+    ax_force.plot(t, force, lw=0.8, label=label)
+    if periods:
+        period = arrays[f"{prefix}_period"]
+        ends = [t[np.flatnonzero(period == i)[-1]] for i in range(len(periods)) if np.any(period == i)]
+        camera = [p.get("dirt_camera") for p in periods][: len(ends)]
+        truth = [p["dirt_truth"] for p in periods][: len(ends)]
+        ax_dirt.plot(ends, camera, "o-", label=f"{label} (camera)")
+        ax_dirt.plot(ends, truth, "x--", color="grey", lw=0.8, label=f"{label} (truth)")
+    return float(t[-1]) + 1.0
+
+
+def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
+    """Write the run's figures into ``out_dir``; returns the files written."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    log = RunLog.read(run_dir)
+    try:
+        rows = table_rows(log)
+        cycle = LearningCycle(CycleContext(log, {}))
+        learning = log.load_telemetry(REFERENCE_OBJECT, 1, GroundActionStage.name) or {}
+        for row in rows:
+            obj = row["object"]
+            iteration = cycle.iteration_of(obj)
+            arrays = log.load_telemetry(obj, iteration, ExperimentStage.name) or {}
+            experiment = log.get_stage(obj, iteration, ExperimentStage.name)
+            fig, (ax_force, ax_dirt) = plt.subplots(1, 2, figsize=(11, 3.8))
+            t0 = 0.0
+            if learning:
+                t0 = _phase(ax_force, ax_dirt, learning, "learning", "learning", t0, None)
+            t0 = _phase(ax_force, ax_dirt, arrays, "main", "adaptation", t0, experiment["main"]["per_period"])
+            _phase(ax_force, ax_dirt, arrays, "execution", "execution", t0, experiment["execution"]["per_period"])
+            ax_force.axhline(FORCE_TARGET_N, color="k", lw=0.6, ls=":")
+            ax_force.set(xlabel="time (s)", ylabel="|f| (N)", title=f"{obj}: force")
+            ax_dirt.set(xlabel="time (s)", ylabel="dirt level", title=f"{obj}: dirt level per period", ylim=(0, 1))
+            ax_force.legend(fontsize=7)
+            ax_dirt.legend(fontsize=7)
+            fig.tight_layout()
+            path = out_dir / f"phases_{obj}.png"
+            fig.savefig(path, dpi=110)
+            plt.close(fig)
+            written.append(path)
+            if "main_dirt_before" in arrays:
+                fig, axes = plt.subplots(1, 2, figsize=(8, 3.8))
+                for ax, key, title in zip(axes, ("main_dirt_before", "main_dirt_after"), ("before", "after")):
+                    ax.imshow(arrays[key], origin="lower", cmap="RdPu", vmin=0, vmax=1)
+                    ax.set(title=f"{obj}: dirt {title}", xticks=[], yticks=[])
+                fig.tight_layout()
+                path = out_dir / f"dirt_{obj}.png"
+                fig.savefig(path, dpi=110)
+                plt.close(fig)
+                written.append(path)
+        fig, (ax_a, ax_d) = plt.subplots(1, 2, figsize=(10, 4.2))
+        for ax, hat, actual, name in ((ax_a, "a_hat", "a", "amplitude"), (ax_d, "d_hat", "d", "dirt level")):
+            points = [(r[hat], r[actual], r["object"]) for r in rows if r[hat] is not None and r[actual] is not None]
+            for x, y, label in points:
+                ax.scatter(x, y)
+                ax.annotate(label, (x, y), fontsize=7)
+            values = [v for p in points for v in p[:2]] or [0.0, 1.0]
+            lo, hi = min(values), max(values)
+            ax.plot([lo, hi], [lo, hi], "k:", lw=0.8)
+            ax.set(xlabel=f"predicted {name} ({hat})", ylabel=f"measured {name} ({actual})", title=f"{hat} against {actual}")
+        fig.tight_layout()
+        path = out_dir / "predictions.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    finally:
+        log.close()
+    return written
