@@ -126,3 +126,44 @@ def test_plot_writes_the_figures(uninterrupted, tmp_path):
     for path in written:
         image = cv2.imread(str(path))
         assert image is not None and image.shape[0] > 100 and image.std() > 1.0
+
+
+def test_second_campaign_on_a_live_run_exits_2(tmp_path):
+    """A campaign on a run that a live process holds exits 2 with 'run DIR is in use by pid N'."""
+    run = tmp_path / "live"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    command = [sys.executable, str(ROOT / "cli.py"), "campaign", "--run", str(run), "--objects", "sponge_s", "--json"]
+    holder = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline and not (run / "log.sqlite").exists():
+            time.sleep(0.05)
+        time.sleep(0.5)
+        second = subprocess.run(command, env=env, capture_output=True, text=True, timeout=60)
+        assert second.returncode == 2
+        assert f"run {run} is in use by pid {holder.pid}" in second.stderr
+        assert len(second.stderr.strip().splitlines()) == 1
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_damaged_telemetry_gives_a_clear_error_and_deletes_nothing(uninterrupted, tmp_path):
+    """A truncated telemetry file makes `plot` exit 2 naming the file; nothing is deleted."""
+    import shutil
+
+    run, _ = uninterrupted
+    copy = tmp_path / "copy"
+    shutil.copytree(run, copy)
+    victim = sorted((copy / "telemetry").glob("*experiment*.npz"))[0]
+    victim.write_bytes(victim.read_bytes()[:100])
+    files_before = sorted(p.name for p in copy.rglob("*"))
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    result = subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), "plot", "--run", str(copy), "--out", str(tmp_path / "p")],
+        env=env, capture_output=True, text=True, timeout=120,
+    )
+    assert result.returncode == 2, result.stderr
+    assert victim.name in result.stderr and "Traceback" not in result.stderr
+    assert sorted(p.name for p in copy.rglob("*")) == files_before
+    assert not (tmp_path / "p").exists()

@@ -40,59 +40,62 @@ def _phase(ax_force, ax_dirt, arrays: dict[str, np.ndarray], prefix: str, label:
 
 def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
     """Write the run's figures into ``out_dir``; returns the files written."""
-    out_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     log = RunLog.read(run_dir)
     try:
+        # Read (and verify) everything before writing anything: a damaged file stops
+        # the command with nothing written.
         rows = table_rows(log)
         cycle = LearningCycle(CycleContext(log, {}))
         learning = log.load_telemetry(REFERENCE_OBJECT, 1, GroundActionStage.name) or {}
+        data = []
         for row in rows:
-            obj = row["object"]
-            iteration = cycle.iteration_of(obj)
-            arrays = log.load_telemetry(obj, iteration, ExperimentStage.name) or {}
-            experiment = log.get_stage(obj, iteration, ExperimentStage.name)
-            fig, (ax_force, ax_dirt) = plt.subplots(1, 2, figsize=(11, 3.8))
-            t0 = 0.0
-            if learning:
-                t0 = _phase(ax_force, ax_dirt, learning, "learning", "learning", t0, None)
-            t0 = _phase(ax_force, ax_dirt, arrays, "main", "adaptation", t0, experiment["main"]["per_period"])
-            _phase(ax_force, ax_dirt, arrays, "execution", "execution", t0, experiment["execution"]["per_period"])
-            ax_force.axhline(FORCE_TARGET_N, color="k", lw=0.6, ls=":")
-            ax_force.set(xlabel="time (s)", ylabel="|f| (N)", title=f"{obj}: force")
-            ax_dirt.set(xlabel="time (s)", ylabel="dirt level", title=f"{obj}: dirt level per period", ylim=(0, 1))
-            ax_force.legend(fontsize=7)
-            ax_dirt.legend(fontsize=7)
-            fig.tight_layout()
-            path = out_dir / f"phases_{obj}.png"
-            fig.savefig(path, dpi=110)
-            plt.close(fig)
-            written.append(path)
-            if "main_dirt_before" in arrays:
-                fig, axes = plt.subplots(1, 2, figsize=(8, 3.8))
-                for ax, key, title in zip(axes, ("main_dirt_before", "main_dirt_after"), ("before", "after")):
-                    ax.imshow(arrays[key], origin="lower", cmap="RdPu", vmin=0, vmax=1)
-                    ax.set(title=f"{obj}: dirt {title}", xticks=[], yticks=[])
-                fig.tight_layout()
-                path = out_dir / f"dirt_{obj}.png"
-                fig.savefig(path, dpi=110)
-                plt.close(fig)
-                written.append(path)
-        fig, (ax_a, ax_d) = plt.subplots(1, 2, figsize=(10, 4.2))
-        for ax, hat, actual, name in ((ax_a, "a_hat", "a", "amplitude"), (ax_d, "d_hat", "d", "dirt level")):
-            points = [(r[hat], r[actual], r["object"]) for r in rows if r[hat] is not None and r[actual] is not None]
-            for x, y, label in points:
-                ax.scatter(x, y)
-                ax.annotate(label, (x, y), fontsize=7)
-            values = [v for p in points for v in p[:2]] or [0.0, 1.0]
-            lo, hi = min(values), max(values)
-            ax.plot([lo, hi], [lo, hi], "k:", lw=0.8)
-            ax.set(xlabel=f"predicted {name} ({hat})", ylabel=f"measured {name} ({actual})", title=f"{hat} against {actual}")
+            iteration = cycle.iteration_of(row["object"])
+            arrays = log.load_telemetry(row["object"], iteration, ExperimentStage.name) or {}
+            data.append((row["object"], arrays, log.get_stage(row["object"], iteration, ExperimentStage.name)))
+    finally:
+        log.close()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for obj, arrays, experiment in data:
+        fig, (ax_force, ax_dirt) = plt.subplots(1, 2, figsize=(11, 3.8))
+        t0 = 0.0
+        if learning:
+            t0 = _phase(ax_force, ax_dirt, learning, "learning", "learning", t0, None)
+        t0 = _phase(ax_force, ax_dirt, arrays, "main", "adaptation", t0, experiment["main"]["per_period"])
+        _phase(ax_force, ax_dirt, arrays, "execution", "execution", t0, experiment["execution"]["per_period"])
+        ax_force.axhline(FORCE_TARGET_N, color="k", lw=0.6, ls=":")
+        ax_force.set(xlabel="time (s)", ylabel="|f| (N)", title=f"{obj}: force")
+        ax_dirt.set(xlabel="time (s)", ylabel="dirt level", title=f"{obj}: dirt level per period", ylim=(0, 1))
+        ax_force.legend(fontsize=7)
+        ax_dirt.legend(fontsize=7)
         fig.tight_layout()
-        path = out_dir / "predictions.png"
+        path = out_dir / f"phases_{obj}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
         written.append(path)
-    finally:
-        log.close()
+        if "main_dirt_before" in arrays:
+            fig, axes = plt.subplots(1, 2, figsize=(8, 3.8))
+            for ax, key, title in zip(axes, ("main_dirt_before", "main_dirt_after"), ("before", "after")):
+                ax.imshow(arrays[key], origin="lower", cmap="RdPu", vmin=0, vmax=1)
+                ax.set(title=f"{obj}: dirt {title}", xticks=[], yticks=[])
+            fig.tight_layout()
+            path = out_dir / f"dirt_{obj}.png"
+            fig.savefig(path, dpi=110)
+            plt.close(fig)
+            written.append(path)
+    fig, (ax_a, ax_d) = plt.subplots(1, 2, figsize=(10, 4.2))
+    for ax, hat, actual, name in ((ax_a, "a_hat", "a", "amplitude"), (ax_d, "d_hat", "d", "dirt level")):
+        points = [(r[hat], r[actual], r["object"]) for r in rows if r[hat] is not None and r[actual] is not None]
+        for x, y, label in points:
+            ax.scatter(x, y)
+            ax.annotate(label, (x, y), fontsize=7)
+        values = [v for p in points for v in p[:2]] or [0.0, 1.0]
+        lo, hi = min(values), max(values)
+        ax.plot([lo, hi], [lo, hi], "k:", lw=0.8)
+        ax.set(xlabel=f"predicted {name} ({hat})", ylabel=f"measured {name} ({actual})", title=f"{hat} against {actual}")
+    fig.tight_layout()
+    path = out_dir / "predictions.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    written.append(path)
     return written
