@@ -44,7 +44,7 @@ def main() -> None:
     action, _ = ground_reference(catalog, 0, config)
     trial_rt, command_rt, ratios, trial_wall, bare_wall = [], [], [], [], []
     for repeat in range(args.repeats):
-        with World(spec, config, stage_rng(repeat, spec.id, "wipe"), dirt_rng=stage_rng(repeat, "dirt_patch")) as world:
+        with World(spec, config, stage_rng(repeat, spec.id, "wipe"), dirt_rng=stage_rng(repeat, "table", "dirt_patch")) as world:
             started = time.perf_counter()
             trial = wipe_trial(world, action, 1.0, True, 6)
             wall = time.perf_counter() - started

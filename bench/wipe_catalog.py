@@ -45,7 +45,7 @@ def main() -> None:
     rows = []
     for object_id in TABLE_I_ORDER:
         spec = catalog[object_id]
-        noise, dirt = stage_rng(args.seed, object_id, "wipe"), stage_rng(args.seed, "dirt_patch")
+        noise, dirt = stage_rng(args.seed, object_id, "wipe"), stage_rng(args.seed, "table", "dirt_patch")
         with World(spec, config, noise, dirt_rng=dirt) as world:
             trial = wipe_trial(world, action, 1.0, True, args.periods)
         paper_a, paper_d = PAPER_A_D[object_id]

@@ -10,7 +10,6 @@ same result.
 from __future__ import annotations
 
 import time
-import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -18,6 +17,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from bootstrap.report.media import MediaRecorder
+from bootstrap.runlog import stage_seed
 from bootstrap.skills.camera_effect import CameraDirtSensor
 from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial, ground_action, wipe_trial
 from bootstrap.sim.world import World, WorldConfig
@@ -101,10 +101,13 @@ class WipeResult:
         }
 
 
-def stage_rng(seed: int, *key: str) -> np.random.Generator:
-    """A generator for one purpose, derived from the run seed and a key path."""
-    words = [zlib.crc32(part.encode()) for part in key]
-    return np.random.default_rng(np.random.SeedSequence([seed, *words]))
+def stage_rng(seed: int, object_id: str, purpose: str = "world") -> np.random.Generator:
+    """A generator for one purpose of a stand-alone experiment, keyed as the run log keys stages.
+
+    The same derivation as the learning cycle's (`bootstrap.runlog.stage_seed`), with
+    iteration 0 for experiments outside a run.
+    """
+    return np.random.default_rng(stage_seed(seed, object_id, 0, purpose))
 
 
 def ground_reference(
@@ -136,7 +139,7 @@ def run_wipe(
         recorder = MediaRecorder(options.frames_dir, options.video_path)
         observers.append(recorder)
     camera = CameraDirtSensor(action.period_s) if options.camera else None
-    with World(spec, config, noise, gui=options.gui, dirt_rng=stage_rng(options.seed, "dirt_patch")) as world:
+    with World(spec, config, noise, gui=options.gui, dirt_rng=stage_rng(options.seed, "table", "dirt_patch")) as world:
         stop = None
         if camera is not None:
             camera.localize(world)

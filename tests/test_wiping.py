@@ -35,7 +35,7 @@ def trials():
     out = {}
     for object_id in TABLE_I_ORDER:
         config = WorldConfig()
-        with World(CATALOG[object_id], config, stage_rng(0, object_id, "wipe"), dirt_rng=stage_rng(0, "dirt_patch")) as world:
+        with World(CATALOG[object_id], config, stage_rng(0, object_id, "wipe"), dirt_rng=stage_rng(0, "table", "dirt_patch")) as world:
             out[object_id] = wipe_trial(world, action, 1.0, True, 6)
     return out
 
