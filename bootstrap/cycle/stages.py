@@ -24,7 +24,7 @@ import numpy as np
 from bootstrap.models import InternalModel, amplitude_model, effect_model
 from bootstrap.runlog import RunLog
 from bootstrap.sim.world import World, WorldConfig
-from bootstrap.skills.camera_effect import CameraDirtSensor
+from bootstrap.skills.camera_effect import CameraDirtSensor, CameraSensorSettings
 from bootstrap.skills.probe import probe_object
 from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial, ground_action, wipe_trial
 
@@ -134,14 +134,9 @@ def run_trial(
     """One wiping trial in a fresh world with the camera measuring the effect."""
     action = ctx.action()
     with ctx.world_for(object_id, iteration, stage) as world:
-        camera = CameraDirtSensor(action.period_s)
+        camera = CameraDirtSensor(action.period_s, CameraSensorSettings(min_periods=ctx.settings.min_periods))
         camera.localize(world)
-        minimum = ctx.settings.min_periods
-
-        def converged(records) -> bool:  # eq. (1), once the first periods have passed
-            return len(records) >= minimum and camera.converged()
-
-        stop_rule = converged if stop else None
+        stop_rule = (lambda _records: camera.converged()) if stop else None  # noqa: E731 - eq. (1)
         trial = wipe_trial(world, action, amplitude, adapt, periods, ctx.wipe, stop_rule, [camera])
     return trial, _sensor_level(trial, camera)
 

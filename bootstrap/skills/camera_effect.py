@@ -24,12 +24,14 @@ class CameraSensorSettings:
     """How often the camera looks, when a frame is usable, and when the level has converged.
 
     A frame whose dirt box is less than ``min_visible_fraction`` visible (the arm in the
-    way) is skipped; ``d_eps`` is eq. (1)'s threshold.
+    way) is skipped; ``d_eps`` is eq. (1)'s threshold, checked from ``min_periods`` on
+    (early periods of slow cleaners can look unchanged to the camera).
     """
 
     frames_per_period: int = 4
     observed_share: float = 1.0
     d_eps: float = 0.01
+    min_periods: int = 3
     min_visible_fraction: float = 0.25
 
 
@@ -102,8 +104,8 @@ class CameraDirtSensor:
         return {"dirt_camera": self.monitor.end_period()}
 
     def converged(self) -> bool:
-        """Eq. (1) on the last two periods."""
-        return self.monitor.converged(self.settings.d_eps)
+        """Eq. (1) on the last two periods, once ``min_periods`` periods have passed."""
+        return len(self.monitor.period_values) >= self.settings.min_periods and self.monitor.converged(self.settings.d_eps)
 
     @property
     def frames_skipped(self) -> int:
