@@ -95,7 +95,7 @@ def table_row(log: RunLog, object_id: str, iteration: int) -> dict[str, Any]:
         "d": main.get("dirt_level"),
         "d_truth": main.get("dirt_truth"),
         "periods": main.get("periods"),
-        "trials": 2 + len(experiment.get("exploration", [])) if experiment else None,
+        "trials": 3 + len(experiment.get("exploration", [])) if experiment else None,
     }
 
 
@@ -111,7 +111,7 @@ def simulated_totals(log: RunLog, physics_hz: int) -> tuple[float, int]:
         if record.stage == GroundActionStage.name:
             steps += int(payload.get("physics_steps", 0))
         elif record.stage == ExperimentStage.name:
-            trials = [payload["main"], payload["execution"], *payload.get("exploration", [])]
+            trials = [payload["main"], payload["execution"], payload["baseline"], *payload.get("exploration", [])]
             steps += sum(int(t["physics_steps"]) for t in trials)
     return steps / physics_hz, steps
 

@@ -11,7 +11,7 @@ adaptation with the reference object), then per object `ExploreStage` (probe s a
 localise the dirt), `ExperimentStage` (predict a_hat and d_hat, wipe from a_hat with the
 amplitude rule until the dirt level converges, explore parameters around a_hat when the
 effect differs from the expectation, then an execution trial with a_hat and no
-adaptation), `GroundStage` (the (P, A, E) samples) and `ModelStage` (refit f_A, f_E).
+adaptation, and for the learning curve the same from a0 = 1), `GroundStage` (the (P, A, E) samples) and `ModelStage` (refit f_A, f_E).
 """
 
 from __future__ import annotations
@@ -24,11 +24,14 @@ import numpy as np
 from bootstrap.models import InternalModel, amplitude_model, effect_model
 from bootstrap.runlog import RunLog
 from bootstrap.sim.world import World, WorldConfig
+from bootstrap.skills.force_adaptation import steps_to_band
 from bootstrap.skills.camera_effect import CameraDirtSensor, CameraSensorSettings
 from bootstrap.skills.probe import probe_object
 from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial, ground_action, wipe_trial
 
 REFERENCE_OBJECT = "sponge_s"
+BAND_HOLD_S = 0.5
+"""The force counts as having reached its band once it stays there this long (learning curve)."""
 
 
 @dataclass(frozen=True)
@@ -141,8 +144,14 @@ def run_trial(
     return trial, _sensor_level(trial, camera)
 
 
-def _trial_summary(trial: WipeTrial, perceived: float | None) -> dict[str, Any]:
+def _trial_summary(ctx: CycleContext, trial: WipeTrial, perceived: float | None) -> dict[str, Any]:
+    arrays = trial.telemetry.arrays()
+    force = np.linalg.norm(arrays["force_n"], axis=1)
+    params = ctx.wipe
+    hold = int(round(BAND_HOLD_S * ctx.world.control_hz))
+    to_band = steps_to_band(force, force > params.contact_threshold_n, params.force_target_n, params.force_band_n, hold)
     return {
+        "steps_to_band": to_band,
         "amplitude_start": trial.amplitude_start,
         "amplitude": trial.amplitude,
         "adapt": trial.adapt,
@@ -229,20 +238,28 @@ class ExperimentStage:
                 trial, level = run_trial(
                     ctx, object_id, iteration, f"trial_explore_{k}", start * factor, False, settings.max_periods, True
                 )
-                extra.append(_trial_summary(trial, level))
+                extra.append(_trial_summary(ctx, trial, level))
         ctx.report(stage=self.name, trial="execution")
         execution, level = run_trial(
             ctx, object_id, iteration, "trial_execution", start, False, settings.execution_periods, False
         )
         telemetry.update(_telemetry("execution", execution))
+        # The paper's adaptation phase (Fig. 5): the same object from a0 = 1, for the
+        # learning curve only (not grounded).
+        ctx.report(stage=self.name, trial="adaptation from a0 = 1")
+        baseline, baseline_level = run_trial(
+            ctx, object_id, iteration, "trial_baseline", 1.0, True, settings.execution_periods, False
+        )
+        telemetry.update(_telemetry("baseline", baseline))
         return {
             "softness_m": s,
             "height_mm": h,
             "amplitude_hat": a_hat,
             "dirt_level_hat": d_hat,
-            "main": _trial_summary(main, d),
+            "main": _trial_summary(ctx, main, d),
             "exploration": extra,
-            "execution": _trial_summary(execution, level),
+            "execution": _trial_summary(ctx, execution, level),
+            "baseline": _trial_summary(ctx, baseline, baseline_level),
         }, telemetry
 
 

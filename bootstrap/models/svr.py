@@ -8,6 +8,9 @@ notes on the reading:
   paper's models) use the squared distance, exp(-gamma ||x - x_i||^2), as we do.
 * Features are standardised (`StandardScaler`) before the kernel, so gamma acts on
   unit-variance softness (m), height (mm) and amplitude alike.
+* The paper gives no epsilon.  LIBSVM's default 0.1 is a tenth of the whole amplitude
+  range and leaves in-sample re-estimates 0.1 off; Table I's re-estimates equal the
+  measured amplitudes within 0.01 for most objects, so we use epsilon = 0.01.
 
 Models are refit from the whole data set after every grounding, as the paper does,
 and never pickled: a run log keeps the data and the models are refit from it.
@@ -36,7 +39,7 @@ class SVRSettings:
 
     C: float
     gamma: float
-    epsilon: float = 0.1  # LIBSVM's default; the paper gives none
+    epsilon: float = 0.01
 
     def __post_init__(self) -> None:
         for name in ("C", "gamma"):

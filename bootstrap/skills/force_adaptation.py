@@ -60,3 +60,25 @@ def fraction_in_band(force_norm_n: np.ndarray, in_contact: np.ndarray, f0_n: flo
     error = np.abs(np.asarray(force_norm_n)[contact] - f0_n)
     return float(np.mean(error <= rho_n))
 
+
+
+def steps_to_band(
+    force_norm_n: np.ndarray, in_contact: np.ndarray, f0_n: float, rho_n: float, hold_steps: int
+) -> int | None:
+    """Control steps from the first contact until the force enters the band and stays ``hold_steps``.
+
+    The learning-curve measure of the paper's Fig. 5: a better initial amplitude reaches
+    the band sooner.  ``force_norm_n`` and ``in_contact`` are (T,) arrays; None when
+    there is no contact or the force never settles.
+    """
+    contact = np.asarray(in_contact, dtype=bool)
+    first = np.flatnonzero(contact)
+    if first.size == 0:
+        return None
+    ok = contact & (np.abs(np.asarray(force_norm_n) - f0_n) <= rho_n)
+    run = 0
+    for i in range(int(first[0]), ok.size):
+        run = run + 1 if ok[i] else 0
+        if run >= hold_steps:
+            return i - hold_steps + 1 - int(first[0])
+    return None

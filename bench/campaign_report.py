@@ -1,0 +1,88 @@
+"""The learning-cycle findings of a finished run, beside the paper's Table I.
+
+Prints, from the run log: our table with the in-sample re-estimates (models that
+already include the object, as the paper's a_hat and d_hat appear to be) beside Table
+I; the median relative amplitude error over soft objects (s >= 0.02), both for our
+predictions made before each experiment and for the re-estimates; and the learning
+curve: control steps until the force holds its band, for execution trials from a_hat
+(no adaptation) against adaptation trials from a0 = 1.
+
+    python bench/campaign_report.py --run DIR
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import pandas as pd  # noqa: E402
+
+from bootstrap.cycle.engine import LearningCycle  # noqa: E402
+from bootstrap.cycle.stages import CycleContext, ExperimentStage, ModelStage  # noqa: E402
+from bootstrap.runlog import RunLog  # noqa: E402
+
+# learn-to-wipe Table I: a_hat, a, d_hat, d.
+TABLE_I = {
+    "sponge_s": (1.0, 1.0, 0.162, 0.117), "sponge_m": (0.957, 0.948, 0.129, 0.132),
+    "sponge_l": (1.13, 1.139, 0.139, 0.09), "styrofoam_cube_s": (0.701, 0.696, 0.270, 0.258),
+    "styrofoam_cube_l": (1.0, 1.0, 0.13, 0.177), "rolled_towel": (1.215, 1.057, 0.229, 0.142),
+    "styrofoam_ball": (1.497, 1.496, 0.384, 0.422), "cardboard_box": (1.072, 1.072, 0.240, 0.178),
+    "plastic_bottle": (1.453, 1.453, 0.310, 0.568), "metal_can": (1.04, 1.366, 0.352, 0.529),
+    "toilet_paper": (0.887, 0.887, 0.162, 0.128), "foam": (0.999, 1.0, 0.13, 0.177),
+}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", type=Path, required=True)
+    args = parser.parse_args()
+    log = RunLog.read(args.run)
+    cycle = LearningCycle(CycleContext(log, {}))
+    rows, predicted_err, reestimated_err, execution_steps, baseline_steps = [], [], [], [], []
+    for obj in cycle.done():
+        iteration = cycle.iteration_of(obj)
+        exp = log.get_stage(obj, iteration, ExperimentStage.name)
+        model = log.get_stage(obj, iteration, ModelStage.name)
+        a, s = exp["main"]["amplitude"], exp["softness_m"]
+        paper = TABLE_I.get(obj, (None,) * 4)
+        rows.append({
+            "object": obj, "h_mm": round(exp["height_mm"]), "s": round(s, 4),
+            "a_hat": exp["amplitude_hat"], "a_re": model["amplitude_reestimate"], "a": a,
+            "d_hat": exp["dirt_level_hat"], "d_re": model["dirt_level_reestimate"], "d": exp["main"]["dirt_level"],
+            "d_truth": exp["main"]["dirt_truth"],
+            "paper a_hat": paper[0], "paper a": paper[1], "paper d_hat": paper[2], "paper d": paper[3],
+        })
+        if s >= 0.02:
+            if exp["amplitude_hat"] is not None:
+                predicted_err.append(abs(exp["amplitude_hat"] - a) / a)
+            if model["amplitude_reestimate"] is not None:
+                reestimated_err.append(abs(model["amplitude_reestimate"] - a) / a)
+        if exp["amplitude_hat"] is not None:
+            execution_steps.append(exp["execution"]["steps_to_band"])
+            baseline_steps.append(exp["baseline"]["steps_to_band"])
+    log.close()
+    frame = pd.DataFrame(rows)
+    print(frame.astype(object).where(frame.notna(), "").to_markdown(index=False, floatfmt=".3g"))
+
+    def median(values):
+        return f"{statistics.median(values):.3f} over {len(values)} objects" if values else "n/a"
+
+    print(f"\nsoft objects (s >= 0.02), median |a_hat - a| / a, predicted before the experiment: {median(predicted_err)}")
+    print(f"soft objects (s >= 0.02), median |a_re - a| / a, in-sample re-estimate:           {median(reestimated_err)}")
+    pairs = [(e, b) for e, b in zip(execution_steps, baseline_steps) if e is not None and b is not None]
+    never_e = sum(e is None for e in execution_steps)
+    never_b = sum(b is None for b in baseline_steps)
+    if pairs:
+        print(
+            f"learning curve: control steps to the force band, mean over {len(pairs)} objects with predictions: "
+            f"execution from a_hat {statistics.mean(e for e, _ in pairs):.0f}, adaptation from a0 = 1 "
+            f"{statistics.mean(b for _, b in pairs):.0f}; never reached: execution {never_e}, adaptation {never_b}"
+        )
+
+
+if __name__ == "__main__":
+    main()
