@@ -32,14 +32,21 @@ def print_wipe(result: Any) -> None:
     table.add_column("force mean (N)", justify="right")
     table.add_column("in band", justify="right")
     table.add_column("dirt (truth)", justify="right")
+    camera = data.get("dirt_camera_per_period")
+    if camera is not None:
+        table.add_column("dirt (camera)", justify="right")
     for i, period in enumerate(data["per_period"], start=1):
-        table.add_row(
+        cells = [
             str(i),
             f"{period['amplitude']:.3f}",
             f"{period['force_mean_n']:.1f}",
             f"{period['force_in_band']:.0%}",
             f"{period['dirt_truth']:.3f}",
-        )
+        ]
+        if camera is not None:
+            value = camera[i - 1]
+            cells.append("skipped" if value is None else f"{value:.3f}")
+        table.add_row(*cells)
     console.print(table)
     console.print(
         f"amplitude a = {data['amplitude']:.3f}, force in band (last period) = {data['force_in_band']:.0%}, "
