@@ -164,6 +164,48 @@ def test_probe_unknown_object(tmp_path, run):
     assert_bad_input(run(["probe", "metal_cann"], tmp_path), "metal_cann", "metal_can")
 
 
+def _existing_file(folder: Path) -> Path:
+    path = folder / "afile"
+    path.write_text("x")
+    return path
+
+
+@pytest.mark.parametrize(
+    "option, make, fragment",
+    [
+        ("--frames", _existing_file, "not a directory"),
+        ("--video", lambda d: d / "clip.avi", "must end in .mp4"),
+        ("--video", lambda d: d / "missing" / "clip.mp4", "does not exist"),
+    ],
+)
+def test_bad_media_options(tmp_path, run, option, make, fragment):
+    """A --frames path that is a file, or a --video that is not .mp4 or has no directory, exits 2."""
+    path = make(tmp_path)
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    assert_bad_input(run(["wipe", "sponge_s", option, str(path)], tmp_path), option, fragment)
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before
+
+
+@pytest.mark.slow
+def test_frames_and_video_are_written(tmp_path):
+    """--frames saves one PNG per period and --video an MP4 of head-camera frames."""
+    import cv2
+
+    from bootstrap.catalog import load_catalog
+    from bootstrap.experiment import WipeOptions, run_wipe
+    from bootstrap.report.media import read_video_frames
+
+    catalog = load_catalog()
+    frames, video = tmp_path / "frames", tmp_path / "trial.mp4"
+    result = run_wipe(catalog["sponge_s"], catalog, WipeOptions(periods=2, frames_dir=frames, video_path=video))
+    pngs = sorted(frames.glob("*.png"))
+    assert [p.name for p in pngs] == ["sponge_s_period_01.png", "sponge_s_period_02.png"]
+    assert cv2.imread(str(pngs[0])).shape == (240, 320, 3)
+    clip = read_video_frames(video)
+    assert clip.shape[1:] == (240, 320, 3)
+    assert clip.shape[0] >= int(result.trial.sim_s * 10) - 1
+
+
 def test_help_explains_commands(tmp_path):
     """`--help` lists the commands and `wipe --help` explains its options."""
     top = run_process(["--help"], tmp_path)
