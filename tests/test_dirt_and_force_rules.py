@@ -10,7 +10,7 @@ import pytest
 
 from bootstrap.sim.compliance import contact_compliance, object_stiffness
 from bootstrap.sim.dirt import DirtField, DirtParameters, Footprint, footprint_mask, removal_factor
-from bootstrap.skills.force_adaptation import amplitude_update, fraction_in_band, surface_velocity
+from bootstrap.skills.force_adaptation import amplitude_update, fraction_in_band, steps_to_band, surface_velocity
 
 
 def _field(seed: int = 0) -> DirtField:
@@ -145,3 +145,12 @@ def test_fraction_in_band_counts_contact_samples_only():
     contact = np.array([True, True, True, False])
     assert fraction_in_band(force, contact, 25.0, 2.0) == pytest.approx(2 / 3)
     assert fraction_in_band(force, np.zeros(4, bool), 25.0, 2.0) == 0.0
+
+
+def test_steps_to_band_counts_from_first_contact():
+    """Steps to band count from the first contact to the start of a long enough in-band run."""
+    force = np.array([0, 0, 40, 30, 26, 27, 25, 24, 25, 25], dtype=float)
+    contact = force > 5
+    assert steps_to_band(force, contact, 25.0, 2.5, 3) == 2
+    assert steps_to_band(force, contact, 25.0, 2.5, 20) is None
+    assert steps_to_band(np.zeros(5), np.zeros(5, bool), 25.0, 2.5, 2) is None
