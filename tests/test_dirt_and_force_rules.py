@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from bootstrap.catalog import ObjectSpec
 from bootstrap.sim.compliance import contact_compliance, object_stiffness
 from bootstrap.sim.dirt import DirtField, DirtParameters, Footprint, footprint_mask, removal_factor
 from bootstrap.skills.force_adaptation import amplitude_update, fraction_in_band, steps_to_band, surface_velocity
+
+
+def _spec(shape: str, size_mm: list[float], youngs_modulus_pa: float, poisson_ratio: float) -> ObjectSpec:
+    return ObjectSpec("test", "test", shape, tuple(map(float, size_mm)), 0.05, youngs_modulus_pa, poisson_ratio, 0.5, 0.5, Path("test.toml"))
 
 
 def _field(seed: int = 0) -> DirtField:
@@ -84,9 +89,9 @@ def test_patch_is_seeded():
 
 def test_column_stiffness_and_grip_in_series():
     """k = E A / h for a box; the grasp in series bounds the stiffness of hard objects."""
-    sponge = SimpleNamespace(shape="box", size_mm=[90, 60, 79], youngs_modulus_pa=3e4, poisson_ratio=0.3)
+    sponge = _spec("box", [90, 60, 79], 3e4, 0.3)
     assert object_stiffness(sponge) == pytest.approx(3e4 * 0.09 * 0.06 / 0.079)
-    steel = SimpleNamespace(shape="cylinder", size_mm=[66, 86], youngs_modulus_pa=2e11, poisson_ratio=0.3)
+    steel = _spec("cylinder", [66, 86], 2e11, 0.3)
     compliance = contact_compliance(steel, 6e3, 3.0, 0.7)
     assert compliance.stiffness_n_m == pytest.approx(6e3, rel=1e-3)
     assert compliance.damping_n_s_m > 0
@@ -94,14 +99,14 @@ def test_column_stiffness_and_grip_in_series():
 
 def test_column_never_compresses_more_than_its_strain_limit():
     """A laterally soft hollow object still compresses by at most 40 % of its height at 25 N."""
-    bottle = SimpleNamespace(shape="cylinder", size_mm=[65, 87], youngs_modulus_pa=6.7e3, poisson_ratio=0.4)
+    bottle = _spec("cylinder", [65, 87], 6.7e3, 0.4)
     k = object_stiffness(bottle)
     assert 25.0 / k == pytest.approx(0.4 * 0.087)
 
 
 def test_sphere_stiffness_is_hertz_slope_at_nominal_force():
     """The sphere's linearised stiffness is the Hertz slope where F = 25 N."""
-    ball = SimpleNamespace(shape="sphere", size_mm=[100], youngs_modulus_pa=1.6e5, poisson_ratio=0.1)
+    ball = _spec("sphere", [100], 1.6e5, 0.1)
     k = object_stiffness(ball)
     e_star = 1.6e5 / (1 - 0.01)
     hertz = lambda d: 4 / 3 * e_star * math.sqrt(0.05) * d**1.5  # noqa: E731

@@ -91,6 +91,7 @@ class ShapeSpec(Protocol):
     shape: str
     size_mm: Sequence[float]
     mass_kg: float
+    height_m: float
 
 
 def dh_matrix(a_m: float, d_m: float, theta_rad: float, alpha_rad: float) -> np.ndarray:
@@ -259,14 +260,7 @@ def tool_in_flange(height_m: float) -> np.ndarray:
 
 def flange_to_object_bottom(spec: ShapeSpec) -> np.ndarray:
     """Transform (4, 4) from the flange frame to the held object's frame (bottom centre, z up)."""
-    return tool_in_flange(object_height_m(spec))
-
-
-def object_height_m(spec: ShapeSpec) -> float:
-    """Height (m) of the object's vertical extent, as in Table I."""
-    size = spec.size_mm
-    index = {"box": 2, "cylinder": 1, "sphere": 0, "tube": 2}[spec.shape]
-    return float(size[index]) / 1000.0
+    return tool_in_flange(spec.height_m)
 
 
 @dataclass(frozen=True)
@@ -337,9 +331,9 @@ def arm_urdf(spec: ShapeSpec | None, mount: ArmMount) -> str:
     if spec is not None:
         mount_transform = flange_to_object_bottom(spec)
         inertial = np.eye(4)
-        inertial[:3, 3] = [0, 0, object_height_m(spec) / 2]
+        inertial[:3, 3] = [0, 0, spec.height_m / 2]
         size = np.asarray(spec.size_mm, float) / 1000.0
-        extent = (size[0], size[0] if len(size) < 3 else size[1], object_height_m(spec))
+        extent = (size[0], size[0] if len(size) < 3 else size[1], spec.height_m)
         links.append(
             '<link name="held_object">'
             f'<inertial>{_origin(inertial)}<mass value="{spec.mass_kg}"/>{_box_inertia(spec.mass_kg, extent)}</inertial>'

@@ -46,6 +46,9 @@ class MaterialSpec(Protocol):
     size_mm: Sequence[float]
     youngs_modulus_pa: float
     poisson_ratio: float
+    height_m: float
+    footprint_area_m2: float
+    radius_m: float
 
 
 @dataclass(frozen=True)
@@ -59,21 +62,13 @@ class ContactCompliance:
 
 def object_stiffness(spec: MaterialSpec) -> float:
     """Stiffness (N/m) of the object alone, pressed along its height (see module docstring)."""
-    size = [s / 1000.0 for s in spec.size_mm]
     youngs = spec.youngs_modulus_pa
     if spec.shape == "sphere":
-        radius = size[0] / 2
+        radius = spec.radius_m
         effective = youngs / (1.0 - spec.poisson_ratio**2)
         depth = (3.0 * NOMINAL_FORCE_N / (4.0 * effective * math.sqrt(radius))) ** (2.0 / 3.0)
         return 2.0 * effective * math.sqrt(radius * depth)
-    if spec.shape == "box":
-        area, height = size[0] * size[1], size[2]
-    elif spec.shape == "cylinder":
-        area, height = math.pi * size[0] ** 2 / 4, size[1]
-    elif spec.shape == "tube":
-        area, height = math.pi * (size[0] ** 2 - size[1] ** 2) / 4, size[2]
-    else:
-        raise ValueError(f"unknown shape {spec.shape!r}")
+    area, height = spec.footprint_area_m2, spec.height_m
     return max(youngs * area / height, NOMINAL_FORCE_N / (MAX_NOMINAL_STRAIN * height))
 
 

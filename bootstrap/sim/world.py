@@ -26,7 +26,6 @@ from bootstrap.sim.arm_model import (
     ArmMount,
     arm_urdf,
     contact_points_per_body,
-    object_height_m,
     tool_in_flange,
 )
 from bootstrap.sim.camera import CameraConfig, HeadCamera
@@ -137,7 +136,7 @@ class World:
             lateralFriction=spec.friction,
             physicsClientId=cid,
         )
-        self.object_height_m = object_height_m(spec)
+        self.object_height_m = spec.height_m
         self._object_to_flange_rotation = tool_in_flange(self.object_height_m)[:3, :3].T
         self._object_state: tuple | None = None
         self._object_rotation: np.ndarray | None = None
