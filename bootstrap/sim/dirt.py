@@ -70,23 +70,35 @@ class Footprint:
         return self.radius_m
 
 
-def footprint_mask(footprint: Footprint, cell_x: np.ndarray, cell_y: np.ndarray) -> np.ndarray:
-    """Boolean mask of cells (cell centres ``cell_x`` (nx,), ``cell_y`` (ny,), m) under a footprint.
+def points_in_footprint(footprint: Footprint, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Whether points (``x``, ``y``, world frame, m) lie under ``footprint``, boundary included.
 
-    Returns an array (ny, nx), rows along y.
+    The one place that holds the footprint geometry.  ``x`` and ``y`` broadcast
+    against each other (e.g. (N,) and (N,), or (1, nx) and (ny, 1)); the result has
+    their broadcast shape.  Box: ``|u| <= half_x_m`` and ``|v| <= half_y_m`` in the
+    object's frame (yawed by ``yaw_rad``); disk: ``r <= radius_m``; annulus:
+    ``inner_radius_m <= r <= radius_m``.
     """
-    dx = cell_x[None, :] - footprint.centre_xy[0]
-    dy = cell_y[:, None] - footprint.centre_xy[1]
+    dx = np.asarray(x, dtype=float) - footprint.centre_xy[0]
+    dy = np.asarray(y, dtype=float) - footprint.centre_xy[1]
     if footprint.kind == "box":
         c, s = np.cos(footprint.yaw_rad), np.sin(footprint.yaw_rad)
         u = c * dx + s * dy
         v = -s * dx + c * dy
         return (np.abs(u) <= footprint.half_x_m) & (np.abs(v) <= footprint.half_y_m)
     r2 = dx * dx + dy * dy
-    mask = r2 <= footprint.radius_m**2
+    inside = r2 <= footprint.radius_m**2
     if footprint.kind == "annulus":
-        mask &= r2 >= footprint.inner_radius_m**2
-    return mask
+        inside &= r2 >= footprint.inner_radius_m**2
+    return inside
+
+
+def footprint_mask(footprint: Footprint, cell_x: np.ndarray, cell_y: np.ndarray) -> np.ndarray:
+    """Boolean mask of cells (cell centres ``cell_x`` (nx,), ``cell_y`` (ny,), m) under a footprint.
+
+    Returns an array (ny, nx), rows along y.
+    """
+    return points_in_footprint(footprint, np.asarray(cell_x)[None, :], np.asarray(cell_y)[:, None])
 
 
 def removal_factor(
