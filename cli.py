@@ -36,6 +36,15 @@ app = typer.Typer(
 )
 
 CATALOG_HELP = "Directory of object TOML files (default: the shipped objects/)."
+SURFACE_HELP = "Table surface: wood (the kitchen table) or glass (the dirt is a faint film the camera barely sees)."
+
+
+def _surface(value: str) -> str:
+    from bootstrap.sim.world import SURFACES
+
+    if value not in SURFACES:
+        raise BadInput(f"--surface {value}: must be one of {', '.join(SURFACES)}")
+    return value
 
 
 def _catalog(catalog: Optional[Path]):
@@ -122,6 +131,7 @@ def wipe_command(
             "Work in progress: not yet within 0.05 of the ground truth for every object."
         ),
     ),
+    surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the trial's figures."),
 ) -> None:
@@ -135,6 +145,7 @@ def wipe_command(
         raise BadInput(f"--periods = {periods}: must be an integer >= 1")
     if seed < 0:
         raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    _surface(surface)
     objects = _catalog(catalog)
     spec = get_object(objects, object_id)
     if gui:
@@ -154,6 +165,7 @@ def wipe_command(
         frames_dir=frames_dir,
         video_path=video_path,
         camera=camera,
+        surface=surface,
     )
     result = run_wipe(spec, objects, options)
     if as_json:
@@ -186,7 +198,10 @@ def _object_list(text: Optional[str], catalog) -> list[str]:
 def cycle_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object of this iteration."),
     run: Path = typer.Option(..., "--run", help=RUN_HELP),
-    sensor: str = typer.Option("camera", "--sensor", help="Effect sensor the cycle learns from: camera."),
+    sensor: str = typer.Option(
+        "camera", "--sensor", help="Effect sensor the cycle learns from: camera (head camera) or haptic (force and pose)."
+    ),
+    surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print the object's row as one JSON object."),
@@ -201,9 +216,10 @@ def cycle_command(
 
     if seed < 0:
         raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    _surface(surface)
     objects = _catalog(catalog)
     spec = get_object(objects, object_id)
-    row = run_objects(run, objects, [spec.id], seed, sensor)[0]
+    row = run_objects(run, objects, [spec.id], seed, sensor, surface=surface)[0]
     print(json.dumps(row) if as_json else format_table([row], TABLE_COLUMNS, "markdown"))
 
 
@@ -213,7 +229,10 @@ def campaign_command(
     objects_text: Optional[str] = typer.Option(
         None, "--objects", help="Comma-separated catalog ids, in order (default: the 12 of Table I, sponge_s first)."
     ),
-    sensor: str = typer.Option("camera", "--sensor", help="Effect sensor the cycle learns from: camera."),
+    sensor: str = typer.Option(
+        "camera", "--sensor", help="Effect sensor the cycle learns from: camera (head camera) or haptic (force and pose)."
+    ),
+    surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print run, rows, wall_s as one JSON object."),
@@ -227,10 +246,11 @@ def campaign_command(
 
     if seed < 0:
         raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    _surface(surface)
     objects = _catalog(catalog)
     ids = _object_list(objects_text, objects)
     started = time.perf_counter()
-    with open_cycle(run, objects, seed, sensor) as cycle:
+    with open_cycle(run, objects, seed, sensor, surface=surface) as cycle:
         with campaign_progress(len(ids), enabled=not as_json) as progress:
             cycle.ctx.progress = progress
             rows = [cycle.run_object(object_id) for object_id in ids]

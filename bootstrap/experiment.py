@@ -10,7 +10,7 @@ same result.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -19,6 +19,7 @@ import numpy as np
 from bootstrap.report.media import MediaRecorder
 from bootstrap.runlog import stage_seed
 from bootstrap.skills.camera_effect import CameraDirtSensor
+from bootstrap.skills.haptic_effect import HapticDirtSensor
 from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial, ground_action, wipe_trial
 from bootstrap.sim.world import World, WorldConfig
 
@@ -37,6 +38,7 @@ class WipeOptions:
     frames_dir: Path | None = None
     video_path: Path | None = None
     camera: bool = False
+    surface: str = "wood"
 
 
 @dataclass
@@ -45,6 +47,7 @@ class WipeResult:
 
     trial: WipeTrial
     camera: CameraDirtSensor | None
+    haptic: HapticDirtSensor
     action: GroundedAction
     params: WipeParameters
     wall_s: float
@@ -86,6 +89,16 @@ class WipeResult:
             "grounding_sim_s": self.grounding_sim_s,
             "grounding_physics_steps": self.grounding_physics_steps,
             **self._camera_keys(),
+            **self._haptic_keys(),
+        }
+
+    def _haptic_keys(self) -> dict[str, Any]:
+        per_period = [p.readings.get("dirt_haptic") for p in self.trial.periods]
+        return {
+            "dirt_haptic_start": self.haptic.dirt_start,
+            "dirt_haptic": per_period[-1] if per_period else None,
+            "dirt_haptic_per_period": per_period,
+            "haptic_samples": self.haptic.label_counts(),
         }
 
     def _camera_keys(self) -> dict[str, Any]:
@@ -131,6 +144,7 @@ def run_wipe(
 ) -> WipeResult:
     """Ground the action with the reference object, then run one wiping trial with ``spec``."""
     started = time.perf_counter()
+    config = replace(config, surface=options.surface)
     action, grounding_steps = ground_reference(catalog, options.seed, config, params)
     noise = stage_rng(options.seed, spec.id, "wipe")
     recorder = None
@@ -139,7 +153,10 @@ def run_wipe(
         recorder = MediaRecorder(options.frames_dir, options.video_path)
         observers.append(recorder)
     camera = CameraDirtSensor(action.period_s) if options.camera else None
+    haptic = HapticDirtSensor(stage_rng(options.seed, spec.id, "haptic"), options.surface)
     with World(spec, config, noise, gui=options.gui, dirt_rng=stage_rng(options.seed, "table", "dirt_patch")) as world:
+        haptic.localize(world)
+        observers.append(haptic)
         stop = None
         if camera is not None:
             camera.localize(world)
@@ -154,6 +171,7 @@ def run_wipe(
                 recorder.close()
     return WipeResult(
         camera=camera,
+        haptic=haptic,
         trial=trial,
         action=action,
         params=params,

@@ -31,17 +31,22 @@ from bootstrap.cycle.stages import (
 )
 from bootstrap.errors import BadInput
 from bootstrap.runlog import RunConfig, RunLog
-from bootstrap.sim.world import WorldConfig
+from bootstrap.sim.world import SURFACES, WorldConfig
 
-SENSORS = ("camera",)
+SENSORS = ("camera", "haptic")
 TABLE_COLUMNS = ("object", "h_mm", "s", "a_hat", "a", "d_hat", "d", "d_truth", "periods", "trials")
 
 
-def run_config(catalog: Mapping[str, Any], seed: int, sensor: str, settings: CycleSettings) -> RunConfig:
+def run_config(
+    catalog: Mapping[str, Any], seed: int, sensor: str, settings: CycleSettings, surface: str = "wood"
+) -> RunConfig:
     """The settings a run is started with and must be resumed with."""
     if sensor not in SENSORS:
         raise BadInput(f"--sensor {sensor}: must be one of {', '.join(SENSORS)}")
-    return RunConfig(seed, catalog_hash(catalog), sensor, {"cycle": settings.to_dict()}, __version__)
+    if surface not in SURFACES:
+        raise BadInput(f"--surface {surface}: must be one of {', '.join(SURFACES)}")
+    parameters = {"cycle": settings.to_dict(), "surface": surface}
+    return RunConfig(seed, catalog_hash(catalog), sensor, parameters, __version__)
 
 
 @dataclass
@@ -129,11 +134,13 @@ def open_cycle(
     seed: int,
     sensor: str = "camera",
     settings: CycleSettings = CycleSettings(),
+    surface: str = "wood",
 ) -> Iterator[LearningCycle]:
     """Open (create or resume) a run for writing; bad settings raise BadInput before any work."""
-    config = run_config(catalog, seed, sensor, settings)
+    config = run_config(catalog, seed, sensor, settings, surface)
     with RunLog.open(run_dir, config) as log:
-        yield LearningCycle(CycleContext(log, catalog, settings, sensor=sensor))
+        world = WorldConfig(surface=surface)
+        yield LearningCycle(CycleContext(log, catalog, settings, world=world, sensor=sensor))
 
 
 def campaign_summary(run_dir: Path, rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
@@ -154,9 +161,10 @@ def run_objects(
     sensor: str = "camera",
     settings: CycleSettings = CycleSettings(),
     progress: Callable[..., None] | None = None,
+    surface: str = "wood",
 ) -> list[dict[str, Any]]:
     """Run (or resume) the cycle for ``objects`` in order; returns their rows."""
-    with open_cycle(run_dir, catalog, seed, sensor, settings) as cycle:
+    with open_cycle(run_dir, catalog, seed, sensor, settings, surface) as cycle:
         cycle.ctx.progress = progress
         return [cycle.run_object(object_id) for object_id in objects]
 

@@ -26,6 +26,7 @@ from bootstrap.runlog import RunLog
 from bootstrap.sim.world import World, WorldConfig
 from bootstrap.skills.force_adaptation import steps_to_band
 from bootstrap.skills.camera_effect import CameraDirtSensor, CameraSensorSettings
+from bootstrap.skills.haptic_effect import HapticDirtSensor
 from bootstrap.skills.probe import probe_object
 from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial, ground_action, wipe_trial
 
@@ -122,26 +123,53 @@ class Stage(Protocol):
         ...
 
 
-def _sensor_level(trial: WipeTrial, camera: CameraDirtSensor | None) -> float | None:
-    """The effect the robot perceived at the end of a trial (its sensor's last period)."""
-    if camera is None:
-        return None
-    values = [p.readings.get("dirt_camera") for p in trial.periods]
+EffectSensor = CameraDirtSensor | HapticDirtSensor
+
+
+def _sensor_level(trial: WipeTrial, sensor: EffectSensor) -> float | None:
+    """The effect the robot perceived at the end of a trial (its sensor's last readable period)."""
+    key = f"dirt_{sensor.name}"
+    values = [p.readings.get(key) for p in trial.periods]
     values = [v for v in values if v is not None]
     return values[-1] if values else None
+
+
+def effect_sensors(
+    ctx: CycleContext, object_id: str, iteration: int, stage: str, period_s: float
+) -> tuple[EffectSensor, list[EffectSensor]]:
+    """The sensor the cycle learns from (``ctx.sensor``) and every sensor to run in a trial.
+
+    The haptic estimator costs little and needs no view, so it always runs beside the
+    camera (its readings are logged for comparison); the camera runs only when it is
+    the learning sensor, because on glass it cannot even localise the dirt.
+    """
+    haptic = HapticDirtSensor(ctx.rng(object_id, iteration, f"{stage}_haptic"), ctx.world.surface)
+    if ctx.sensor == "haptic":
+        return haptic, [haptic]
+    camera = CameraDirtSensor(period_s, CameraSensorSettings(min_periods=ctx.settings.min_periods))
+    return camera, [camera, haptic]
+
+
+def _dirt_box_m(sensor: EffectSensor) -> list[float]:
+    """Where the sensor believes the dirt is: [x_min, y_min, x_max, y_max] (m, world)."""
+    if isinstance(sensor, CameraDirtSensor):
+        box = sensor.monitor.world_box
+        return [box.x_min, box.y_min, box.x_max, box.y_max]
+    return list(sensor.region_box_m)
 
 
 def run_trial(
     ctx: CycleContext, object_id: str, iteration: int, stage: str, amplitude: float, adapt: bool, periods: int, stop: bool
 ) -> tuple[WipeTrial, float | None]:
-    """One wiping trial in a fresh world with the camera measuring the effect."""
+    """One wiping trial in a fresh world, the learning sensor measuring the effect."""
     action = ctx.action()
     with ctx.world_for(object_id, iteration, stage) as world:
-        camera = CameraDirtSensor(action.period_s, CameraSensorSettings(min_periods=ctx.settings.min_periods))
-        camera.localize(world)
-        stop_rule = (lambda _records: camera.converged()) if stop else None  # noqa: E731 - eq. (1)
-        trial = wipe_trial(world, action, amplitude, adapt, periods, ctx.wipe, stop_rule, [camera])
-    return trial, _sensor_level(trial, camera)
+        sensor, sensors = effect_sensors(ctx, object_id, iteration, stage, action.period_s)
+        for each in sensors:
+            each.localize(world)
+        stop_rule = (lambda _records: sensor.converged()) if stop else None  # noqa: E731 - eq. (1)
+        trial = wipe_trial(world, action, amplitude, adapt, periods, ctx.wipe, stop_rule, sensors)
+    return trial, _sensor_level(trial, sensor)
 
 
 def _trial_summary(ctx: CycleContext, trial: WipeTrial, perceived: float | None) -> dict[str, Any]:
@@ -203,14 +231,13 @@ class ExploreStage:
         ctx.report(stage=self.name, trial="probe")
         probe = probe_object(ctx.catalog[object_id])
         with ctx.world_for(object_id, iteration, self.name) as world:
-            camera = CameraDirtSensor(ctx.action().period_s)
-            dirt_start = camera.localize(world)
-            box = camera.monitor.world_box
+            sensor, _ = effect_sensors(ctx, object_id, iteration, self.name, ctx.action().period_s)
+            dirt_start = sensor.localize(world)
         return {
             "softness_m": probe.softness_m,
             "height_mm": probe.height_mm,
             "probe_wall_s": probe.wall_s,
-            "dirt_box_m": [box.x_min, box.y_min, box.x_max, box.y_max],
+            "dirt_box_m": _dirt_box_m(sensor),
             "dirt_level_start": dirt_start,
         }, None
 

@@ -40,6 +40,8 @@ OBJECT_LINK = 8
 JOINT_FORCE_NM = [150.0, 150.0, 100.0, 80.0, 40.0, 30.0, 30.0]
 
 SURFACE_FRICTION = {"wood": 0.5, "glass": 0.25}
+SURFACES = tuple(SURFACE_FRICTION)
+"""Table surfaces: the wooden kitchen table (default) and a glass pane (faint dirt, the haptic paper's case)."""
 
 
 @dataclass(frozen=True)
@@ -151,6 +153,7 @@ class World:
         self.camera = HeadCamera(cid, self.table, config.table_top_z_m, self.dirt, config.camera)
         self.q_command = np.zeros(7)
         self._tare = np.zeros(3)
+        self._last_wrist_force = np.zeros(3)
         self._last_normal_force = 0.0
 
     # ----------------------------------------------------------------- scene
@@ -287,7 +290,13 @@ class World:
         the wrist beyond their tared weight, so pressing down on the table reads f_z < 0.
         """
         noise = self.rng.normal(0.0, self.config.force_noise_n, 3)
-        return self._raw_wrist_force() - self._tare + noise
+        self._last_wrist_force = self._raw_wrist_force() - self._tare + noise
+        return self._last_wrist_force
+
+    @property
+    def last_wrist_force(self) -> np.ndarray:
+        """The last `wrist_force` reading (3,), N: what every observer of a step sees, no new noise."""
+        return self._last_wrist_force
 
     def tcp_state(self) -> tuple[np.ndarray, np.ndarray]:
         """TCP position (3,) and linear velocity (3,), world frame."""

@@ -1,0 +1,140 @@
+"""Calibrate the haptic contact model of absorbing pink sand, per tool, from camera-observed trials.
+
+DESIGN: the contact model's parameters belong to a tool-medium-surface; calibrate them
+from trials the camera can observe (the wood table), keep the calibration, and judge
+the estimator on other trials and on glass.  The ground truth is never read here.
+
+For every catalog object as the tool, on the wood table and with calibration seeds
+that the judged runs do not use (default 1000): ground the action, then for 1, 2 and
+4 wiping periods (adaptation on, from a0 = 1) wipe a fresh patch, park the arm out of
+view and let the head camera measure the dirt level, unoccluded.  mu (sigma fixed at
+the paper's 0.8) is chosen on a grid to minimise the squared difference between the
+estimator's remaining share and the camera's d / d_start over the three trials.  The
+heap's share of its bounding box (`patch_fill`) is the median camera d_start.
+
+Writes bootstrap/haptic/data/contact_models.json and prints the fit per tool.
+
+    python bench/calibrate_haptic.py [--seed 1000] [--out FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import numpy as np  # noqa: E402
+
+from bootstrap.catalog import load_catalog  # noqa: E402
+from bootstrap.experiment import ground_reference, stage_rng  # noqa: E402
+from bootstrap.haptic import ContactModel, HapticRecord, ParticleSet, Task, estimate_effect  # noqa: E402
+from bootstrap.haptic.calibration import CALIBRATION_FILE, DEFAULT_SIGMA, AbsorbCalibration  # noqa: E402
+from bootstrap.sim.world import World, WorldConfig  # noqa: E402
+from bootstrap.skills.camera_effect import CameraDirtSensor  # noqa: E402
+from bootstrap.skills.haptic_effect import HapticSensorSettings, tool_footprint  # noqa: E402
+from bootstrap.skills.wiping import WipeParameters, wipe_trial  # noqa: E402
+
+PERIODS = (1, 2, 4)
+MU_GRID = np.round(np.arange(-2.0, 4.0001, 0.05), 3)
+FORCE_N = WipeParameters().force_target_n
+
+
+def observe_parked(world: World, camera: CameraDirtSensor) -> float:
+    """The camera's dirt level with the arm parked out of view (B_w kept from localisation)."""
+    world.park_arm()
+    frame = world.camera.capture()
+    reading = camera.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask)
+    if reading.dirt_level is None:
+        raise RuntimeError(f"camera could not read the parked frame: {reading.problem}")
+    return float(reading.dirt_level)
+
+
+def record_trials(spec, catalog, seed: int, config: WorldConfig, action) -> list[dict]:
+    """The calibration trials of one tool: telemetry, footprint and camera levels."""
+    trials = []
+    for periods in PERIODS:
+        rng = stage_rng(seed, spec.id, f"haptic_calibration_{periods}")
+        dirt_rng = stage_rng(seed, spec.id, f"haptic_calibration_patch_{periods}")
+        with World(spec, config, rng, dirt_rng=dirt_rng) as world:
+            camera = CameraDirtSensor(action.period_s)
+            start = camera.localize(world)
+            trial = wipe_trial(world, action, 1.0, True, periods)
+            end = observe_parked(world, camera)
+            trials.append(
+                {
+                    "periods": periods,
+                    "record": HapticRecord.from_arrays(trial.telemetry.arrays()),
+                    "tool": tool_footprint(world),
+                    "camera_start": start,
+                    "camera_end": end,
+                    "centre": config.wipe_centre_xy_m,
+                    "radii": config.patch_radii_m,
+                }
+            )
+    return trials
+
+
+def remaining(trial: dict, mu: float, seed: int) -> float:
+    """The estimator's remaining share for one trial under the model with ``mu``."""
+    model = ContactModel(mu=float(mu), sigma=DEFAULT_SIGMA, f_max_n=FORCE_N, f_norm_n=FORCE_N)
+    rng = np.random.default_rng(seed)
+    particles = ParticleSet.uniform_ellipse(rng, HapticSensorSettings().particles, trial["centre"], trial["radii"])
+    return estimate_effect(trial["record"], particles, trial["tool"], Task.ABSORB, model, rng).remaining_fraction
+
+
+def fit_mu(trials: list[dict], seed: int) -> tuple[float, float]:
+    """Grid search of mu; returns (mu, rms error of the remaining share)."""
+    observed = np.array([t["camera_end"] / t["camera_start"] for t in trials])
+    errors = []
+    for mu in MU_GRID:
+        predicted = np.array([remaining(t, mu, seed) for t in trials])
+        errors.append(float(np.sqrt(np.mean((predicted - observed) ** 2))))
+    best = int(np.argmin(errors))
+    return float(MU_GRID[best]), errors[best]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=1000, help="calibration seed (not one the judged runs use)")
+    parser.add_argument(
+        "--out", type=Path, default=Path(__file__).resolve().parent.parent / "bootstrap" / "haptic" / "data" / CALIBRATION_FILE
+    )
+    args = parser.parse_args()
+    started = time.perf_counter()
+    catalog = load_catalog()
+    config = WorldConfig(surface="wood")
+    action, _ = ground_reference(catalog, args.seed, config)
+    models, starts, fits = {}, [], {}
+    for spec in catalog.values():
+        trials = record_trials(spec, catalog, args.seed, config, action)
+        mu, rms = fit_mu(trials, args.seed)
+        models[spec.id] = ContactModel(mu=mu, sigma=DEFAULT_SIGMA, f_max_n=FORCE_N, f_norm_n=FORCE_N)
+        starts.extend(t["camera_start"] for t in trials)
+        fits[spec.id] = {"rms_remaining": rms, "camera": [[t["periods"], t["camera_start"], t["camera_end"]] for t in trials]}
+        print(f"{spec.id:18s} mu {mu:5.2f}  rms {rms:.3f}  camera d/d0 " + " ".join(
+            f"{t['periods']}p:{t['camera_end'] / t['camera_start']:.3f}" for t in trials
+        ), flush=True)
+    calibration = AbsorbCalibration(
+        models=models,
+        patch_fill=float(statistics.median(starts)),
+        provenance={
+            "script": "bench/calibrate_haptic.py",
+            "seed": args.seed,
+            "surface": "wood",
+            "periods": list(PERIODS),
+            "sigma": DEFAULT_SIGMA,
+            "fits": fits,
+        },
+    )
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(calibration.to_dict(), indent=1, sort_keys=True) + "\n")
+    print(f"patch_fill {calibration.patch_fill:.3f}; wrote {args.out} in {time.perf_counter() - started:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,124 @@
+"""The haptic effect sensor: the dirt level inferred from wrist forces and tool poses alone.
+
+Wires the particle estimator (`bootstrap.haptic`, haptic-effect-inference Sec. IV) into
+a wiping trial as a `bootstrap.skills.wiping.TrialObserver`: it records every control
+step's measured TCP position and wrist force (the same reading the trial logs, no
+extra noise draw), and at the end of each period re-executes that period's samples on
+its particle model with the absorb effect.  It never looks at the dirt field or the
+camera.
+
+What the robot knows beforehand: where it was asked to wipe (the task's dirt ellipse,
+`WorldConfig.wipe_centre_xy_m` and `patch_radii_m`; on glass nothing better is
+available) and its tool's geometry.  Particles start uniform over that ellipse
+(paper Sec. III: "estimated as a unified distribution ... if the medium is hardly
+visible").  The reading is on the camera's scale, the dirty share of the dirt's
+bounding box: ``dirt_haptic = patch_fill * remaining_fraction``, with ``patch_fill``
+the share of its box the heap covers as the camera saw it on the calibration trials.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bootstrap.haptic import ContactModel, HapticRecord, ParticleSet, SampleLabel, Task, estimate_effect
+from bootstrap.haptic.calibration import absorb_calibration, contact_model_for
+from bootstrap.sim.dirt import Footprint
+from bootstrap.sim.world import World
+
+SPHERE_INDENTATION_SHARE = 0.1
+"""A sphere's footprint is its cap at this share of its radius pressed in (geometry only:
+the robot does not know the material's modulus)."""
+
+
+@dataclass(frozen=True)
+class HapticSensorSettings:
+    """Particle count and the convergence rule, eq. (1), as for the camera."""
+
+    particles: int = 10_000
+    d_eps: float = 0.01
+    min_periods: int = 3
+
+
+def tool_footprint(world: World) -> Footprint:
+    """The held tool's contact footprint (centre at the origin) from its geometry."""
+    spec = world.spec
+    depth = SPHERE_INDENTATION_SHARE * spec.radius_m if spec.shape == "sphere" else 0.0
+    return world.footprint(np.zeros(3), depth)
+
+
+@dataclass
+class HapticDirtSensor:
+    """Trial observer estimating the dirt level from force and pose (readings ``dirt_haptic``)."""
+
+    rng: np.random.Generator
+    surface: str = "wood"
+    settings: HapticSensorSettings = HapticSensorSettings()
+    name: str = field(default="haptic", init=False)
+    model: ContactModel | None = field(default=None, init=False)
+    particles: ParticleSet | None = field(default=None, init=False)
+    initial_particles: ParticleSet | None = field(default=None, init=False)
+    dirt_start: float | None = field(default=None, init=False)
+    period_values: list[float] = field(default_factory=list, init=False)
+    labels: list[np.ndarray] = field(default_factory=list, init=False)
+    invalid_samples: int = field(default=0, init=False)
+    _patch_fill: float = field(default=math.pi / 4, init=False)
+    _tool: Footprint | None = field(default=None, init=False)
+    _samples: list[tuple[float, np.ndarray, np.ndarray]] = field(default_factory=list, init=False)
+
+    def localize(self, world: World) -> float:
+        """Spread the particles over the task's dirt ellipse; return the expected start level."""
+        config = world.config
+        calibration = absorb_calibration()
+        self.model = contact_model_for(world.spec.id, Task.ABSORB, self.surface)
+        self._patch_fill = calibration.patch_fill
+        self.particles = ParticleSet.uniform_ellipse(
+            self.rng, self.settings.particles, config.wipe_centre_xy_m, config.patch_radii_m
+        )
+        self.initial_particles = self.particles
+        self.dirt_start = self._patch_fill
+        return self.dirt_start
+
+    # -- TrialObserver
+    def start(self, world: World) -> None:
+        """Called at the start pose: fix the tool footprint, clear the sample buffer."""
+        if self.particles is None:
+            self.localize(world)
+        self._tool = tool_footprint(world)
+        self._samples = []
+
+    def step(self, world: World, t_s: float, period: int) -> None:
+        """Record the step's TCP position and wrist force."""
+        self._samples.append((t_s, world.tcp_position().copy(), world.last_wrist_force.copy()))
+
+    def end_period(self, world: World, period: int) -> dict[str, float | None]:
+        """Re-execute the period's samples on the particles; the period's dirt level."""
+        if self._samples:
+            t, tcp, force = zip(*self._samples)
+            record = HapticRecord(np.asarray(t), np.asarray(tcp), np.asarray(force))
+            estimate = estimate_effect(record, self.particles, self._tool, Task.ABSORB, self.model, self.rng)
+            self.particles = estimate.particles
+            self.labels.append(estimate.labels)
+            self.invalid_samples += estimate.invalid_samples
+            self._samples = []
+        level = self._patch_fill * self.particles.remaining_fraction()
+        self.period_values.append(level)
+        return {"dirt_haptic": level}
+
+    @property
+    def region_box_m(self) -> tuple[float, float, float, float]:
+        """Bounding box (x_min, y_min, x_max, y_max) of the particles' start region (m, world)."""
+        positions = self.initial_particles.positions
+        return (*positions.min(axis=0).tolist(), *positions.max(axis=0).tolist())
+
+    def converged(self) -> bool:
+        """Eq. (1) on the last two periods, once ``min_periods`` periods have passed."""
+        values = self.period_values
+        return len(values) >= max(2, self.settings.min_periods) and abs(values[-1] - values[-2]) <= self.settings.d_eps
+
+    def label_counts(self) -> dict[str, int]:
+        """Samples per label over the trial so far."""
+        labels = np.concatenate(self.labels) if self.labels else np.zeros(0, dtype=np.int8)
+        return {label.name.lower(): int(np.count_nonzero(labels == label)) for label in SampleLabel}
