@@ -82,9 +82,12 @@ def points_in_footprint(footprint: Footprint, x: np.ndarray, y: np.ndarray) -> n
     dx = np.asarray(x, dtype=float) - footprint.centre_xy[0]
     dy = np.asarray(y, dtype=float) - footprint.centre_xy[1]
     if footprint.kind == "box":
-        c, s = np.cos(footprint.yaw_rad), np.sin(footprint.yaw_rad)
-        u = c * dx + s * dy
-        v = -s * dx + c * dy
+        if footprint.yaw_rad == 0.0:  # callers that work in the object's frame skip the rotation
+            u, v = dx, dy
+        else:
+            c, s = np.cos(footprint.yaw_rad), np.sin(footprint.yaw_rad)
+            u = c * dx + s * dy
+            v = -s * dx + c * dy
         return (np.abs(u) <= footprint.half_x_m) & (np.abs(v) <= footprint.half_y_m)
     r2 = dx * dx + dy * dy
     inside = r2 <= footprint.radius_m**2
