@@ -1,0 +1,282 @@
+"""What a contact sample does to the particles under the tool: absorb, collect, skim.
+
+haptic-effect-inference Sec. III (the effect model of [8]) and Sec. IV (re-executing
+the recorded motion).  The tool's footprint (`bootstrap.sim.dirt.Footprint`: its kind,
+size and yaw; its centre is ignored) is placed on the TCP's x-y at every sample that
+acts; which particles lie under it is decided by `bootstrap.sim.dirt.points_in_footprint`
+alone, so the estimator and the ground-truth dirt field share one geometry.
+
+* absorb (a sponge taking up liquid): every active particle under a footprint becomes
+  inactive.  The order of the samples does not matter, so all of them are done at once:
+  a k-d tree of the footprint centres (scipy's cKDTree) finds each particle's nearest
+  centre in the footprint's own metric (Euclidean for a disk, Chebyshev in the box's
+  scaled frame for a box), and `points_in_footprint` confirms it.  An annulus is
+  covered when some centre lies at a distance between its inner and outer radius.
+* collect (pushing crumbs to a goal): every active particle under the footprint is
+  moved along the tool's direction of motion to the footprint's leading edge (the exit
+  of the ray from the particle along the motion), so pushed particles gather at the
+  tool's front and travel with it.  An annulus pushes with its outer rim.
+* skim (wiping water off a pane): as collect, and a particle pushed out of the
+  surface region falls off (becomes inactive).
+
+Collect and skim are sequential in time, but particles do not interact and a particle
+only moves while it is under a footprint, after which it lies on that footprint's edge.
+So only particles within the footprint's reach of a centre can ever move: they are
+found once, then the samples are processed in short runs, each touching only the
+particles within reach of its own bounding box.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import Enum
+from typing import Sequence
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from bootstrap.haptic.particles import points_in_region
+from bootstrap.sim.dirt import Footprint, points_in_footprint
+
+FOOTPRINT_KINDS = ("box", "disk", "annulus")
+PUSH_RUN = 8
+"""Samples per run in `push`: its bounding box selects the particles it may move."""
+COVER_CELL = 0.25
+"""Cell size in `absorbed`, in units of the footprint's size (its unit-ball frame)."""
+MIN_MOTION_M = 1e-9
+"""A TCP step shorter than this has no direction: the sample pushes nothing."""
+
+
+class Task(str, Enum):
+    """The semantic goal of the wiping motion (Sec. III): what contact does to the medium."""
+
+    ABSORB = "absorb"
+    COLLECT = "collect"
+    SKIM = "skim"
+
+
+def check_footprint(footprint: Footprint) -> None:
+    """Raise ValueError unless ``footprint`` is a box, disk or annulus of positive size."""
+    if footprint.kind not in FOOTPRINT_KINDS:
+        raise ValueError(f"tool footprint kind {footprint.kind!r}: expected one of {', '.join(FOOTPRINT_KINDS)}")
+    if footprint.kind == "box" and not (footprint.half_x_m > 0.0 and footprint.half_y_m > 0.0):
+        raise ValueError(f"box footprint half sizes {footprint.half_x_m}, {footprint.half_y_m}: must be > 0")
+    if footprint.kind != "box" and not footprint.radius_m > 0.0:
+        raise ValueError(f"{footprint.kind} footprint radius {footprint.radius_m}: must be > 0")
+    if footprint.kind == "annulus" and not 0.0 <= footprint.inner_radius_m < footprint.radius_m:
+        raise ValueError(
+            f"annulus inner radius {footprint.inner_radius_m}: must be >= 0 and < radius {footprint.radius_m}"
+        )
+
+
+def centred(footprint: Footprint) -> Footprint:
+    """The same footprint centred on the origin (for offsets from a TCP sample)."""
+    return Footprint(
+        footprint.kind, (0.0, 0.0), footprint.yaw_rad, footprint.half_x_m, footprint.half_y_m,
+        footprint.radius_m, footprint.inner_radius_m,
+    )
+
+
+def motion_directions(xy_m: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Unit direction of the tool's motion at each sample (T, 2), world x-y.
+
+    The step from the previous valid sample (the first valid one takes the step to the
+    next); zero where the step is shorter than `MIN_MOTION_M` and on invalid rows.
+    ``xy_m`` (T, 2) m, ``valid`` (T,) bool.
+    """
+    directions = np.zeros((len(valid), 2))
+    index = np.flatnonzero(valid)
+    if len(index) < 2:
+        return directions
+    steps = np.diff(xy_m[index], axis=0)
+    steps = np.vstack([steps[:1], steps])
+    length = np.linalg.norm(steps, axis=1)
+    moving = length > MIN_MOTION_M
+    steps[moving] /= length[moving, None]
+    steps[~moving] = 0.0
+    directions[index] = steps
+    return directions
+
+
+def _unit_ball_frame(footprint: Footprint) -> tuple[np.ndarray, float]:
+    """Linear map (2, 2) (row vectors, ``offset @ map``) and Minkowski p in which the footprint is the unit ball.
+
+    Box: its own frame scaled by its half sizes, Chebyshev norm (p = inf); disk and
+    annulus: scaled by the outer radius, Euclidean norm.
+    """
+    if footprint.kind == "box":
+        c, s = np.cos(footprint.yaw_rad), np.sin(footprint.yaw_rad)
+        hx, hy = footprint.half_x_m, footprint.half_y_m
+        return np.array([[c / hx, -s / hy], [s / hx, c / hy]]), np.inf
+    return np.eye(2) / footprint.radius_m, 2.0
+
+
+def absorbed(positions_m: np.ndarray, centres_m: np.ndarray, footprint: Footprint) -> np.ndarray:
+    """(N,) bool: particle (N, 2) under the footprint placed at any of the centres (M, 2), m.
+
+    In the footprint's unit-ball frame (`_unit_ball_frame`) a particle is covered iff
+    its nearest centre lies within distance 1.  Particles are binned in cells of
+    `COVER_CELL` units first: by the triangle inequality a cell whose centre is nearer
+    than ``1 - h`` to a centre (h: the cell's half diagonal in the norm) is covered whole,
+    one farther than ``1 + h`` not at all, and only the particles of the cells between
+    are looked up one by one (and confirmed by `points_in_footprint`).
+    """
+    hit = np.zeros(len(positions_m), dtype=bool)
+    if len(positions_m) == 0 or len(centres_m) == 0:
+        return hit
+    if footprint.kind == "annulus" and footprint.inner_radius_m > 0.0:
+        return _in_annuli(positions_m, centres_m, footprint)
+    frame, norm = _unit_ball_frame(footprint)
+    points, tree = positions_m @ frame, cKDTree(centres_m @ frame)
+    half = COVER_CELL / 2.0 if norm == np.inf else COVER_CELL / np.sqrt(2.0)
+    cell_centre, cell_of = _cells(points, COVER_CELL)
+    distance, _ = tree.query(cell_centre, k=1, p=norm, distance_upper_bound=1.0 + half + 1e-9)
+    whole = distance + half < 1.0 - 1e-9
+    between = ~whole & (distance - half <= 1.0 + 1e-9)
+    hit[whole[cell_of]] = True
+    lookup = np.flatnonzero(between[cell_of])
+    distance, nearest = tree.query(points[lookup], k=1, p=norm, distance_upper_bound=1.0 + 1e-9)
+    candidate = lookup[np.isfinite(distance)]
+    offset = positions_m[candidate] - centres_m[nearest[np.isfinite(distance)]]
+    hit[candidate] = points_in_footprint(centred(footprint), offset[:, 0], offset[:, 1])
+    return hit
+
+
+def _cells(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:
+    """Bin points (N, 2) in square cells of ``size``: the occupied cells' centres (K, 2) and each point's cell (N,)."""
+    cells = np.floor(points / size).astype(np.int64)
+    cells -= cells.min(axis=0)
+    key = cells[:, 0] * (cells[:, 1].max() + 1) + cells[:, 1]
+    unique_key, cell_of = np.unique(key, return_inverse=True)
+    first = np.zeros(len(unique_key), dtype=np.int64)
+    first[cell_of] = np.arange(len(key))  # any point of each cell, to place the cell
+    return (np.floor(points[first] / size) + 0.5) * size, cell_of
+
+
+def _in_annuli(positions_m: np.ndarray, centres_m: np.ndarray, footprint: Footprint) -> np.ndarray:
+    """(N,) bool: some centre lies between the annulus's inner and outer radius from the particle.
+
+    Counted with the k-d tree: centres within the outer radius minus those strictly
+    inside the hole, per cell first (triangle inequality, as in `absorbed`), then per
+    particle of the undecided cells.
+    """
+    tree = cKDTree(centres_m)
+    inner, outer = footprint.inner_radius_m, footprint.radius_m
+
+    def in_ring(points: np.ndarray, low: float, high: float) -> np.ndarray:
+        if high < max(low, 0.0):
+            return np.zeros(len(points), dtype=bool)
+        within = tree.query_ball_point(points, r=high, return_length=True)
+        if low <= 0.0:
+            return within > 0
+        return within > tree.query_ball_point(points, r=np.nextafter(low, 0.0), return_length=True)
+
+    size = (outer - inner) / 4.0
+    half = size / np.sqrt(2.0)
+    cell_centre, cell_of = _cells(positions_m, size)
+    whole = in_ring(cell_centre, inner + half, outer - half)
+    between = ~whole & in_ring(cell_centre, inner - half, outer + half)
+    hit = whole[cell_of]
+    lookup = np.flatnonzero(between[cell_of])
+    hit[lookup] = in_ring(positions_m[lookup], inner, outer)
+    return hit
+
+
+def exit_distance(footprint: Footprint, dx: np.ndarray, dy: np.ndarray, ux: float, uy: float) -> np.ndarray:
+    """Distance (m) from points inside a centred footprint (offsets (K,), m) to its edge along (ux, uy).
+
+    (ux, uy) is a unit vector.  Box: the nearer of the exits through its two pairs of
+    sides, in its own frame; disk and annulus: the exit through the outer circle.
+    Meaningless for points outside the footprint (callers mask them).
+    """
+    if footprint.kind == "box":
+        if footprint.yaw_rad != 0.0:
+            c, s = np.cos(footprint.yaw_rad), np.sin(footprint.yaw_rad)
+            dx, dy = c * dx + s * dy, -s * dx + c * dy
+            ux, uy = c * ux + s * uy, -s * ux + c * uy
+        exit_u = (math.copysign(footprint.half_x_m, ux) - dx) / ux if abs(ux) > 1e-12 else None
+        exit_v = (math.copysign(footprint.half_y_m, uy) - dy) / uy if abs(uy) > 1e-12 else None
+        if exit_u is None:
+            return exit_v
+        return exit_u if exit_v is None else np.minimum(exit_u, exit_v)
+    along = dx * ux + dy * uy
+    return np.sqrt(np.maximum(along * along - (dx * dx + dy * dy - footprint.radius_m**2), 0.0)) - along
+
+
+def push(
+    positions_m: np.ndarray,
+    active: np.ndarray,
+    centres_m: np.ndarray,
+    directions: np.ndarray,
+    footprint: Footprint,
+    region: Sequence[float] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Collect (``region`` None) or skim: push particles to the leading edge, in sample order.
+
+    Parameters
+    ----------
+    positions_m : (N, 2) particle x-y (m); active : (N,) bool.
+    centres_m : (M, 2) footprint centres of the acting samples, in time order (m).
+    directions : (M, 2) unit directions of the tool's motion at those samples (zero
+        rows push nothing).
+    footprint : the tool's footprint (centre ignored).
+    region : skim only: (x_min, y_min, x_max, y_max) of the surface (m); a particle
+        pushed out of it becomes inactive.
+
+    Returns new (positions (N, 2), active (N,)); the inputs are not changed.
+
+    Works in the footprint's own frame (rotated by its yaw), where a box is
+    axis-aligned, so that a run's bounding box grown by the footprint's half sizes
+    bounds all its footprints, and the surface region is a box yawed the other way.
+    """
+    positions = np.array(positions_m, dtype=float)
+    active = np.array(active, dtype=bool)
+    moving = np.linalg.norm(directions, axis=1) > 0.0
+    centres_m, directions = centres_m[moving], directions[moving]
+    if len(centres_m) == 0 or not active.any():
+        return positions, active
+    # Only particles under some footprint at their starting place ever move (see the module).
+    candidates = np.flatnonzero(active)
+    touched = candidates[absorbed(positions[candidates], centres_m, footprint)]
+    if len(touched) == 0:
+        return positions, active
+    c, s = math.cos(footprint.yaw_rad), math.sin(footprint.yaw_rad)
+    to_tool = np.array([[c, -s], [s, c]])  # row vectors: world @ to_tool = footprint frame
+    kind, hx, hy, radius, inner = footprint.kind, footprint.half_x_m, footprint.half_y_m, footprint.radius_m, footprint.inner_radius_m
+    local = Footprint(kind, (0.0, 0.0), 0.0, hx, hy, radius, inner)
+    surface = None
+    if region is not None:
+        x0, y0, x1, y1 = (float(v) for v in region)
+        middle = np.array([(x0 + x1) / 2.0, (y0 + y1) / 2.0]) @ to_tool
+        surface = Footprint("box", (float(middle[0]), float(middle[1])), -footprint.yaw_rad, half_x_m=(x1 - x0) / 2.0, half_y_m=(y1 - y0) / 2.0)
+    margin = (np.array([hx, hy]) if kind == "box" else np.full(2, radius)) * (1.0 + 1e-9)
+    xy = positions[touched] @ to_tool
+    x, y = xy[:, 0].copy(), xy[:, 1].copy()
+    alive = np.ones(len(touched), dtype=bool)
+    moved = np.zeros(len(touched), dtype=bool)
+    centres, steps = centres_m @ to_tool, directions @ to_tool
+    for start in range(0, len(centres), PUSH_RUN):
+        run = slice(start, start + PUSH_RUN)
+        low = centres[run].min(axis=0) - margin
+        high = centres[run].max(axis=0) + margin
+        near = np.flatnonzero(alive & (x >= low[0]) & (x <= high[0]) & (y >= low[1]) & (y <= high[1]))
+        if len(near) == 0:
+            continue
+        near_x, near_y, near_alive, near_moved = x[near], y[near], alive[near], moved[near]
+        for (cx, cy), (ux, uy) in zip(centres[run].tolist(), steps[run].tolist()):
+            under = points_in_footprint(Footprint(kind, (cx, cy), 0.0, hx, hy, radius, inner), near_x, near_y)
+            if surface is not None:
+                under &= near_alive
+            if not under.any():
+                continue
+            step = np.where(under, exit_distance(local, near_x - cx, near_y - cy, ux, uy), 0.0)
+            near_x += step * ux
+            near_y += step * uy
+            near_moved |= under
+            if surface is not None:
+                near_alive &= ~under | points_in_footprint(surface, near_x, near_y)
+        x[near], y[near], alive[near], moved[near] = near_x, near_y, near_alive, near_moved
+    changed = touched[moved]
+    positions[changed] = np.column_stack([x[moved], y[moved]]) @ to_tool.T
+    active[touched] = alive
+    return positions, active
