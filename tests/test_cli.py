@@ -96,6 +96,7 @@ def test_unknown_object_suggests_close_names(tmp_path):
         (["--seed", "-3"], ["--seed", "-3"]),
         (["--colour", "red"], ["--colour"]),
         (["--gui"], ["--gui", "DISPLAY"]),
+        (["--surface", "marble"], ["--surface", "marble", "wood, glass"]),
     ],
 )
 def test_bad_wipe_options(tmp_path, run, monkeypatch, args, fragments):
@@ -214,3 +215,18 @@ def test_help_explains_commands(tmp_path):
     assert wipe.returncode == 0
     for option in ("--amplitude", "--adapt", "--periods", "--seed", "--gui", "--json", "--catalog"):
         assert option in wipe.stdout
+
+
+@pytest.mark.parametrize(
+    "args, fragments",
+    [
+        (["cycle", "sponge_s", "--sensor", "sonar"], ["--sensor", "sonar", "camera, haptic"]),
+        (["campaign", "--sensor", "sonar"], ["--sensor", "sonar", "camera, haptic"]),
+        (["cycle", "sponge_s", "--surface", "marble"], ["--surface", "marble", "wood, glass"]),
+        (["campaign", "--surface", "marble"], ["--surface", "marble", "wood, glass"]),
+    ],
+)
+def test_bad_cycle_and_campaign_options(tmp_path, run, args, fragments):
+    """A bad sensor or surface exits 2 with one line, and no run folder is created."""
+    assert_bad_input(run([*args, "--run", str(tmp_path / "r")], tmp_path), *fragments)
+    assert not (tmp_path / "r").exists()

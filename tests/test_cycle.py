@@ -167,3 +167,29 @@ def test_damaged_telemetry_gives_a_clear_error_and_deletes_nothing(uninterrupted
     assert victim.name in result.stderr and "Traceback" not in result.stderr
     assert sorted(p.name for p in copy.rglob("*")) == files_before
     assert not (tmp_path / "p").exists()
+
+
+def test_haptic_campaign_on_glass_learns_from_the_estimator(tmp_path):
+    """--sensor haptic on glass completes; d is the estimator's reading; resuming on wood exits 2."""
+    run = tmp_path / "glass"
+    rows = run_objects(run, CATALOG, ["sponge_s", "styrofoam_ball"], seed=0, sensor="haptic", surface="glass")
+    assert [row["object"] for row in rows] == ["sponge_s", "styrofoam_ball"]
+    for row in rows:
+        assert row["d"] is not None and 0.0 <= row["d"] <= 1.0 and row["a"] > 0
+    log = RunLog.read(run)
+    try:
+        experiment = log.get_stage("sponge_s", 1, "experiment")
+    finally:
+        log.close()
+    readings = [p.get("dirt_haptic") for p in experiment["main"]["per_period"]]
+    assert experiment["main"]["dirt_level"] == readings[-1]
+    assert all("dirt_camera" not in p for p in experiment["main"]["per_period"])
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    resumed = subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), "campaign", "--run", str(run), "--objects", "sponge_s",
+         "--sensor", "haptic", "--surface", "wood"],
+        env=env, capture_output=True, text=True, timeout=120,
+    )
+    assert resumed.returncode == 2
+    assert "parameters.surface glass" in resumed.stderr and "parameters.surface wood" in resumed.stderr
+    assert "new --run" in resumed.stderr and len(resumed.stderr.strip().splitlines()) == 1

@@ -108,3 +108,6 @@ def test_wipe_json_has_the_issue_keys():
     assert data["dirt_truth"] == data["dirt_truth_per_period"][-1]
     assert data["physics_steps"] == round(data["sim_s"] * WorldConfig().physics_hz)
     assert WipeParameters().force_target_n == data["force_target_n"] == 25.0
+    assert len(data["dirt_haptic_per_period"]) == 2 and data["dirt_haptic"] == data["dirt_haptic_per_period"][-1]
+    assert 0.0 <= data["dirt_haptic"] < data["dirt_haptic_start"] <= 1.0
+    assert data["haptic_samples"]["contact"] > 0 and data["haptic_samples"]["invalid"] == 0
