@@ -32,9 +32,11 @@ def print_wipe(result: Any) -> None:
     table.add_column("force mean (N)", justify="right")
     table.add_column("in band", justify="right")
     table.add_column("dirt (truth)", justify="right")
-    camera = data.get("dirt_camera_per_period")
-    if camera is not None:
-        table.add_column("dirt (camera)", justify="right")
+    sensors = {
+        name: data[f"dirt_{name}_per_period"] for name in ("camera", "haptic") if data.get(f"dirt_{name}_per_period") is not None
+    }
+    for name in sensors:
+        table.add_column(f"dirt ({name})", justify="right")
     for i, period in enumerate(data["per_period"], start=1):
         cells = [
             str(i),
@@ -43,8 +45,8 @@ def print_wipe(result: Any) -> None:
             f"{period['force_in_band']:.0%}",
             f"{period['dirt_truth']:.3f}",
         ]
-        if camera is not None:
-            value = camera[i - 1]
+        for values in sensors.values():
+            value = values[i - 1]
             cells.append("skipped" if value is None else f"{value:.3f}")
         table.add_row(*cells)
     console.print(table)

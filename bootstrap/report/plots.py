@@ -22,6 +22,8 @@ from bootstrap.cycle.stages import REFERENCE_OBJECT, CycleContext, ExperimentSta
 from bootstrap.runlog import RunLog  # noqa: E402
 
 FORCE_TARGET_N = 25.0
+SENSOR_MARKERS = {"camera": "o-", "haptic": "s-"}
+"""The effect sensors whose per-period readings the dirt panel draws (whichever a trial has)."""
 
 
 def _phase(ax_force, ax_dirt, arrays: dict[str, np.ndarray], prefix: str, label: str, t0: float, periods: list[dict] | None) -> float:
@@ -31,9 +33,12 @@ def _phase(ax_force, ax_dirt, arrays: dict[str, np.ndarray], prefix: str, label:
     if periods:
         period = arrays[f"{prefix}_period"]
         ends = [t[np.flatnonzero(period == i)[-1]] for i in range(len(periods)) if np.any(period == i)]
-        camera = [p.get("dirt_camera") for p in periods][: len(ends)]
+        for sensor, marker in SENSOR_MARKERS.items():
+            readings = [p.get(f"dirt_{sensor}") for p in periods][: len(ends)]
+            if any(r is not None for r in readings):
+                values = [np.nan if r is None else r for r in readings]
+                ax_dirt.plot(ends, values, marker, label=f"{label} ({sensor})")
         truth = [p["dirt_truth"] for p in periods][: len(ends)]
-        ax_dirt.plot(ends, camera, "o-", label=f"{label} (camera)")
         ax_dirt.plot(ends, truth, "x--", color="grey", lw=0.8, label=f"{label} (truth)")
     return float(t[-1]) + 1.0
 
