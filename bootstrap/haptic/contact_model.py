@@ -121,7 +121,7 @@ class ContactModel:
         f_prime = np.asarray(f_prime, dtype=float)
         positive = f_prime > 0.0
         inverse = np.divide(1.0, f_prime, out=np.full(f_prime.shape, np.inf), where=positive)
-        probability = lognorm(s=self.sigma, scale=math.exp(self.mu)).sf(inverse)
+        probability = lognorm.sf(inverse, self.sigma, scale=math.exp(self.mu))
         return np.where(positive, probability, 0.0)
 
     def to_dict(self) -> dict[str, float]:

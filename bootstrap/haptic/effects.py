@@ -41,6 +41,8 @@ from bootstrap.sim.dirt import Footprint, points_in_footprint
 FOOTPRINT_KINDS = ("box", "disk", "annulus")
 PUSH_RUN = 8
 """Samples per run in `push`: its bounding box selects the particles it may move."""
+ANNULUS_WALK_M = np.array([1.0, 0.7, 1.3, 0.45])
+"""Path lengths, in ring mid radii, tried from the nearest centre of a particle in an annulus's hole."""
 COVER_CELL = 0.25
 """Cell size in `absorbed`, in units of the footprint's size (its unit-ball frame)."""
 MIN_MOTION_M = 1e-9
@@ -153,32 +155,56 @@ def _cells(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:
     return (np.floor(points[first] / size) + 0.5) * size, cell_of
 
 
-def _in_annuli(positions_m: np.ndarray, centres_m: np.ndarray, footprint: Footprint) -> np.ndarray:
-    """(N,) bool: some centre lies between the annulus's inner and outer radius from the particle.
+def _ring_hit(
+    points: np.ndarray, centres_m: np.ndarray, tree: cKDTree, path_m: np.ndarray, ring: Footprint, count: bool
+) -> np.ndarray:
+    """(K,) bool: some centre lies in the annulus ``ring`` (centred) placed around each point.
 
-    Counted with the k-d tree: centres within the outer radius minus those strictly
-    inside the hole, per cell first (triangle inequality, as in `absorbed`), then per
-    particle of the undecided cells.
+    The nearest centre first, then centres about the ring's mid radius earlier or later
+    along the path (`ANNULUS_WALK_M`), all tested with `points_in_footprint`; with
+    ``count`` the points still open are decided exactly by counting the centres within
+    the outer radius and within the hole.
+    """
+    inner, outer = ring.inner_radius_m, ring.radius_m
+    hit = np.zeros(len(points), dtype=bool)
+    distance, nearest = tree.query(points, k=1, distance_upper_bound=outer * (1.0 + 1e-9))
+    near = np.flatnonzero(np.isfinite(distance))
+    offset = points[near] - centres_m[nearest[near]]
+    hit[near] = points_in_footprint(ring, offset[:, 0], offset[:, 1])
+    in_hole = near[distance[near] < inner]
+    for reach in ANNULUS_WALK_M * (inner + outer) / 2.0:
+        for sign in (1.0, -1.0):
+            pending = in_hole[~hit[in_hole]]
+            if len(pending) == 0:
+                break
+            other = np.searchsorted(path_m, path_m[nearest[pending]] + sign * reach).clip(0, len(centres_m) - 1)
+            offset = points[pending] - centres_m[other]
+            hit[pending] = points_in_footprint(ring, offset[:, 0], offset[:, 1])
+    pending = in_hole[~hit[in_hole]]
+    if count and len(pending):
+        within = tree.query_ball_point(points[pending], r=outer, return_length=True)
+        in_holes = tree.query_ball_point(points[pending], r=np.nextafter(inner, 0.0), return_length=True)
+        hit[pending] = within > in_holes
+    return hit
+
+
+def _in_annuli(positions_m: np.ndarray, centres_m: np.ndarray, footprint: Footprint) -> np.ndarray:
+    """(N,) bool: some centre (M, 2), in time order, lies between the annulus's radii from the particle.
+
+    Per cell first: a cell (half diagonal h) is covered whole when a centre lies in the
+    ring narrowed by h on both sides around its middle (triangle inequality); the
+    particles of the other cells are tested one by one (`_ring_hit`, exact).
     """
     tree = cKDTree(centres_m)
+    path_m = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(centres_m, axis=0), axis=1))])
     inner, outer = footprint.inner_radius_m, footprint.radius_m
-
-    def in_ring(points: np.ndarray, low: float, high: float) -> np.ndarray:
-        if high < max(low, 0.0):
-            return np.zeros(len(points), dtype=bool)
-        within = tree.query_ball_point(points, r=high, return_length=True)
-        if low <= 0.0:
-            return within > 0
-        return within > tree.query_ball_point(points, r=np.nextafter(low, 0.0), return_length=True)
-
     size = (outer - inner) / 4.0
     half = size / np.sqrt(2.0)
     cell_centre, cell_of = _cells(positions_m, size)
-    whole = in_ring(cell_centre, inner + half, outer - half)
-    between = ~whole & in_ring(cell_centre, inner - half, outer + half)
-    hit = whole[cell_of]
-    lookup = np.flatnonzero(between[cell_of])
-    hit[lookup] = in_ring(positions_m[lookup], inner, outer)
+    narrowed = Footprint("annulus", (0.0, 0.0), 0.0, radius_m=outer - half, inner_radius_m=inner + half)
+    hit = _ring_hit(cell_centre, centres_m, tree, path_m, narrowed, count=False)[cell_of]
+    rest = np.flatnonzero(~hit)
+    hit[rest] = _ring_hit(positions_m[rest], centres_m, tree, path_m, centred(footprint), count=True)
     return hit
 
 

@@ -27,6 +27,7 @@ from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
+import sklearn
 from sklearn.linear_model import LinearRegression, RANSACRegressor
 
 from bootstrap.haptic.contact_model import HIGH_CONFIDENCE_BAND
@@ -99,7 +100,9 @@ def fit_plane(points_m: np.ndarray, eps_m: float, seed: int) -> Plane | None:
         max_trials=RANSAC_MAX_TRIALS,
         random_state=seed,
     )
-    with warnings.catch_warnings():
+    # The points are finite and the parameters fixed: skip scikit-learn's checks of them,
+    # a fixed cost of several ms per call that dominates a short record.
+    with warnings.catch_warnings(), sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
         # Degenerate samples (collinear, repeated points) only make RANSAC warn.
         warnings.simplefilter("ignore")
         try:
