@@ -13,9 +13,10 @@ f'_n = 1 is nominal contact and eq. (4) selects 0.9 <= f'_n <= 1.0.
 Force to effect (our reading of the paper's rule)
 -------------------------------------------------
 The paper simulates a sample's effect "if f'_n >= |log L(theta | x_i)|" with the
-log-normal density of eq. (6) (mu, sigma per tool-medium-surface).  Taken literally
-that is neither monotone in the force nor usable with the paper's own sponge values
-(mu = 1.0, sigma = 0.8: |log p| >= 1.38 everywhere, so f'_n <= 1 would never act).
+log-normal density p of eq. (6) (mu, sigma per tool-medium-surface).  Read literally,
+with x_i = f'_n, it is a deterministic force window in disguise and unusable with the
+paper's own sponge values (mu = 1.0, sigma = 0.8: |log p| >= 1.38 everywhere, so no
+sample with f'_n <= 1 would ever act).
 We keep its two ideas -- a sample acts when its force clears a threshold, and the
 threshold is not fixed but log-normally spread -- and make it a probability:
 
@@ -40,6 +41,13 @@ wide density (large sigma, a broom on fine sand) makes P shallow, Phi(mu / sigma
 well below 1 and even high forces may have no effect.  With the paper's sponge
 (mu = 1.0, sigma = 0.8): P = 0.89 at f'_n = 1, 0.65 at 0.5, 0.22 at 0.2, so a short
 loss of force costs little, as the paper reports for Fig. 7.
+
+Sampling rate: the draw is per telemetry sample, as the paper's rule is per
+measurement, and the estimator never reads the rate.  But a particle stays under a
+sliding footprint of length l for about l * rate / speed samples and survives an absorb
+with probability (1 - P) to that power, so the same (mu, sigma) act more on 1 kHz
+telemetry than on 60 Hz.  Calibrate at the rate you estimate at; to carry a per-sample
+probability p from rate r1 to rate r2, use 1 - (1 - p) ** (r1 / r2).
 
 Choosing mu and sigma: exp(-mu) is the normalized force at which half the samples act
 and Phi(mu / sigma) the share that acts at nominal force.  Like the paper (which set

@@ -7,11 +7,15 @@ acts; which particles lie under it is decided by `bootstrap.sim.dirt.points_in_f
 alone, so the estimator and the ground-truth dirt field share one geometry.
 
 * absorb (a sponge taking up liquid): every active particle under a footprint becomes
-  inactive.  The order of the samples does not matter, so all of them are done at once:
-  a k-d tree of the footprint centres (scipy's cKDTree) finds each particle's nearest
-  centre in the footprint's own metric (Euclidean for a disk, Chebyshev in the box's
-  scaled frame for a box), and `points_in_footprint` confirms it.  An annulus is
-  covered when some centre lies at a distance between its inner and outer radius.
+  inactive.  The order of the samples does not matter, so all of them are done at once
+  with a k-d tree of the footprint centres (scipy's cKDTree): a particle is covered
+  when its nearest centre, in the footprint's own metric (Euclidean for a disk,
+  Chebyshev in the box's frame scaled by its half sizes), is within 1 footprint;
+  particles are binned in cells first and a cell that lies wholly inside or outside
+  is decided at once (triangle inequality), the others particle by particle, confirmed
+  by `points_in_footprint`.  An annulus is covered when some centre lies between its
+  radii: the nearest centre, then centres a ring's width along the path, then an
+  exact count (`absorbed`).  The result equals testing every footprint in turn.
 * collect (pushing crumbs to a goal): every active particle under the footprint is
   moved along the tool's direction of motion to the footprint's leading edge (the exit
   of the ray from the particle along the motion), so pushed particles gather at the
@@ -21,9 +25,11 @@ alone, so the estimator and the ground-truth dirt field share one geometry.
 
 Collect and skim are sequential in time, but particles do not interact and a particle
 only moves while it is under a footprint, after which it lies on that footprint's edge.
-So only particles within the footprint's reach of a centre can ever move: they are
-found once, then the samples are processed in short runs, each touching only the
-particles within reach of its own bounding box.
+So only the particles under some footprint at their starting place (found as for
+absorb) ever move; the samples are then processed in time order in short runs, each
+touching only the particles inside its own bounding box.  The cost is that of the
+particles under the footprint at each sample, which grows with the pile a collect
+pushes along (bench/haptic.py).
 """
 
 from __future__ import annotations
