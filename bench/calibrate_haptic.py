@@ -5,10 +5,10 @@ from trials the camera can observe (the wood table), keep the calibration, and j
 the estimator on other trials and on glass.  The ground truth is never read here.
 
 For every catalog object as the tool, on the wood table and with calibration seeds
-that the judged runs do not use (default 1000): ground the action, then for 1, 2 and
-4 wiping periods (adaptation on, from a0 = 1) wipe a fresh patch, park the arm out of
+that the judged runs do not use (default 1000): ground the action, then for 1, 3 and
+6 wiping periods (adaptation on, from a0 = 1) wipe a fresh patch, park the arm out of
 view and let the head camera measure the dirt level, unoccluded.  mu (sigma fixed at
-the paper's 0.8) is chosen on a grid to minimise the squared difference between the
+the paper's 0.8) and the saturation f_max of eq. (3) are chosen on a grid to minimise the squared difference between the
 estimator's remaining share and the camera's d / d_start over the three trials.  The
 heap's share of its bounding box (`patch_fill`) is the median camera d_start.
 
@@ -39,8 +39,11 @@ from bootstrap.skills.camera_effect import CameraDirtSensor  # noqa: E402
 from bootstrap.skills.haptic_effect import HapticSensorSettings, tool_footprint  # noqa: E402
 from bootstrap.skills.wiping import WipeParameters, wipe_trial  # noqa: E402
 
-PERIODS = (1, 2, 4)
-MU_GRID = np.round(np.arange(-2.0, 4.0001, 0.05), 3)
+PERIODS = (1, 3, 6)
+MU_GRID = np.round(np.arange(-3.5, 1.5001, 0.1), 3)
+F_MAX_GRID = (1.0, 1.5, 2.0, 3.0)
+"""Saturation f_max of eq. (3) as multiples of the desired force: above 1, the estimator sees that
+pressing harder than f0 (a trial starting from a0 = 1 with a stiff tool) cleans faster."""
 FORCE_N = WipeParameters().force_target_n
 
 
@@ -79,23 +82,26 @@ def record_trials(spec, catalog, seed: int, config: WorldConfig, action) -> list
     return trials
 
 
-def remaining(trial: dict, mu: float, seed: int) -> float:
-    """The estimator's remaining share for one trial under the model with ``mu``."""
-    model = ContactModel(mu=float(mu), sigma=DEFAULT_SIGMA, f_max_n=FORCE_N, f_norm_n=FORCE_N)
+def remaining(trial: dict, mu: float, seed: int, f_max_n: float = FORCE_N) -> float:
+    """The estimator's remaining share for one trial under the model with ``mu`` and ``f_max_n``."""
+    model = ContactModel(mu=float(mu), sigma=DEFAULT_SIGMA, f_max_n=float(f_max_n), f_norm_n=FORCE_N)
     rng = np.random.default_rng(seed)
     particles = ParticleSet.uniform_ellipse(rng, HapticSensorSettings().particles, trial["centre"], trial["radii"])
-    return estimate_effect(trial["record"], particles, trial["tool"], Task.ABSORB, model, rng).remaining_fraction
+    return estimate_effect(trial["record"], particles, trial["tool"], Task.ABSORB, model, rng, per_grain=True).remaining_fraction
 
 
-def fit_mu(trials: list[dict], seed: int) -> tuple[float, float]:
-    """Grid search of mu; returns (mu, rms error of the remaining share)."""
+def fit_model(trials: list[dict], seed: int) -> tuple[float, float, float]:
+    """Grid search of mu and f_max; returns (mu, f_max_n, rms error of the remaining share)."""
     observed = np.array([t["camera_end"] / t["camera_start"] for t in trials])
-    errors = []
-    for mu in MU_GRID:
-        predicted = np.array([remaining(t, mu, seed) for t in trials])
-        errors.append(float(np.sqrt(np.mean((predicted - observed) ** 2))))
-    best = int(np.argmin(errors))
-    return float(MU_GRID[best]), errors[best]
+    best = (float("inf"), 0.0, 0.0)
+    for factor in F_MAX_GRID:
+        for mu in MU_GRID:
+            predicted = np.array([remaining(t, mu, seed, factor * FORCE_N) for t in trials])
+            rms = float(np.sqrt(np.mean((predicted - observed) ** 2)))
+            if rms < best[0]:
+                best = (rms, float(mu), factor * FORCE_N)
+    rms, mu, f_max = best
+    return mu, f_max, rms
 
 
 def main() -> None:
@@ -112,11 +118,11 @@ def main() -> None:
     models, starts, fits = {}, [], {}
     for spec in catalog.values():
         trials = record_trials(spec, catalog, args.seed, config, action)
-        mu, rms = fit_mu(trials, args.seed)
-        models[spec.id] = ContactModel(mu=mu, sigma=DEFAULT_SIGMA, f_max_n=FORCE_N, f_norm_n=FORCE_N)
+        mu, f_max, rms = fit_model(trials, args.seed)
+        models[spec.id] = ContactModel(mu=mu, sigma=DEFAULT_SIGMA, f_max_n=f_max, f_norm_n=FORCE_N)
         starts.extend(t["camera_start"] for t in trials)
         fits[spec.id] = {"rms_remaining": rms, "camera": [[t["periods"], t["camera_start"], t["camera_end"]] for t in trials]}
-        print(f"{spec.id:18s} mu {mu:5.2f}  rms {rms:.3f}  camera d/d0 " + " ".join(
+        print(f"{spec.id:18s} mu {mu:5.2f}  f_max {f_max:4.0f} N  rms {rms:.3f}  camera d/d0 " + " ".join(
             f"{t['periods']}p:{t['camera_end'] / t['camera_start']:.3f}" for t in trials
         ), flush=True)
     calibration = AbsorbCalibration(
@@ -128,6 +134,7 @@ def main() -> None:
             "surface": "wood",
             "periods": list(PERIODS),
             "sigma": DEFAULT_SIGMA,
+            "f_max_grid_n": [factor * FORCE_N for factor in F_MAX_GRID],
             "fits": fits,
         },
     )

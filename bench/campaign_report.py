@@ -43,6 +43,7 @@ def main() -> None:
     log = RunLog.read(args.run)
     cycle = LearningCycle(CycleContext(log, {}))
     rows, predicted_err, reestimated_err, execution_steps, baseline_steps = [], [], [], [], []
+    adaptive_steps = []
     for obj in cycle.done():
         iteration = cycle.iteration_of(obj)
         exp = log.get_stage(obj, iteration, ExperimentStage.name)
@@ -64,6 +65,7 @@ def main() -> None:
         if exp["amplitude_hat"] is not None:
             execution_steps.append(exp["execution"]["steps_to_band"])
             baseline_steps.append(exp["baseline"]["steps_to_band"])
+            adaptive_steps.append(exp["main"]["steps_to_band"])
     log.close()
     frame = pd.DataFrame(rows)
     print(frame.astype(object).where(frame.notna(), "").to_markdown(index=False, floatfmt=".3g"))
@@ -81,6 +83,16 @@ def main() -> None:
             f"learning curve: control steps to the force band, mean over {len(pairs)} objects with predictions: "
             f"execution from a_hat {statistics.mean(e for e, _ in pairs):.0f}, adaptation from a0 = 1 "
             f"{statistics.mean(b for _, b in pairs):.0f}; never reached: execution {never_e}, adaptation {never_b}"
+        )
+    else:
+        print(f"learning curve: no execution trial from a_hat reached the force band ({never_e} objects with predictions)")
+    pairs = [(m, b) for m, b in zip(adaptive_steps, baseline_steps) if m is not None and b is not None]
+    if pairs:
+        faster = sum(m < b for m, b in pairs)
+        print(
+            f"adaptation from a_hat against adaptation from a0 = 1 (both with eq. 5), control steps to the band, "
+            f"mean over {len(pairs)} objects: {statistics.mean(m for m, _ in pairs):.0f} against "
+            f"{statistics.mean(b for _, b in pairs):.0f} (faster from a_hat for {faster})"
         )
 
 

@@ -19,7 +19,7 @@ from bootstrap.haptic import (
     estimate_effect,
     recovery_waypoints,
 )
-from bootstrap.haptic.effects import absorbed, centred, exit_distance, push
+from bootstrap.haptic.effects import absorbed, centred, exit_distance, exposure, push
 from bootstrap.haptic.particles import points_in_region
 from bootstrap.haptic.surface import fit_plane
 from bootstrap.sim.dirt import Footprint, footprint_mask, points_in_footprint
@@ -205,6 +205,20 @@ def test_labels_contact_needs_force_and_plane():
     assert np.all(estimate.labels[:100] == SampleLabel.CONTACT)
 
 
+def test_compliant_tool_pressed_below_the_plane_is_in_contact():
+    """A TCP sunk below the surface under a higher force is CONTACT; one lifted above it is REJECTED."""
+    xy = _wipe_path(300)
+    force = np.full(300, 25.0)
+    z = np.full(300, TABLE_Z)
+    z[100:150] -= 0.04  # a soft tool compressed 4 cm by 80 N
+    force[100:150] = 80.0
+    z[200:250] += 0.04  # lifted by a push that reads as 80 N
+    force[200:250] = 80.0
+    estimate = estimate_effect(_record(xy, z, force), _particles(), BOX, Task.ABSORB, SURE, np.random.default_rng(0))
+    assert np.all(estimate.labels[100:150] == SampleLabel.CONTACT)
+    assert np.all(estimate.labels[200:250] == SampleLabel.REJECTED)
+
+
 def test_inclined_surface_uses_force_along_its_normal():
     """On a 20 degree incline, a 25 N push along the surface normal is nominal contact (f' = 1)."""
     slope = np.tan(np.radians(20.0))
@@ -313,6 +327,53 @@ def test_absorbed_matches_the_union_oracle_on_random_centres(name):
     centres = rng.uniform(-0.1, 0.1, (25, 2))
     points = rng.uniform(-0.15, 0.15, (4000, 2))
     np.testing.assert_array_equal(absorbed(points, centres, footprint), _union(points, centres, footprint))
+
+
+@pytest.mark.parametrize("name", sorted(FOOTPRINTS))
+def test_exposure_counts_the_footprints_covering_each_particle(name):
+    """Per-grain exposure equals the number of covering footprints, except within a cell of an edge."""
+    rng = np.random.default_rng(3)
+    footprint = FOOTPRINTS[name]
+    centres = rng.uniform(-0.05, 0.05, (30, 2))
+    points = rng.uniform(-0.12, 0.12, (3000, 2))
+    counted = exposure(points, centres, np.ones(len(centres)), footprint)
+    exact = np.zeros(len(points))
+    near_edge = np.zeros(len(points), dtype=bool)
+    for centre in centres:
+        placed = Footprint(footprint.kind, tuple(centre), footprint.yaw_rad, footprint.half_x_m,
+                           footprint.half_y_m, footprint.radius_m, footprint.inner_radius_m)
+        exact += points_in_footprint(placed, points[:, 0], points[:, 1])
+        for dx, dy in ((0.003, 0), (-0.003, 0), (0, 0.003), (0, -0.003)):
+            near_edge |= points_in_footprint(placed, points[:, 0] + dx, points[:, 1] + dy) != points_in_footprint(
+                placed, points[:, 0], points[:, 1])
+    assert exact.max() > 3
+    np.testing.assert_array_equal(counted[~near_edge], exact[~near_edge])
+
+
+def test_per_grain_absorb_with_certain_effect_deletes_the_covered_particles():
+    """Per-grain absorb with P = 1 deletes the particles under the path, and none far from it."""
+    xy = _wipe_path(240)
+    particles = _particles(n=4000)
+    estimate = estimate_effect(_record(xy), particles, BOX, Task.ABSORB, SURE, np.random.default_rng(0), per_grain=True)
+    inside = _union(particles.positions, xy, BOX)
+    agree = np.mean(estimate.particles.active == ~inside)
+    assert agree > 0.98  # up to the 2 mm cells along the footprints' edges
+    far = ~_union(particles.positions, xy, Footprint("box", (0.0, 0.0), 0.3, half_x_m=0.05, half_y_m=0.035))
+    assert estimate.particles.active[far].all()
+
+
+def test_per_grain_absorb_expectation_matches_per_sample():
+    """Per grain and per sample remove the same share on average (same P), per grain with less spread."""
+    xy = _wipe_path(300)
+    model = ContactModel(mu=-1.0, sigma=0.8, f_max_n=25.0, f_norm_n=25.0)
+    shares = {False: [], True: []}
+    for seed in range(12):
+        for grain in (False, True):
+            estimate = estimate_effect(_record(xy), _particles(n=3000), BOX, Task.ABSORB, model,
+                                       np.random.default_rng(seed), per_grain=grain)
+            shares[grain].append(estimate.remaining_fraction)
+    assert np.mean(shares[True]) == pytest.approx(np.mean(shares[False]), abs=0.05)
+    assert np.std(shares[True]) < np.std(shares[False])
 
 
 def test_absorb_keeps_already_inactive_particles_inactive():

@@ -4,7 +4,7 @@ DESIGN ("Haptic particle estimator"): the contact model belongs to a tool, a med
 and a surface, as in the paper, where it was set empirically.  It is not a knob tuned
 against the ground truth.  For absorbing the pink sand (every wiping trial) we
 calibrate it per tool from trials the head camera can observe: wood table, arm
-parked out of view after 1, 2 and 4 wiping periods, the camera's dirt level against
+parked out of view after 1, 3 and 6 wiping periods, the camera's dirt level against
 the estimator's (`bench/calibrate_haptic.py` writes `data/contact_models.json` and
 records the seeds it used, which differ from the seeds the estimator is judged on).
 The same file holds the share of its bounding box the sand heap covers, as the camera

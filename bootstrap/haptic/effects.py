@@ -42,7 +42,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from bootstrap.haptic.particles import points_in_region
-from bootstrap.sim.dirt import Footprint, points_in_footprint
+from bootstrap.sim.dirt import CELL_M, Footprint, footprint_mask, points_in_footprint
 
 FOOTPRINT_KINDS = ("box", "disk", "annulus")
 PUSH_RUN = 8
@@ -148,6 +148,35 @@ def absorbed(positions_m: np.ndarray, centres_m: np.ndarray, footprint: Footprin
     offset = positions_m[candidate] - centres_m[nearest[np.isfinite(distance)]]
     hit[candidate] = points_in_footprint(centred(footprint), offset[:, 0], offset[:, 1])
     return hit
+
+
+def exposure(positions_m: np.ndarray, centres_m: np.ndarray, weights: np.ndarray, footprint: Footprint) -> np.ndarray:
+    """(N,) sum of ``weights`` (M,) over the footprints placed at ``centres_m`` (M, 2) that cover each particle.
+
+    For the per-grain absorb (`bootstrap.haptic.estimator`): the weights are the
+    samples' -log(1 - P(effect)), so exp(-exposure) is a particle's chance to survive
+    every sample that touched it.  Accumulated on the dirt field's 2 mm cell grid by
+    stamping the footprint's cell mask (`bootstrap.sim.dirt.footprint_mask`) once per
+    sample, then read at each particle's cell: exact up to the cell size, and the cost
+    per sample is one slice addition, whatever the particle count.
+    """
+    total = np.zeros(len(positions_m))
+    if len(positions_m) == 0 or len(centres_m) == 0:
+        return total
+    n = int(np.ceil(footprint.reach_m / CELL_M)) + 1
+    offsets = np.arange(-n, n + 1) * CELL_M
+    stencil = footprint_mask(centred(footprint), offsets, offsets).astype(float)
+    origin = centres_m.min(axis=0) - (n + 1) * CELL_M
+    centre_cells = np.floor((centres_m - origin) / CELL_M).astype(np.int64)
+    shape = centre_cells.max(axis=0)[::-1] + 2 * n + 3
+    field = np.zeros(shape)
+    size = 2 * n + 1
+    for (col, row), weight in zip(centre_cells, weights):
+        field[row - n : row - n + size, col - n : col - n + size] += weight * stencil
+    cells = np.floor((positions_m - origin) / CELL_M).astype(np.int64)
+    inside = (cells >= 0).all(axis=1) & (cells[:, 0] < shape[1]) & (cells[:, 1] < shape[0])
+    total[inside] = field[cells[inside, 1], cells[inside, 0]]
+    return total
 
 
 def _cells(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:

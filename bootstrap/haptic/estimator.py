@@ -5,7 +5,9 @@ alone (no camera, no ground truth):
 
 1. reject invalid samples (NaN, infinities, missing rows) and count them;
 2. normal force (``-f_z``) and normalized force f'_n, eq. (3);
-3. high-confidence samples, eq. (4), and their RANSAC surface plane, eq. (5);
+3. high-confidence samples, eq. (4), and their RANSAC surface plane, eq. (5); then,
+   for compliant tools, a RANSAC fit of the TCP's sinking below that plane against the
+   force, over all pressing samples (`bootstrap.haptic.surface.fit_pressed_surface`);
 4. label every sample CONTACT / REJECTED (force off the plane: a disturbance) /
    NO_CONTACT / INVALID, with the force now along the plane's normal
    (`bootstrap.haptic.surface`);
@@ -16,7 +18,8 @@ alone (no camera, no ground truth):
    (`bootstrap.haptic.effects`).
 
 Randomness comes only from the ``rng`` argument: first one integer seeds RANSAC, then
-one uniform number per telemetry sample, so equal seeds give equal estimates.
+(per-grain absorb only) one uniform number per particle, then one per telemetry
+sample, so equal seeds give equal estimates.
 """
 
 from __future__ import annotations
@@ -27,13 +30,14 @@ from typing import Any, Sequence
 import numpy as np
 
 from bootstrap.haptic.contact_model import ContactModel
-from bootstrap.haptic.effects import Task, absorbed, check_footprint, motion_directions, push
+from bootstrap.haptic.effects import Task, absorbed, check_footprint, exposure, motion_directions, push
 from bootstrap.haptic.particles import ParticleSet
 from bootstrap.haptic.record import HapticRecord
 from bootstrap.haptic.surface import (
     Plane,
     SampleLabel,
     fit_plane,
+    fit_pressed_surface,
     high_confidence,
     label_samples,
     normal_force_n,
@@ -92,6 +96,7 @@ def estimate_effect(
     model: ContactModel,
     rng: np.random.Generator,
     surface_region: Sequence[float] | None = None,
+    per_grain: bool = False,
 ) -> HapticEstimate:
     """Estimate what a recorded wiping motion did to the medium (Sec. IV).
 
@@ -106,6 +111,13 @@ def estimate_effect(
     rng : the only source of randomness (RANSAC's seed, one Bernoulli draw per sample).
     surface_region : (x_min, y_min, x_max, y_max) of the surface (m), required for
         skim: particles pushed out of it fall off.  Not used by absorb and collect.
+    per_grain : absorb only.  False (the paper): one draw per sample decides for all
+        particles under the footprint together.  True: every grain under a contact
+        sample is taken up with that sample's P(effect) on its own, i.e. a particle
+        survives with prob. prod(1 - P_j) over the samples j whose footprint covered it
+        (one draw per particle, `bootstrap.haptic.effects.exposure`).  The expectation
+        is the same; per grain it is not lumpy at a low telemetry rate (60 Hz here,
+        where one sample's footprint holds a fifth of the patch).
 
     Returns
     -------
@@ -120,6 +132,10 @@ def estimate_effect(
     force = np.where(valid[:, None], record.force_n, 0.0)
 
     ransac_seed = int(rng.integers(2**31 - 1))
+    # Per grain: one draw per particle, taken before anything that depends on the record's
+    # length, so that re-estimating a growing record with the same seed keeps each
+    # particle's draw (a particle once absorbed stays absorbed as the record grows).
+    grain_draws = rng.random(len(particles)) if per_grain and task is Task.ABSORB else None
     draws = rng.random(len(record))
 
     normal = np.where(valid, normal_force_n(force), 0.0)
@@ -128,11 +144,22 @@ def estimate_effect(
     if plane is not None:
         normal = np.where(valid, normal_force_n(force, plane), 0.0)
     f_prime = model.normalized_force(normal)
-    labels = label_samples(tcp, normal, valid, plane, model.plane_eps_m, model.f_contact_n)
+    pressed = None
+    if plane is not None:
+        pressing = valid & (normal >= model.f_contact_n)
+        pressed = fit_pressed_surface(tcp, normal, pressing, plane, model.f_norm_n, model.plane_eps_m, ransac_seed)
+    labels = label_samples(tcp, normal, valid, plane, model.plane_eps_m, model.f_contact_n, pressed)
 
-    acted = (labels == SampleLabel.CONTACT) & (draws < model.effect_probability(f_prime))
+    probability = model.effect_probability(f_prime)
+    contact = labels == SampleLabel.CONTACT
+    acted = contact & (draws < probability)
     centres = tcp[acted, :2]
-    if task is Task.ABSORB:
+    if task is Task.ABSORB and per_grain:
+        positions, active = particles.positions, particles.active.copy()
+        weights = -np.log1p(-np.minimum(probability[contact], 1.0 - 1e-12))
+        survive = np.exp(-exposure(positions, tcp[contact, :2], weights, tool))
+        active &= grain_draws < survive
+    elif task is Task.ABSORB:
         positions, active = particles.positions, particles.active.copy()
         candidates = np.flatnonzero(active)
         active[candidates[absorbed(positions[candidates], centres, tool)]] = False

@@ -4,7 +4,7 @@ Wires the particle estimator (`bootstrap.haptic`, haptic-effect-inference Sec. I
 a wiping trial as a `bootstrap.skills.wiping.TrialObserver`: it records every control
 step's measured TCP position and wrist force (the same reading the trial logs, no
 extra noise draw), and at the end of each period re-executes that period's samples on
-its particle model with the absorb effect.  It never looks at the dirt field or the
+its particle model with the absorb effect (per grain, see `bootstrap.haptic.estimate_effect`).  It never looks at the dirt field or the
 camera.
 
 What the robot knows beforehand: where it was asked to wipe (the task's dirt ellipse,
@@ -62,10 +62,11 @@ class HapticDirtSensor:
     initial_particles: ParticleSet | None = field(default=None, init=False)
     dirt_start: float | None = field(default=None, init=False)
     period_values: list[float] = field(default_factory=list, init=False)
-    labels: list[np.ndarray] = field(default_factory=list, init=False)
+    labels: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int8), init=False)
     invalid_samples: int = field(default=0, init=False)
     _patch_fill: float = field(default=math.pi / 4, init=False)
     _tool: Footprint | None = field(default=None, init=False)
+    _seed: int = field(default=0, init=False)
     _samples: list[tuple[float, np.ndarray, np.ndarray]] = field(default_factory=list, init=False)
 
     def localize(self, world: World) -> float:
@@ -78,12 +79,13 @@ class HapticDirtSensor:
             self.rng, self.settings.particles, config.wipe_centre_xy_m, config.patch_radii_m
         )
         self.initial_particles = self.particles
+        self._seed = int(self.rng.integers(2**63 - 1))
         self.dirt_start = self._patch_fill
         return self.dirt_start
 
     # -- TrialObserver
     def start(self, world: World) -> None:
-        """Called at the start pose: fix the tool footprint, clear the sample buffer."""
+        """Called at the start pose: fix the tool footprint, clear the record."""
         if self.particles is None:
             self.localize(world)
         self._tool = tool_footprint(world)
@@ -94,15 +96,24 @@ class HapticDirtSensor:
         self._samples.append((t_s, world.tcp_position().copy(), world.last_wrist_force.copy()))
 
     def end_period(self, world: World, period: int) -> dict[str, float | None]:
-        """Re-execute the period's samples on the particles; the period's dirt level."""
+        """Re-execute the trial's samples so far on the particles; the period's dirt level.
+
+        The whole record so far, from the start particles and with the trial's own seed,
+        as the paper re-executes a whole motion: the surface plane needs the
+        high-confidence samples of every period (a first period spent pressing too hard
+        has hardly any), and the same seed keeps each particle's draw, so a particle
+        absorbed once stays absorbed.
+        """
         if self._samples:
             t, tcp, force = zip(*self._samples)
             record = HapticRecord(np.asarray(t), np.asarray(tcp), np.asarray(force))
-            estimate = estimate_effect(record, self.particles, self._tool, Task.ABSORB, self.model, self.rng)
+            estimate = estimate_effect(
+                record, self.initial_particles, self._tool, Task.ABSORB, self.model,
+                np.random.default_rng(self._seed), per_grain=True,
+            )
             self.particles = estimate.particles
-            self.labels.append(estimate.labels)
-            self.invalid_samples += estimate.invalid_samples
-            self._samples = []
+            self.labels = estimate.labels
+            self.invalid_samples = estimate.invalid_samples
         level = self._patch_fill * self.particles.remaining_fraction()
         self.period_values.append(level)
         return {"dirt_haptic": level}
@@ -120,5 +131,4 @@ class HapticDirtSensor:
 
     def label_counts(self) -> dict[str, int]:
         """Samples per label over the trial so far."""
-        labels = np.concatenate(self.labels) if self.labels else np.zeros(0, dtype=np.int8)
-        return {label.name.lower(): int(np.count_nonzero(labels == label)) for label in SampleLabel}
+        return {label.name.lower(): int(np.count_nonzero(self.labels == label)) for label in SampleLabel}
