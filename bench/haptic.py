@@ -47,7 +47,12 @@ TOOLS = {
     "disk": Footprint("disk", (0.0, 0.0), 0.0, radius_m=0.035),
     "annulus": Footprint("annulus", (0.0, 0.0), 0.0, radius_m=0.055, inner_radius_m=0.0225),
 }
-CASES = [(Task.ABSORB, "box"), (Task.ABSORB, "disk"), (Task.ABSORB, "annulus"), (Task.COLLECT, "box"), (Task.SKIM, "box")]
+CASES = [
+    (Task.ABSORB, "box", False), (Task.ABSORB, "disk", False), (Task.ABSORB, "annulus", False),
+    (Task.ABSORB, "box", True), (Task.ABSORB, "disk", True), (Task.ABSORB, "annulus", True),
+    (Task.COLLECT, "box", False), (Task.SKIM, "box", False),
+]
+"""(task, tool, per grain): per grain is the mode the wiping trials' haptic sensor runs."""
 
 
 def synthetic_record(n: int, seed: int = 0) -> HapticRecord:
@@ -116,18 +121,20 @@ def main() -> None:
         f"haptic estimator, {args.particles} particles, median of {args.repeats} runs, {args.clock} clock "
         f"(samples/s; 60 Hz records; load average {load:.1f} on {os.cpu_count()} cores)"
     )
-    print(f"{'task':8} {'tool':8} {'samples':>8} {'acted':>6} {'estimator':>11} {'label':>11} {'naive':>11} {'x naive':>8} {'target':>7}")
+    print(f"{'task':8} {'mode':6} {'tool':8} {'samples':>8} {'acted':>6} {'estimator':>11} {'label':>11} {'naive':>11} {'x naive':>8} {'target':>7}")
     for length in sorted(args.lengths):
         record = synthetic_record(length)
-        for task, tool_name in CASES:
+        for task, tool_name, per_grain in CASES:
             tool = TOOLS[tool_name]
-            run = lambda p: estimate_effect(record, p, tool, task, PAPER_SPONGE, np.random.default_rng(7), surface_region=PATCH)  # noqa: E731
+            run = lambda p: estimate_effect(  # noqa: E731
+                record, p, tool, task, PAPER_SPONGE, np.random.default_rng(7), surface_region=PATCH, per_grain=per_grain
+            )
             acted = run(particles).acted
             full, label, slow = [], [], []
             for _ in range(args.repeats):
                 full.append(timed(lambda: run(particles), clock))
                 label.append(timed(lambda: run(nothing), clock))
-                if length == shortest:
+                if length == shortest and not per_grain:
                     slow.append(timed(lambda: naive(record, particles, tool, task, acted), clock))
             rate = length / statistics.median(full)
             label_rate = length / statistics.median(label)
@@ -137,7 +144,7 @@ def main() -> None:
                 naive_text, ratio_text = f"{naive_rate:,.0f}", f"{rate / naive_rate:.1f}"
             verdict = "ok" if rate >= 100_000 else "short"
             print(
-                f"{task.value:8} {tool_name:8} {length:8d} {int(acted.sum()):6d} {rate:11,.0f} {label_rate:11,.0f} "
+                f"{task.value:8} {'grain' if per_grain else 'sample':6} {tool_name:8} {length:8d} {int(acted.sum()):6d} {rate:11,.0f} {label_rate:11,.0f} "
                 f"{naive_text:>11} {ratio_text:>8} {verdict:>7}"
             )
 
