@@ -30,6 +30,7 @@ from bootstrap.cycle.stages import (
     ModelStage,
 )
 from bootstrap.errors import BadInput
+from bootstrap.haptic.calibration import absorb_calibration
 from bootstrap.runlog import RunConfig, RunLog
 from bootstrap.sim.world import SURFACES, WorldConfig
 
@@ -45,7 +46,8 @@ def run_config(
         raise BadInput(f"--sensor {sensor}: must be one of {', '.join(SENSORS)}")
     if surface not in SURFACES:
         raise BadInput(f"--surface {surface}: must be one of {', '.join(SURFACES)}")
-    parameters = {"cycle": settings.to_dict(), "surface": surface}
+    # The haptic contact models belong to the run: a resume must estimate with the same ones.
+    parameters = {"cycle": settings.to_dict(), "surface": surface, "haptic_calibration": absorb_calibration().digest[:16]}
     return RunConfig(seed, catalog_hash(catalog), sensor, parameters, __version__)
 
 

@@ -26,6 +26,7 @@ from bootstrap.runlog import RunLog
 from bootstrap.sim.world import World, WorldConfig
 from bootstrap.skills.force_adaptation import steps_to_band
 from bootstrap.skills.camera_effect import CameraDirtSensor, CameraSensorSettings
+from bootstrap.haptic.calibration import absorb_calibration
 from bootstrap.skills.haptic_effect import HapticDirtSensor
 from bootstrap.skills.probe import probe_object
 from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial, ground_action, wipe_trial
@@ -219,7 +220,9 @@ class GroundActionStage:
             action, telemetry = ground_action(world, ctx.wipe)
             steps = world.physics_steps
         arrays = {f"learning_{k}": v for k, v in telemetry.arrays().items()}
-        return {"action": action.to_dict(), "physics_steps": steps}, arrays
+        # The run keeps the haptic calibration it estimates with (its digest is in the config).
+        haptic = absorb_calibration().to_dict()
+        return {"action": action.to_dict(), "physics_steps": steps, "haptic_calibration": haptic}, arrays
 
 
 class ExploreStage:

@@ -21,6 +21,7 @@ sigma = 0.8), as the paper did.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass
 from functools import lru_cache
@@ -44,6 +45,12 @@ class AbsorbCalibration:
     patch_fill: float
     """Share of the dirt's bounding box the heap covers (camera, before wiping)."""
     provenance: dict[str, Any]
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 of the calibration's JSON (sorted keys): a run records it and resumes only with it."""
+        text = json.dumps(self.to_dict(), sort_keys=True, allow_nan=False)
+        return hashlib.sha256(text.encode()).hexdigest()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form (the file and the run log)."""
