@@ -8,9 +8,10 @@ For every catalog object as the tool, on the wood table and with calibration see
 that the judged runs do not use (default 1000): ground the action, then for 1, 3 and
 6 wiping periods (adaptation on, from a0 = 1) wipe a fresh patch, park the arm out of
 view and let the head camera measure the dirt level, unoccluded.  mu (sigma fixed at
-the paper's 0.8) and the saturation f_max of eq. (3) are chosen on a grid to minimise the squared difference between the
-estimator's remaining share and the camera's d / d_start over the three trials.  The
-heap's share of its bounding box (`patch_fill`) is the median camera d_start.
+the paper's 0.8), the saturation f_max of eq. (3) and, for a sphere, how far it is
+taken to be pressed in (its footprint) are chosen on a grid to minimise the squared
+difference between the estimator's remaining share and the camera's d / d_start over
+the three trials.  The heap's share of its bounding box (`patch_fill`) is the median camera d_start.
 
 Writes bootstrap/haptic/data/contact_models.json and prints the fit per tool.
 
@@ -36,11 +37,18 @@ from bootstrap.haptic import ContactModel, HapticRecord, ParticleSet, Task, esti
 from bootstrap.haptic.calibration import CALIBRATION_FILE, DEFAULT_SIGMA, AbsorbCalibration  # noqa: E402
 from bootstrap.sim.world import World, WorldConfig  # noqa: E402
 from bootstrap.skills.camera_effect import CameraDirtSensor  # noqa: E402
-from bootstrap.skills.haptic_effect import HapticSensorSettings, tool_footprint  # noqa: E402
+from bootstrap.skills.haptic_effect import (  # noqa: E402
+    SPHERE_INDENTATION_SHARE,
+    HapticSensorSettings,
+    sphere_footprint,
+    tool_footprint,
+)
 from bootstrap.skills.wiping import WipeParameters, wipe_trial  # noqa: E402
 
 PERIODS = (1, 3, 6)
 MU_GRID = np.round(np.arange(-3.5, 1.5001, 0.1), 3)
+INDENTATION_GRID = (SPHERE_INDENTATION_SHARE, 0.15, 0.2, 0.3)
+"""A sphere's footprint: the share of its radius pressed in (flat tools touch with their face)."""
 F_MAX_GRID = (1.0, 1.5, 2.0, 3.0)
 """Saturation f_max of eq. (3) as multiples of the desired force: above 1, the estimator sees that
 pressing harder than f0 (a trial starting from a0 = 1 with a stiff tool) cleans faster."""
@@ -90,18 +98,22 @@ def remaining(trial: dict, mu: float, seed: int, f_max_n: float = FORCE_N) -> fl
     return estimate_effect(trial["record"], particles, trial["tool"], Task.ABSORB, model, rng, per_grain=True).remaining_fraction
 
 
-def fit_model(trials: list[dict], seed: int) -> tuple[float, float, float]:
-    """Grid search of mu and f_max; returns (mu, f_max_n, rms error of the remaining share)."""
+def fit_model(trials: list[dict], seed: int, spec) -> tuple[float, float, float | None, float]:
+    """Grid search of mu, f_max and (spheres) the indentation share; returns them and the rms error."""
     observed = np.array([t["camera_end"] / t["camera_start"] for t in trials])
-    best = (float("inf"), 0.0, 0.0)
-    for factor in F_MAX_GRID:
-        for mu in MU_GRID:
-            predicted = np.array([remaining(t, mu, seed, factor * FORCE_N) for t in trials])
-            rms = float(np.sqrt(np.mean((predicted - observed) ** 2)))
-            if rms < best[0]:
-                best = (rms, float(mu), factor * FORCE_N)
-    rms, mu, f_max = best
-    return mu, f_max, rms
+    shares = INDENTATION_GRID if spec.shape == "sphere" else (None,)
+    best = (float("inf"), 0.0, 0.0, None)
+    for share in shares:
+        if share is not None:
+            trials = [{**t, "tool": sphere_footprint(spec.radius_m, share)} for t in trials]
+        for factor in F_MAX_GRID:
+            for mu in MU_GRID:
+                predicted = np.array([remaining(t, mu, seed, factor * FORCE_N) for t in trials])
+                rms = float(np.sqrt(np.mean((predicted - observed) ** 2)))
+                if rms < best[0]:
+                    best = (rms, float(mu), factor * FORCE_N, share)
+    rms, mu, f_max, share = best
+    return mu, f_max, share, rms
 
 
 def main() -> None:
@@ -115,10 +127,12 @@ def main() -> None:
     catalog = load_catalog()
     config = WorldConfig(surface="wood")
     action, _ = ground_reference(catalog, args.seed, config)
-    models, starts, fits = {}, [], {}
+    models, starts, fits, shares = {}, [], {}, {}
     for spec in catalog.values():
         trials = record_trials(spec, catalog, args.seed, config, action)
-        mu, f_max, rms = fit_model(trials, args.seed)
+        mu, f_max, share, rms = fit_model(trials, args.seed, spec)
+        if share is not None:
+            shares[spec.id] = share
         models[spec.id] = ContactModel(mu=mu, sigma=DEFAULT_SIGMA, f_max_n=f_max, f_norm_n=FORCE_N)
         starts.extend(t["camera_start"] for t in trials)
         fits[spec.id] = {"rms_remaining": rms, "camera": [[t["periods"], t["camera_start"], t["camera_end"]] for t in trials]}
@@ -128,6 +142,7 @@ def main() -> None:
     calibration = AbsorbCalibration(
         models=models,
         patch_fill=float(statistics.median(starts)),
+        sphere_indentation_share=shares,
         provenance={
             "script": "bench/calibrate_haptic.py",
             "seed": args.seed,
@@ -135,6 +150,7 @@ def main() -> None:
             "periods": list(PERIODS),
             "sigma": DEFAULT_SIGMA,
             "f_max_grid_n": [factor * FORCE_N for factor in F_MAX_GRID],
+            "sphere_indentation_grid": list(INDENTATION_GRID),
             "fits": fits,
         },
     )

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
 from typing import Any
@@ -45,6 +45,8 @@ class AbsorbCalibration:
     patch_fill: float
     """Share of the dirt's bounding box the heap covers (camera, before wiping)."""
     provenance: dict[str, Any]
+    sphere_indentation_share: dict[str, float] = field(default_factory=dict)
+    """Per spherical tool: the share of its radius it is taken to be pressed in (its footprint)."""
 
     @property
     def digest(self) -> str:
@@ -60,6 +62,7 @@ class AbsorbCalibration:
             "task": "absorb",
             "patch_fill": self.patch_fill,
             "models": {tool: model.to_dict() for tool, model in sorted(self.models.items())},
+            "sphere_indentation_share": dict(sorted(self.sphere_indentation_share.items())),
             "provenance": self.provenance,
         }
 
@@ -67,7 +70,12 @@ class AbsorbCalibration:
     def from_dict(cls, data: dict[str, Any]) -> "AbsorbCalibration":
         """Inverse of `to_dict`."""
         models = {tool: ContactModel.from_dict(values) for tool, values in data["models"].items()}
-        return cls(models=models, patch_fill=float(data["patch_fill"]), provenance=dict(data.get("provenance", {})))
+        return cls(
+            models=models,
+            patch_fill=float(data["patch_fill"]),
+            provenance=dict(data.get("provenance", {})),
+            sphere_indentation_share={k: float(v) for k, v in data.get("sphere_indentation_share", {}).items()},
+        )
 
 
 @lru_cache(maxsize=1)

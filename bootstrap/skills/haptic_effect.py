@@ -29,8 +29,28 @@ from bootstrap.sim.dirt import Footprint
 from bootstrap.sim.world import World
 
 SPHERE_INDENTATION_SHARE = 0.1
-"""A sphere's footprint is its cap at this share of its radius pressed in (geometry only:
-the robot does not know the material's modulus)."""
+"""Default share of its radius a sphere is taken to be pressed in, for its footprint (geometry
+only: the robot does not know the material); the calibration may set it per tool."""
+
+
+def tool_footprint(world: World, indentation_share: float | None = None) -> Footprint:
+    """The held tool's contact footprint (centre at the origin) from its geometry.
+
+    Flat-bottomed tools touch with their bottom face; a sphere with the cap of a
+    depth ``indentation_share`` (default `SPHERE_INDENTATION_SHARE`) of its radius.
+    """
+    spec = world.spec
+    if spec.shape != "sphere":
+        return world.footprint(np.zeros(3), 0.0)
+    share = SPHERE_INDENTATION_SHARE if indentation_share is None else indentation_share
+    return sphere_footprint(spec.radius_m, share)
+
+
+def sphere_footprint(radius_m: float, indentation_share: float) -> Footprint:
+    """The contact disk of a sphere of ``radius_m`` pressed in by ``indentation_share`` of its radius."""
+    depth = indentation_share * radius_m
+    contact = math.sqrt(max(2.0 * radius_m * depth - depth * depth, 0.0))
+    return Footprint("disk", (0.0, 0.0), math.pi / 2, radius_m=contact)
 
 
 @dataclass(frozen=True)
@@ -40,13 +60,6 @@ class HapticSensorSettings:
     particles: int = 10_000
     d_eps: float = 0.01
     min_periods: int = 3
-
-
-def tool_footprint(world: World) -> Footprint:
-    """The held tool's contact footprint (centre at the origin) from its geometry."""
-    spec = world.spec
-    depth = SPHERE_INDENTATION_SHARE * spec.radius_m if spec.shape == "sphere" else 0.0
-    return world.footprint(np.zeros(3), depth)
 
 
 @dataclass
@@ -88,7 +101,8 @@ class HapticDirtSensor:
         """Called at the start pose: fix the tool footprint, clear the record."""
         if self.particles is None:
             self.localize(world)
-        self._tool = tool_footprint(world)
+        share = absorb_calibration().sphere_indentation_share.get(world.spec.id)
+        self._tool = tool_footprint(world, share)
         self._samples = []
 
     def step(self, world: World, t_s: float, period: int) -> None:
