@@ -299,6 +299,37 @@ def plot_command(
         print(path)
 
 
+@app.command("haptic")
+def haptic_command(
+    task: str = typer.Argument(..., metavar="TASK", help="absorb, collect or skim."),
+    tool: str = typer.Option("sponge_s", "--tool", help="Catalog id of the tool the arm holds."),
+    push: int = typer.Option(0, "--push", help="External pushes on the arm during the motion, like a person's (0-6)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of everything random (chippings, pushes, particles, sensor noise)."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the figures."),
+    plot: Optional[Path] = typer.Option(
+        None, "--plot", help="Directory for the force/height trace and the particle maps (created if needed)."
+    ),
+    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+) -> None:
+    """Haptic effect inference in a physical scene: wipe, get pushed, estimate, recover, compare with the truth.
+
+    collect and skim push a few hundred glass chippings on a board, absorb takes up the
+    dirt patch; the estimate reads only TCP poses and wrist forces.
+    """
+    from bootstrap.catalog import get_object
+    from bootstrap.report.haptic_plots import print_haptic
+    from bootstrap.skills.haptic_tasks import HapticOptions, check_options, run_haptic_task
+
+    options = HapticOptions(task=task, pushes=push, seed=seed, plot_dir=plot)
+    check_options(options)
+    spec = get_object(_catalog(catalog), tool)
+    result = run_haptic_task(spec, options)
+    if as_json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print_haptic(result)
+
+
 def _offending_value(args: list[str], param: object) -> Optional[str]:
     """The command-line token given for ``param`` (for messages that do not quote it)."""
     for name in getattr(param, "opts", None) or []:
