@@ -347,7 +347,7 @@ def test_exposure_counts_the_footprints_covering_each_particle(name):
             near_edge |= points_in_footprint(placed, points[:, 0] + dx, points[:, 1] + dy) != points_in_footprint(
                 placed, points[:, 0], points[:, 1])
     assert exact.max() > 3
-    np.testing.assert_array_equal(counted[~near_edge], exact[~near_edge])
+    np.testing.assert_allclose(counted[~near_edge], exact[~near_edge], atol=1e-9)
 
 
 def test_per_grain_absorb_with_certain_effect_deletes_the_covered_particles():

@@ -39,6 +39,7 @@ from enum import Enum
 from typing import Sequence
 
 import numpy as np
+from scipy.signal import fftconvolve
 from scipy.spatial import cKDTree
 
 from bootstrap.haptic.particles import points_in_region
@@ -155,10 +156,11 @@ def exposure(positions_m: np.ndarray, centres_m: np.ndarray, weights: np.ndarray
 
     For the per-grain absorb (`bootstrap.haptic.estimator`): the weights are the
     samples' -log(1 - P(effect)), so exp(-exposure) is a particle's chance to survive
-    every sample that touched it.  Accumulated on the dirt field's 2 mm cell grid by
-    stamping the footprint's cell mask (`bootstrap.sim.dirt.footprint_mask`) once per
-    sample, then read at each particle's cell: exact up to the cell size, and the cost
-    per sample is one slice addition, whatever the particle count.
+    every sample that touched it.  On the dirt field's 2 mm cell grid: the weights are
+    summed per cell of the footprint centres, convolved (FFT, scipy) with the
+    footprint's cell mask (`bootstrap.sim.dirt.footprint_mask`), and read at each
+    particle's cell.  Exact up to the cell size and to rounding, and the cost depends on
+    the area the path covers, not on the number of samples or particles.
     """
     total = np.zeros(len(positions_m))
     if len(positions_m) == 0 or len(centres_m) == 0:
@@ -168,14 +170,12 @@ def exposure(positions_m: np.ndarray, centres_m: np.ndarray, weights: np.ndarray
     stencil = footprint_mask(centred(footprint), offsets, offsets).astype(float)
     origin = centres_m.min(axis=0) - (n + 1) * CELL_M
     centre_cells = np.floor((centres_m - origin) / CELL_M).astype(np.int64)
-    shape = centre_cells.max(axis=0)[::-1] + 2 * n + 3
-    field = np.zeros(shape)
-    size = 2 * n + 1
-    for (col, row), weight in zip(centre_cells, weights):
-        field[row - n : row - n + size, col - n : col - n + size] += weight * stencil
+    rows, cols = centre_cells.max(axis=0)[::-1] + n + 2
+    per_cell = np.bincount(centre_cells[:, 1] * cols + centre_cells[:, 0], weights=weights, minlength=rows * cols)
+    field = fftconvolve(per_cell.reshape(rows, cols), stencil, mode="same")
     cells = np.floor((positions_m - origin) / CELL_M).astype(np.int64)
-    inside = (cells >= 0).all(axis=1) & (cells[:, 0] < shape[1]) & (cells[:, 1] < shape[0])
-    total[inside] = field[cells[inside, 1], cells[inside, 0]]
+    inside = (cells >= 0).all(axis=1) & (cells[:, 0] < cols) & (cells[:, 1] < rows)
+    total[inside] = np.maximum(field[cells[inside, 1], cells[inside, 0]], 0.0)
     return total
 
 
