@@ -29,6 +29,7 @@ from bootstrap.sim.arm_model import (
     tool_in_flange,
 )
 from bootstrap.sim.camera import CameraConfig, HeadCamera
+from bootstrap.sim.chippings import BoardSpec, ChippingBed, ChippingSpec
 from bootstrap.sim.compliance import ContactCompliance, contact_compliance
 from bootstrap.sim.dirt import DirtField, Footprint
 from bootstrap.sim.kinematics import KinematicModel
@@ -91,6 +92,14 @@ class World:
     gui
         Open the PyBullet viewer instead of running headless.
     """
+
+    _external_force: np.ndarray | None = None
+    """A push on the held object (3,), world frame (N), applied every physics step; None: none."""
+    _chipping_bed: ChippingBed | None = None
+    """Board and chippings on the table (collect and skim scenarios); None in a plain world."""
+    _wrist_filter: bool = False
+    """Average the wrist sensor over each control period (`enable_wrist_filter`)."""
+    _wrist_sum: np.ndarray | None = None
 
     def __init__(
         self,
@@ -245,8 +254,15 @@ class World:
 
     def step(self, wipe: bool = True) -> None:
         """Advance one control period (several physics steps) and let the tool act on the dirt."""
+        hooks = self._external_force is not None or self._chipping_bed is not None
+        if self._wrist_filter:
+            self._wrist_sum = np.zeros(3)
         for _ in range(self.config.control_substeps):
+            if hooks:
+                self._before_physics_step()
             pybullet.stepSimulation(physicsClientId=self._client)
+            if self._wrist_filter:
+                self._wrist_sum += pybullet.getJointState(self.arm, FT_JOINT, physicsClientId=self._client)[2][:3]
         self.physics_steps += self.config.control_substeps
         self._object_state = None
         self._object_rotation = None
@@ -338,7 +354,10 @@ class World:
         if spec.shape == "tube":
             return Footprint("annulus", centre, yaw, radius_m=size[0] / 2, inner_radius_m=size[1] / 2)
         radius = size[0] / 2
-        depth = min(penetration_m, radius)
+        # Bullet's penetration is the whole series compliance; only the ball's own share
+        # of it, k_total / k_object, flattens the ball (the rest is the hand yielding).
+        share = self.compliance.stiffness_n_m / self.compliance.object_stiffness_n_m
+        depth = min(penetration_m * share, radius)
         # Spherical cap on the plane, quantised to half a dirt cell (1 mm) for the stencil cache.
         contact_radius = math.sqrt(max(2 * radius * depth - depth * depth, 0.0))
         return Footprint("disk", centre, yaw, radius_m=round(contact_radius * 1000.0) / 1000.0)
@@ -356,3 +375,84 @@ class World:
     def last_normal_force(self) -> float:
         """Ground-truth normal force (N) at the last control step."""
         return self._last_normal_force
+
+    # ---------------------------------------------------- disturbances, medium
+    def apply_external_force(self, force_n: np.ndarray | None) -> None:
+        """Push the held object with ``force_n`` (3,), world frame (N), from now on; None releases it.
+
+        The force acts at the object's centre of mass in every physics step until it is
+        changed (PyBullet clears external forces after each step).  The object is distal
+        to the wrist force/torque sensor, so the sensor reads the push like a contact
+        force: an upward push reads f_z < 0, as pressing on the table does (a person
+        pushing the arm away, haptic-effect-inference Sec. V).
+        """
+        self._external_force = None if force_n is None else np.asarray(force_n, dtype=float).copy()
+
+    @property
+    def external_force(self) -> np.ndarray | None:
+        """The push acting on the held object (3,), N, or None."""
+        return self._external_force
+
+    def add_chipping_bed(
+        self, board: BoardSpec, chippings: ChippingSpec, tool: Footprint, rng: np.random.Generator
+    ) -> ChippingBed:
+        """Lay a chopping board with glass chippings on the table (see `bootstrap.sim.chippings`).
+
+        ``tool`` is the held tool's footprint (kind and size); the chippings collide with
+        the tool's compressed shape, which follows the held object every physics step.
+        One bed per world.
+        """
+        if self._chipping_bed is not None:
+            raise ValueError("this world already has a chipping bed")
+        arm_links = [(self.arm, link) for link in range(-1, pybullet.getNumJoints(self.arm, physicsClientId=self._client))]
+        self._chipping_bed = ChippingBed(
+            self._client, board, chippings, tool, self.spec.friction, self.config.table_top_z_m, rng, arm_links
+        )
+        return self._chipping_bed
+
+    @property
+    def chipping_bed(self) -> ChippingBed | None:
+        """The board with chippings, if one was added."""
+        return self._chipping_bed
+
+    def enable_wrist_filter(self) -> None:
+        """Let `filtered_wrist_force` average the wrist sensor over each control period from now on."""
+        self._wrist_filter = True
+
+    def filtered_wrist_force(self) -> np.ndarray:
+        """Wrist force (3,), world frame (N), averaged over the last control period's physics steps.
+
+        Tared and with sensor noise, like `wrist_force`, whose end-of-period sample it
+        replaces for motions faster than a few cm/s: the joint targets move in steps of
+        one control period, the hand accelerates after each step and decelerates onto
+        its target, and a sample at the period's end reads that deceleration, a bias
+        against the motion of about 50 N s/m (measured here: 3.7 N at 8 cm/s sideways,
+        35 N at 0.5 m/s upward, where it reads like pressing).  The period's mean, the
+        sensor's anti-aliasing filter, is free of it (< 0.3 N).  Needs
+        `enable_wrist_filter` before the period; the reading is also `last_wrist_force`.
+        """
+        if self._wrist_sum is None:
+            raise ValueError("filtered_wrist_force needs enable_wrist_filter() before the control step")
+        if self._object_rotation is None:
+            object_rotation = np.array(pybullet.getMatrixFromQuaternion(self._held_object_state()[5])).reshape(3, 3)
+            self._object_rotation = object_rotation @ self._object_to_flange_rotation
+        mean = self._object_rotation @ (self._wrist_sum / self.config.control_substeps)
+        noise = self.rng.normal(0.0, self.config.force_noise_n, 3)
+        self._last_wrist_force = mean - self._tare + noise
+        return self._last_wrist_force
+
+    def _before_physics_step(self) -> None:
+        """Apply the push and move the tool's compressed skin, from the held object's current state."""
+        state = pybullet.getLinkState(
+            self.arm, OBJECT_LINK, computeLinkVelocity=1, physicsClientId=self._client
+        )
+        if self._external_force is not None:
+            pybullet.applyExternalForce(
+                self.arm, OBJECT_LINK, self._external_force.tolist(), state[0], pybullet.WORLD_FRAME,
+                physicsClientId=self._client,
+            )
+        if self._chipping_bed is not None:
+            rotation = pybullet.getMatrixFromQuaternion(state[5])
+            # Footprint x axis = object x axis (`footprint`): its angle to world x.
+            yaw = math.atan2(rotation[3], rotation[0])
+            self._chipping_bed.follow_tool(state[4], yaw, state[6])
