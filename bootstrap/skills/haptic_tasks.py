@@ -61,6 +61,7 @@ from bootstrap.sim.arm_model import LEVEL_FLANGE_MATRIX
 from bootstrap.sim.dirt import Footprint
 from bootstrap.sim.world import World, WorldConfig
 from bootstrap.report.haptic_plots import check_plot_dir
+from bootstrap.skills.haptic_effect import tool_footprint
 
 TASKS = tuple(task.value for task in Task)
 
@@ -201,26 +202,6 @@ class HapticOptions:
 
 
 # ------------------------------------------------------------------ geometry
-SPHERE_INDENTATION_SHARE = 0.1
-"""A sphere's footprint is its cap this share of its radius deep (the haptic sensor's default)."""
-
-
-def tool_footprint(world: World) -> Footprint:
-    """The held tool's contact footprint (centre at the origin) from its geometry alone.
-
-    Flat-bottomed tools touch with their bottom face; a sphere with the cap
-    `SPHERE_INDENTATION_SHARE` of its radius deep, the rule of the haptic dirt sensor
-    (`bootstrap.skills.haptic_effect`): the robot knows its tool's shape, not its modulus.
-    """
-    spec = world.spec
-    flat = world.footprint(np.zeros(3), 0.0)
-    if spec.shape != "sphere":
-        return flat
-    depth = SPHERE_INDENTATION_SHARE * spec.radius_m
-    radius = math.sqrt(2 * spec.radius_m * depth - depth * depth)
-    return Footprint("disk", flat.centre_xy, flat.yaw_rad, radius_m=radius)
-
-
 def footprint_half_extents(footprint: Footprint) -> tuple[float, float]:
     """Half extents (m) of the footprint along world x and y."""
     if footprint.kind == "box":
@@ -818,7 +799,7 @@ def run_haptic_task(spec: Any, options: HapticOptions, config: WorldConfig = Wor
     seed, tool_id = options.seed, spec.id
     dirt_rng = np.random.default_rng(stage_seed(seed, "table", 0, "dirt_patch"))
     with World(spec, config, _rng(seed, tool_id, f"haptic-{task.value}-sensor"), dirt_rng=dirt_rng) as world:
-        tool = tool_footprint(world)
+        tool = tool_footprint(world, absorb_calibration().sphere_indentation_share.get(world.spec.id))
         scenario = build_scenario(task, config, tool, _reach_of(world, params))
         if scenario.board is not None:
             chippings = ChippingSpec(count=options.chippings, spawn_region=scenario.medium_region)
