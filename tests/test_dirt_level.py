@@ -34,6 +34,7 @@ from bootstrap.skills.dirt_level import (
     derive_dirt_colour,
     dirt_level,
     dirt_pixels_in_quad,
+    fit_removal_rate,
     largest_blob_box,
     segment_dirt,
     world_box_to_image,
@@ -379,6 +380,70 @@ def test_pixels_hidden_by_the_robot_keep_their_last_seen_state():
     # Wiped while hidden: the next view of those pixels updates the memory.
     wiped = paint(ellipse_alpha() * (1 - (np.indices(SHAPE)[1] < 160)))
     assert monitor.observe(wiped, TOP_DOWN, np.ones(SHAPE, bool)).dirt_level < clear - 0.2
+
+
+def test_removal_rate_recovers_a_known_hazard():
+    """fit_removal_rate is the MLE of exp(-lambda t): it recovers lambda from sampled uncoverings."""
+    rng = np.random.default_rng(3)
+    hidden = rng.choice([0.1, 0.25, 0.5, 1.0, 2.0], size=20000)
+    dirty = rng.random(hidden.size) < np.exp(-0.8 * hidden)
+    assert fit_removal_rate(hidden, dirty) == pytest.approx(0.8, rel=0.05)
+    # One hidden time: the closed form -ln(survived share).
+    assert fit_removal_rate(np.full(8, 2.0), np.arange(8) < 2) == pytest.approx(np.log(4) / 2, rel=1e-6)
+
+
+def test_removal_rate_edge_cases():
+    """No vanished pixel: rate 0; every pixel vanished: the bound; mismatched arrays: BadInput."""
+    assert fit_removal_rate(np.array([]), np.array([], bool)) == 0.0
+    assert fit_removal_rate(np.array([0.5, 1.0]), np.array([True, True])) == 0.0
+    assert fit_removal_rate(np.array([0.5, 1.0]), np.array([False, False]), max_rate_per_s=7.0) == 7.0
+    with pytest.raises(BadInput, match="differ"):
+        fit_removal_rate(np.ones(3), np.ones(2, bool))
+
+
+def test_hidden_dirt_fades_at_the_rate_learnt_from_uncovered_pixels():
+    """Pixels uncovered after 1 s show half their dirt gone (lambda = ln 2); dirt hidden 2 s counts 1/4."""
+    alpha = np.zeros(SHAPE)
+    alpha[80:160, 100:220] = 1.0
+    image = paint(alpha)
+    monitor = localized(image, rate_window_s=10.0)
+    grey = (128, 128, 128)
+    left, right = (slice(80, 160), slice(100, 160)), (slice(80, 160), slice(160, 220))
+
+    def frame(hidden, wiped_left: bool) -> tuple[np.ndarray, np.ndarray]:
+        a = alpha.copy()
+        if wiped_left:
+            a[80:160, 100:160:2] = 0.0  # every other column of the left half wiped away
+        rgb = paint(a)
+        rgb[hidden] = grey
+        visible = np.ones(SHAPE, bool)
+        visible[hidden] = False
+        return rgb, visible
+
+    def observe(hidden, wiped_left: bool, t_s: float):
+        rgb, visible = frame(hidden, wiped_left)
+        return monitor.observe(rgb, TOP_DOWN, visible, t_s=t_s)
+
+    observe(left, False, 0.0)  # hand on the left, the right half seen dirty
+    second = observe(right, True, 1.0)  # the left half uncovered: half of it still dirty
+    assert second.removal_rate_per_s == pytest.approx(np.log(2), rel=1e-6)
+    third = observe(right, True, 2.0)  # the right half hidden since t = 0
+    half, full = 80 * 30, 80 * 60
+    assert third.dirt_px == pytest.approx(half + full * 0.25, rel=1e-6)
+    assert third.raw_level == pytest.approx(half / third.box_px)
+    assert third.visible_share == pytest.approx(0.5)
+
+
+def test_frames_that_are_not_readings_do_not_enter_the_period_value():
+    """observe(reading=False) refreshes the memory but leaves d_max,i (eq. 21) to the readings."""
+    image = paint(ellipse_alpha())
+    monitor = localized(image)
+    visible = np.ones(SHAPE, bool)
+    monitor.observe(image, TOP_DOWN, visible, t_s=0.0, reading=False)
+    assert monitor.current_level is None
+    wiped = paint(ellipse_alpha() * (np.indices(SHAPE)[1] < 160))
+    later = monitor.observe(wiped, TOP_DOWN, visible, t_s=1.0).dirt_level
+    assert monitor.end_period() == later < 0.6
 
 
 def test_visibility_mask_must_match_the_frame():

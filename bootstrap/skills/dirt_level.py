@@ -13,8 +13,17 @@ Pipeline, as in the paper:
    `world_box_to_image`: B_w back into every later frame as a quadrilateral B_i^t.
 4. `dirt_level`: eq. (20), dirt pixels inside B_i^t over its area in pixels.
 5. `DirtLevelMonitor`: per frame value d_i(t), the period value d_max,i of eq. (21)
-   (the maximum over the period, so a hand occluding the sand does not read as "clean"),
-   and the convergence test |d_i - d_(i-1)| <= d_eps of eq. (1).
+   (the maximum over the period's readings, so a hand occluding the sand does not read
+   as "clean"), and the convergence test |d_i - d_(i-1)| <= d_eps of eq. (1).
+
+Self-occlusion.  During wiping the robot's own hand, held object and forearm hide about
+60 % of the box from the head camera at any instant, and the hidden part is exactly
+where the dirt is being removed.  Given the robot's visibility mask (its body model),
+the monitor keeps a surface memory of every box pixel (the state last seen and when),
+and counts a hidden pixel last seen dirty as still dirty with probability
+exp(-lambda * hidden time) (`fit_removal_rate`): lambda is learnt online, by maximum
+likelihood, from the pixels the hand uncovers (dirty when last seen; dirty or clean
+now).  Only pixels enter the estimate; the dirt field is never read.
 
 Pixel coordinates are OpenCV's: u to the right, v down, and the centre of pixel
 (column u, row v) is the point (u, v), so pixel (u, v) covers [u - 0.5, u + 0.5] x
@@ -37,6 +46,7 @@ derive them once from the median colour of the table's pixels in a clean frame,
 
 from __future__ import annotations
 
+import collections
 import enum
 import math
 from dataclasses import dataclass, fields
@@ -69,6 +79,11 @@ ALPHA_TOLERANCE = 0.03
 """Derived thresholds must classify every alpha outside threshold +- this correctly."""
 MIN_HUE_SEPARATION = 8
 """Smallest table-to-dirt hue distance (of 256) a hue segmentation can resolve."""
+
+REMOVAL_RATE_WINDOW_S = 0.5
+"""Uncovering events of the last this many seconds (wiping clock) fit the removal rate."""
+MAX_REMOVAL_RATE_PER_S = 50.0
+"""Bound of the fitted removal rate (1/s): every uncovered pixel clean means "gone at once"."""
 
 _ALPHA_SAMPLES = 1001
 _FILL_SHIFT = 8  # fractional bits of the fillConvexPoly vertices (1/256 px)
@@ -675,6 +690,66 @@ def _describe(value: object) -> str:
     return f"{type(value).__name__}"
 
 
+# ---------------------------------------------------------------------------- hidden pixels
+
+
+def fit_removal_rate(
+    hidden_s: np.ndarray, still_dirty: np.ndarray, max_rate_per_s: float = MAX_REMOVAL_RATE_PER_S
+) -> float:
+    """Rate lambda (1/s) at which dirt vanishes under the robot, from uncovered pixels.
+
+    Each event is a box pixel that was dirty when last seen, then hidden by the robot
+    for ``hidden_s`` seconds, and is seen again now: ``still_dirty`` or not.  The model
+    is a constant removal hazard, P(still dirty | hidden t) = exp(-lambda t), fitted by
+    maximum likelihood.  The log-likelihood
+
+        L(lambda) = -lambda sum_{dirty} t_k + sum_{clean} log(1 - exp(-lambda t_k))
+
+    is concave, so its root of dL/dlambda is found by bisection (on log lambda).
+
+    Parameters
+    ----------
+    hidden_s : (N,) float, seconds each pixel was hidden (> 0).
+    still_dirty : (N,) bool, whether it shows dirt again.
+    max_rate_per_s : upper bound of the result (all pixels clean has no finite optimum).
+
+    Returns
+    -------
+    lambda >= 0; 0 without events or when every uncovered pixel is still dirty.
+    """
+    hidden = np.asarray(hidden_s, dtype=float).ravel()
+    dirty = np.asarray(still_dirty, dtype=bool).ravel()
+    if hidden.shape != dirty.shape:
+        raise BadInput(f"fit_removal_rate: hidden_s {hidden.shape} and still_dirty {dirty.shape} differ")
+    keep = hidden > 0.0
+    hidden, dirty = hidden[keep], dirty[keep]
+    gone = hidden[~dirty]
+    if gone.size == 0:
+        return 0.0
+    survived_s = float(hidden[dirty].sum())
+    if survived_s == 0.0:
+        return float(max_rate_per_s)
+    # Events come in a few distinct hidden times (multiples of the frame interval).
+    times, counts = np.unique(gone, return_counts=True)
+
+    def slope(rate: float) -> float:
+        x = rate * times
+        return float(np.sum(counts * times / np.expm1(x))) - survived_s
+
+    low, high = 1e-6, float(max_rate_per_s)
+    if slope(high) >= 0.0:
+        return high
+    if slope(low) <= 0.0:
+        return 0.0
+    for _ in range(40):  # relative precision 2^-40 on the log scale
+        mid = math.sqrt(low * high)
+        if slope(mid) > 0.0:
+            low = mid
+        else:
+            high = mid
+    return math.sqrt(low * high)
+
+
 # ---------------------------------------------------------------------------- frames
 
 
@@ -745,18 +820,24 @@ class FrameReading:
     """One frame's dirt level d_i(t) (eq. 20), or why the frame was skipped.
 
     ``dirt_level`` is None exactly when ``problem`` is set; ``dirt_px`` and ``box_px``
-    are the numerator and denominator of eq. (20).  When the caller says which pixels
-    show the surface, box pixels hidden by the robot keep the state last seen there
-    (``dirt_level``), while ``raw_level`` counts them as clean, as a lone frame would.
+    are the numerator and denominator of eq. (20) (``dirt_px`` an expected count when
+    hidden pixels are estimated).  When the caller says which pixels show the surface,
+    box pixels hidden by the robot count from the surface memory (see
+    `DirtLevelMonitor.observe`), while ``raw_level`` counts them as clean, as a lone
+    frame would.
     """
 
     dirt_level: float | None
-    dirt_px: int = 0
+    dirt_px: float = 0
     box_px: int = 0
     problem: FrameProblem | None = None
     detail: str = ""
     raw_level: float | None = None
     """Plain eq. (20) on this frame alone: pixels hidden by the arm count as clean."""
+    visible_share: float | None = None
+    """Share of the box's pixels the robot does not hide in this frame (None without a mask)."""
+    removal_rate_per_s: float | None = None
+    """The fitted removal rate lambda used for the hidden pixels (None without a clock)."""
 
     @property
     def skipped(self) -> bool:
@@ -768,7 +849,9 @@ class DirtLevelMonitor:
 
     Usage: `localize` once on a first clean frame (finds B_w), then per camera frame
     `observe`, and at the end of every wiping period `end_period`, which records the
-    period's value d_max,i; `converged` applies eq. (1) to the last two periods.
+    period's value d_max,i (the maximum over the period's reading frames, eq. 21);
+    `converged` applies eq. (1) to the last two periods.  Frames observed with
+    ``reading=False`` refresh the surface memory but are not readings of the period.
 
     Frames that cannot be read (`FrameProblem`) are skipped and counted, never raised.
     A malformed homography is a wiring error and raises `BadInput`.
@@ -785,6 +868,8 @@ class DirtLevelMonitor:
         transfer of B_i's four corners (`box_to_world`); with the head camera looking at
         the table at ~40 degrees to its axes that box has about twice the patch box's
         area and halves d's range.
+    rate_window_s : uncovering events of the last this many seconds of the caller's
+        clock fit the removal rate of hidden pixels (`fit_removal_rate`).
     """
 
     WORLD_BOX_SOURCES = ("blob", "image_box")
@@ -795,18 +880,21 @@ class DirtLevelMonitor:
         min_blob_area_px: int = MIN_BLOB_AREA_PX,
         min_visible_fraction: float = 0.5,
         world_box_from: str = "blob",
+        rate_window_s: float = REMOVAL_RATE_WINDOW_S,
     ) -> None:
         if world_box_from not in self.WORLD_BOX_SOURCES:
             raise BadInput(f"world_box_from = {world_box_from!r}: must be one of {', '.join(self.WORLD_BOX_SOURCES)}")
+        if not (rate_window_s > 0.0 and math.isfinite(rate_window_s)):
+            raise BadInput(f"rate_window_s = {rate_window_s}: must be a finite number > 0")
         self.world_box_from = world_box_from
         self.colour = colour
         self.min_blob_area_px = int(min_blob_area_px)
         self.min_visible_fraction = float(min_visible_fraction)
+        self.rate_window_s = float(rate_window_s)
         self.world_box: WorldBox | None = None
         self.pixel_box: PixelBox | None = None
         self._buffers = FrameBuffers()
-        self._memory: np.ndarray | None = None
-        self._memory_window: tuple[int, int, int, int] | None = None
+        self._memory: _SurfaceMemory | None = None
         self._period_values: list[float | None] = []
         self._period_max: float | None = None
         self.frames_observed = 0
@@ -844,27 +932,38 @@ class DirtLevelMonitor:
             self.world_box = box_to_world(box, h)
         self._period_values = []
         self._period_max = None
-        # The localisation frame is the first view of the whole box: remember it.
+        # The localisation frame is the first view of the whole box: remember it (seen at
+        # time 0 of the caller's clock).
         quad = _transform(self.world_box.corners(), h, "the dirt box")
         window = _raster_window(_inset_polygon(quad, 0.5), mask.shape[1], mask.shape[0])
+        self._memory = None
         if window is not None:
             x0, y0, x1, y1 = window
-            self._memory = mask[y0:y1, x0:x1].astype(np.uint8)
-            self._memory_window = window
+            self._memory = _SurfaceMemory(window, mask[y0:y1, x0:x1].astype(np.uint8), self.rate_window_s)
         return self.world_box
 
     # -- per frame
     def observe(
-        self, image_rgb: np.ndarray, H_image_from_table: np.ndarray, visible: np.ndarray | None = None
+        self,
+        image_rgb: np.ndarray,
+        H_image_from_table: np.ndarray,
+        visible: np.ndarray | None = None,
+        t_s: float | None = None,
+        reading: bool = True,
     ) -> FrameReading:
         """d_i(t) of one frame, eq. (20), over B_w projected into it; skipped frames are counted.
 
         Only the bounding rectangle of the projected box is segmented.  ``visible``
         (H, W) bool marks the pixels where the surface is seen; where the robot's own arm
-        and tool cover it (the robot knows where from its body model) the pixels count in
-        neither the dirt nor the box area, so a frame's value is not dragged down by
-        self-occlusion.  A frame showing less than ``min_visible_fraction`` of the box is
-        skipped.
+        and tool cover it (the robot knows where from its body model) the pixels count
+        from the surface memory instead: the state last seen there, and with a clock
+        ``t_s`` (seconds, non-decreasing; the time the dirt can change, e.g. since wiping
+        began) a pixel last seen dirty and hidden for t counts exp(-lambda t) of a dirt
+        pixel, lambda fitted from the pixels the robot uncovers (`fit_removal_rate`).
+        Without ``t_s`` hidden pixels keep their last seen state.  A frame showing less
+        than ``min_visible_fraction`` of the box inside the image is skipped.  With
+        ``reading`` False the frame only refreshes the memory: it is not one of the
+        period's readings of eq. (21).
         """
         if self.world_box is None:
             raise BootstrapError("DirtLevelMonitor.observe: call localize() on a clean frame first")
@@ -891,30 +990,24 @@ class DirtLevelMonitor:
         if box_px == 0 or box_px < self.min_visible_fraction * _polygon_area(quad):
             return self._skip(FrameProblem.BOX_NOT_IN_VIEW, f"only {box_px} px of the box are in the image")
         raw = dirt_px / box_px
-        level = raw
+        level, visible_share, rate = raw, None, None
         if visible is not None:
             visible_arr = np.asarray(visible, dtype=bool)
             if visible_arr.shape != rgb.shape[:2]:
                 raise BadInput(f"observe: visible mask {visible_arr.shape}: must match the frame {rgb.shape[:2]}")
-            memory = self._surface_memory(window)
+            if t_s is not None and not math.isfinite(t_s):
+                raise BadInput(f"observe: t_s = {t_s}: must be a finite time in seconds")
+            if self._memory is None or self._memory.window != window:
+                # The camera moved (or localisation saw no box): nothing seen dirty yet.
+                self._memory = _SurfaceMemory(window, np.zeros((y1 - y0, x1 - x0), np.uint8), self.rate_window_s)
+            region = _polygon_mask(inset - (x0, y0), local, self._buffers).view(bool)
             seen = visible_arr[y0:y1, x0:x1]
-            memory[seen] = mask_u8[seen]
-            dirt_px, _ = _count_in_window(memory, inset - (x0, y0), local, self._buffers)
+            dirt_px, rate = self._memory.update(mask, seen, region, t_s)
             level = dirt_px / box_px
-        self._period_max = level if self._period_max is None else max(self._period_max, level)
-        return FrameReading(level, dirt_px, box_px, raw_level=raw)
-
-    def _surface_memory(self, window: tuple[int, int, int, int]) -> np.ndarray:
-        """The last seen dirt state (uint8) of the box's window; the head camera is static.
-
-        Starts from the localisation frame; a different window (the camera moved) starts
-        from nothing seen dirty.
-        """
-        if self._memory is None or self._memory_window != window:
-            x0, y0, x1, y1 = window
-            self._memory = np.zeros((y1 - y0, x1 - x0), dtype=np.uint8)
-            self._memory_window = window
-        return self._memory
+            visible_share = float(np.count_nonzero(seen & region)) / box_px
+        if reading:
+            self._period_max = level if self._period_max is None else max(self._period_max, level)
+        return FrameReading(level, dirt_px, box_px, raw_level=raw, visible_share=visible_share, removal_rate_per_s=rate)
 
     def _skip(self, problem: FrameProblem, detail: str) -> FrameReading:
         self.frames_skipped += 1
@@ -961,6 +1054,63 @@ class DirtLevelMonitor:
         if previous is None or last is None:
             return False
         return abs(last - previous) <= d_eps
+
+
+class _SurfaceMemory:
+    """The last seen state of every pixel of the box's window, when it was seen, and the
+    uncovering events that fit the removal rate of hidden pixels (`fit_removal_rate`).
+
+    ``window`` (x0, y0, x1, y1) is where the box's pixels lie in the image (the head
+    camera is static); ``dirty`` (h, w) uint8 the state seen at time 0.
+    """
+
+    def __init__(self, window: tuple[int, int, int, int], dirty: np.ndarray, rate_window_s: float) -> None:
+        self.window = window
+        self.dirty = dirty.astype(bool)
+        self.seen_s = np.zeros(dirty.shape, dtype=float)
+        self.hidden = np.zeros(dirty.shape, dtype=bool)
+        self.rate_window_s = rate_window_s
+        self.events: collections.deque[tuple[float, np.ndarray, np.ndarray]] = collections.deque()
+        self.clock_s = 0.0
+
+    def update(
+        self, dirt: np.ndarray, seen: np.ndarray, region: np.ndarray, t_s: float | None
+    ) -> tuple[float, float | None]:
+        """Take one frame's dirt mask and visibility (window-sized bool); return the box's
+        expected dirt pixels and the removal rate used (None without a clock)."""
+        if t_s is None:
+            self.dirty[seen] = dirt[seen]
+            return float(np.count_nonzero(self.dirty & region)), None
+        t = max(float(t_s), self.clock_s)
+        self.clock_s = t
+        uncovered = seen & self.hidden & self.dirty & region
+        if np.any(uncovered):
+            self.events.append((t, t - self.seen_s[uncovered], dirt[uncovered].copy()))
+        while self.events and self.events[0][0] <= t - self.rate_window_s:
+            self.events.popleft()
+        self.dirty[seen] = dirt[seen]
+        self.seen_s[seen] = t
+        self.hidden = ~seen
+        if self.events:
+            rate = fit_removal_rate(
+                np.concatenate([e[1] for e in self.events]), np.concatenate([e[2] for e in self.events])
+            )
+        else:
+            rate = 0.0
+        in_view = seen & region
+        hidden_dirty = ~seen & region & self.dirty
+        expected = np.count_nonzero(self.dirty & in_view) + np.exp(-rate * (t - self.seen_s[hidden_dirty])).sum()
+        return float(expected), rate
+
+
+def _polygon_mask(inset: np.ndarray, window: tuple[int, int, int, int], buffers: FrameBuffers) -> np.ndarray:
+    """uint8 mask (window-sized, 1 inside) of the inset polygon rasterised as `_count_in_window` does."""
+    x0, y0, x1, y1 = window
+    region = buffers.get("polygon", (y1 - y0, x1 - x0))
+    region.fill(0)
+    points = np.rint((inset - (x0, y0)) * (1 << _FILL_SHIFT)).astype(np.int32)
+    cv2.fillConvexPoly(region, points, 1, lineType=cv2.LINE_8, shift=_FILL_SHIFT)
+    return region
 
 
 def _polygon_area(quad: np.ndarray) -> float:
