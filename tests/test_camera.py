@@ -1,4 +1,5 @@
-"""The head camera: its table homography agrees with the renderer, and dirt appears only as pixels."""
+"""The head camera: its table homography agrees with the renderer, dirt appears only as pixels
+(opaque on wood, a faint film on glass), and the dirt level survives the arm held over the patch."""
 
 from __future__ import annotations
 
@@ -6,9 +7,13 @@ import numpy as np
 import pytest
 
 from bootstrap.catalog import load_catalog
+from bootstrap.errors import BadInput
 from bootstrap.sim.bullet import pybullet
-from bootstrap.sim.camera import PINK_SAND_RGB, paint_dirt
+from bootstrap.sim.camera import GLASS_FILM_OPACITY, PINK_SAND_RGB, HeadCamera, paint_dirt
+from bootstrap.sim.dirt import VISIBLE_MASS
 from bootstrap.sim.world import World, WorldConfig
+from bootstrap.skills.camera_effect import CameraDirtSensor, CameraSensorSettings, table_colour
+from bootstrap.skills.dirt_level import DirtLevelMonitor, derive_dirt_colour
 
 CATALOG = load_catalog()
 
@@ -47,9 +52,10 @@ def test_homography_matches_rendered_marker(world):
 def test_frame_shows_dirt_only_on_the_table(world):
     """Pink pixels appear inside the projected patch box and only where the table is visible."""
     frame = world.camera.capture()
-    assert frame.rgb.shape == (240, 320, 3) and frame.rgb.dtype == np.uint8
+    cfg = world.camera.config
+    assert frame.rgb.shape == (cfg.height_px, cfg.width_px, 3) and frame.rgb.dtype == np.uint8
     pink = np.all(np.abs(frame.rgb.astype(int) - PINK_SAND_RGB) < 40, axis=2)
-    assert pink.sum() > 500
+    assert pink.sum() > 1000
     assert not np.any(pink & ~frame.table_mask)
 
 
@@ -63,3 +69,99 @@ def test_paint_dirt_blends_by_mass():
     expected = np.round(100 + 0.5 * (np.array(PINK_SAND_RGB) - 100))
     assert np.allclose(out[2, 2], expected, atol=1)
     assert np.array_equal(out[0, 0], rgb[0, 0])
+
+
+def test_paint_dirt_opacity_scales_the_blend():
+    """With opacity k a cell of mass m moves its pixel a share k * m of the way (the film on glass)."""
+    rgb = np.full((2, 2, 3), 100, np.uint8)
+    out = paint_dirt(rgb, np.ones((2, 2), bool), np.full((2, 2), 1.0), np.eye(3), opacity=GLASS_FILM_OPACITY)
+    expected = np.round(100 + GLASS_FILM_OPACITY * (np.array(PINK_SAND_RGB) - 100))
+    assert np.allclose(out[1, 1], expected, atol=1)
+
+
+def test_glass_shows_the_dirt_as_a_faint_film():
+    """On glass the same dirt is much less pink than on wood, and the camera sees only the thick film."""
+    config = WorldConfig(surface="glass")
+    with World(CATALOG["sponge_s"], config, np.random.default_rng(0)) as glass:
+        glass.park_arm()
+        film = HeadCamera(glass._client, glass.table, config.table_top_z_m, glass.dirt, config.camera, surface="glass")
+        opaque = HeadCamera(glass._client, glass.table, config.table_top_z_m, glass.dirt, config.camera, surface="wood")
+        thin, thick = film.capture(), opaque.capture()
+        table = table_colour(thin.rgb, thin.table_mask & (thin.rgb == thick.rgb).all(axis=2))
+        colour = derive_dirt_colour(table, PINK_SAND_RGB, VISIBLE_MASS)
+        levels = []
+        for frame in (thin, thick):
+            monitor = DirtLevelMonitor(colour)
+            monitor.localize(thick.rgb, thick.image_from_table)  # the box, as an opaque view shows it
+            levels.append(monitor.observe(frame.rgb, frame.image_from_table).dirt_level)
+        truth = glass.dirt.dirt_level()
+    dirt = (thick.rgb != thin.rgb).any(axis=2)
+    shift_thin = np.abs(thin.rgb[dirt].astype(int) - table).sum(axis=1).mean()
+    shift_thick = np.abs(thick.rgb[dirt].astype(int) - table).sum(axis=1).mean()
+    assert shift_thin < 0.6 * shift_thick
+    # Only cells with mass > 0.4 / opacity pass the threshold: the film reads far below the truth.
+    assert levels[1] == pytest.approx(truth, abs=0.03)
+    assert levels[0] < truth - 0.1
+
+
+def test_arm_held_over_the_patch_lowers_the_frame_value_not_the_period_value(world):
+    """Arm held still over the patch: eq. (20) on the frame drops, the period's d_max,i (eq. 21) does not."""
+    camera = CameraDirtSensor(2.0)
+    start = camera.localize(world)
+    cx, cy = world.config.wipe_centre_xy_m
+    world.place_tcp(np.array([cx, cy, world.config.table_top_z_m + 0.005]))
+    try:
+        frame = world.camera.capture()
+        for t_s in (0.5, 1.0):
+            reading = camera.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask, t_s=t_s)
+            assert reading.visible_share < 0.8
+            assert reading.raw_level < start - 0.1
+            assert reading.dirt_level == pytest.approx(start, abs=1e-9)
+        assert camera.monitor.end_period() == pytest.approx(start, abs=1e-9)
+    finally:
+        world.place_tcp(np.array([0.02, 0.22, 0.90]))
+
+
+def test_sensor_takes_its_frames_per_period_and_reads_only_the_last(world):
+    """frames_per_period frames fall in every period (the last at its end), steady during the approach."""
+    period_s, transient_s, dt = 1.9714, 1.52, world.config.control_dt_s
+    camera = CameraDirtSensor(period_s, CameraSensorSettings(frames_per_period=6, reading_frames=1))
+    camera.localize(world)
+    camera.start(world)
+    frames, current = [], -1
+    for k in range(1, int((transient_s + 2 * period_s) / dt) + 1):
+        t = k * dt
+        period = -1 if t < transient_s else min(int((t - transient_s) // period_s), 1)
+        if period != current and current >= 0:
+            camera.end_period(world, current)
+        current = period
+        before = camera.monitor.frames_observed
+        camera.step(world, t, period)
+        if camera.monitor.frames_observed > before:
+            frames.append((period, t))
+    camera.end_period(world, current)
+    per_period = [sum(1 for p, _ in frames if p == i) for i in (-1, 0, 1)]
+    assert per_period == [int(transient_s // (period_s / 6)), 6, 6]
+    last_of_first = max(t for p, t in frames if p == 0)
+    assert transient_s + period_s - 2 * dt <= last_of_first < transient_s + period_s
+    assert len(camera.monitor.period_values) == 2 and None not in camera.monitor.period_values
+
+
+def test_sensor_settings_reject_more_readings_than_frames():
+    """reading_frames must lie in [1, frames_per_period]."""
+    with pytest.raises(BadInput, match="reading_frames"):
+        CameraSensorSettings(frames_per_period=4, reading_frames=5)
+    with pytest.raises(BadInput, match="reading_frames"):
+        CameraSensorSettings(reading_frames=0)
+
+
+def test_capture_at_another_size_keeps_the_view(world):
+    """A frame rendered at twice the size shows the table where its own homography says (videos)."""
+    cfg = world.camera.config
+    small, large = world.camera.capture(), world.camera.capture(size_px=(2 * cfg.width_px, 2 * cfg.height_px))
+    assert large.rgb.shape[:2] == (2 * small.rgb.shape[0], 2 * small.rgb.shape[1])
+    point = np.array([0.10, 0.365, 1.0])
+    u_small, u_large = small.image_from_table @ point, large.image_from_table @ point
+    assert np.allclose(2 * u_small[:2] / u_small[2], u_large[:2] / u_large[2], atol=1.0)
+    with pytest.raises(ValueError, match="aspect"):
+        world.camera.capture(size_px=(100, 100))

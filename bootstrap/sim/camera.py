@@ -8,6 +8,12 @@ mode and a ``loadTexture`` per frame leaks memory, so neither is used.)
 
 Frames: pixel (u, v) with u to the right and v down, origin at the top-left corner.
 The homography maps table-plane points (x, y, 1) in world metres to (u, v, 1) pixels.
+
+Surfaces: on the wooden table the sand is opaque (a full cell paints the pixel in the
+sand's colour).  On glass it lies as a thin translucent film, as water streaks or dust
+do: a full cell tints the pixel only `GLASS_FILM_OPACITY` of the way to the sand's
+colour, so the camera sees only the thickest film and loses it as soon as the tool
+thins it, long before the ground truth calls the cell clean (the haptic paper's case).
 """
 
 from __future__ import annotations
@@ -21,17 +27,48 @@ from bootstrap.sim.bullet import pybullet
 from bootstrap.sim.dirt import CELL_M, DirtField
 
 PINK_SAND_RGB = (232, 116, 170)
+GLASS_FILM_OPACITY = 0.5
+"""Share of the way a full dirt cell tints a glass pixel toward the sand's colour.
+
+A dirt cell of mass m paints pixel + 0.5 m (sand - pixel) on glass: the film reaches
+the segmentation's threshold (a blend of 0.4, `bootstrap.sim.dirt.VISIBLE_MASS`) only
+where m > 0.8, while the ground truth counts m > 0.4 as dirty.
+"""
+DIRT_OPACITY = {"wood": 1.0, "glass": GLASS_FILM_OPACITY}
+"""How opaque a full dirt cell looks on each table surface (`bootstrap.sim.world.SURFACES`)."""
 
 
 @dataclass(frozen=True)
 class CameraConfig:
-    """Head camera pose and optics (world frame, metres, degrees)."""
+    """Head camera pose and optics (world frame, metres, degrees).
 
-    eye_m: tuple[float, float, float] = (-0.18, 0.02, 1.70)
-    target_m: tuple[float, float, float] = (0.10, 0.38, 0.80)
-    width_px: int = 320
-    height_px: int = 240
-    fov_deg: float = 26.0
+    The pose is ARMAR-III's right eye with the neck upright, from the head chain of
+    the Simox model (`ArmarIII.xml`, `ArmarIII-Head.xml`): the head base sits 118 mm
+    above the centre of the arms, midway between the shoulders, which are 232 mm to
+    either side; the neck rises 120 mm to the head tilt joint, the head centre is
+    54.5 mm higher, the cameras 120 mm ahead of it and the eyes 46.5 mm to either side.
+    With the right shoulder at (0, 0, 1.20) that puts the right eye at
+    (-0.232 + 0.0465, 0.12, 1.20 + 0.118 + 0.120 + 0.0545) = (-0.186, 0.12, 1.49) m.
+    It looks at the wiping centre on the table by head tilt and the cameras' common
+    tilt (61 degrees below the horizon; the joints reach 45 + 45).
+
+    Other head poses the neck allows (pitch 0-40, roll up to 40 degrees toward the
+    arm: eyes at x -0.19 to -0.08, y 0.12 to 0.20, z 1.32 to 1.49), and the former eye
+    at 1.70 m, see the box no better: the hand and forearm, 10-13 cm above the table,
+    hide ~60 % of it at any instant, and a 4-6 cm stripe beside the tool's track
+    (15-25 % of the box) for whole periods; only a camera above the arm would not.
+
+    160 x 120 pixels over 22 degrees vertically (a field between those of ARMAR's
+    wide- and narrow-angle eye cameras) give the 19 x 17 cm box ~4500 pixels, 2.7 mm
+    each on the table; a frame costs ~10 ms in the TinyRenderer (320 x 240: ~37 ms,
+    bench/camera.py).
+    """
+
+    eye_m: tuple[float, float, float] = (-0.186, 0.12, 1.493)
+    target_m: tuple[float, float, float] = (0.10, 0.365, 0.80)
+    width_px: int = 160
+    height_px: int = 120
+    fov_deg: float = 22.0
     near_m: float = 0.1
     far_m: float = 3.0
 
@@ -83,54 +120,97 @@ def grid_to_table(field: DirtField) -> np.ndarray:
 
 
 def paint_dirt(
-    rgb: np.ndarray, table_mask: np.ndarray, mass: np.ndarray, image_from_grid: np.ndarray, colour=PINK_SAND_RGB
+    rgb: np.ndarray,
+    table_mask: np.ndarray,
+    mass: np.ndarray,
+    image_from_grid: np.ndarray,
+    colour=PINK_SAND_RGB,
+    opacity: float = 1.0,
 ) -> np.ndarray:
     """Blend the dirt (mass in [0, 1] per cell, (ny, nx)) onto the table pixels of ``rgb``.
 
-    pixel = (1 - m) * pixel + m * colour where the warped mass m > 0 and the pixel shows
-    the table; returns a new (H, W, 3) uint8 image.
+    pixel = (1 - a) * pixel + a * colour with a = ``opacity`` * m, where the warped mass
+    m > 0 and the pixel shows the table (opacity 1: opaque sand; `DIRT_OPACITY` for a
+    film on glass); returns a new (H, W, 3) uint8 image.
     """
     height, width = table_mask.shape
     alpha = cv2.warpPerspective(
         mass.astype(np.float32), image_from_grid, (width, height), flags=cv2.INTER_LINEAR, borderValue=0.0
     )
     alpha *= table_mask
+    if opacity != 1.0:
+        alpha *= np.float32(opacity)
     out = rgb.astype(np.float32)
     out += alpha[:, :, None] * (np.asarray(colour, dtype=np.float32) - out)
     return np.clip(out + 0.5, 0, 255).astype(np.uint8)
 
 
 class HeadCamera:
-    """The head camera of one world (thin holder of its matrices and the dirt overlay)."""
+    """The head camera of one world (thin holder of its matrices and the dirt overlay).
 
-    def __init__(self, client: int, table_body: int, table_z_m: float, dirt: DirtField, config: CameraConfig = CameraConfig()) -> None:
+    ``surface`` is the table's ("wood" or "glass"): it sets how opaque the dirt looks
+    (`DIRT_OPACITY`).
+    """
+
+    def __init__(
+        self,
+        client: int,
+        table_body: int,
+        table_z_m: float,
+        dirt: DirtField,
+        config: CameraConfig = CameraConfig(),
+        surface: str = "wood",
+    ) -> None:
+        if surface not in DIRT_OPACITY:
+            raise ValueError(f"surface = {surface!r}: must be one of {', '.join(DIRT_OPACITY)}")
         self.config = config
+        self.surface = surface
+        self._opacity = DIRT_OPACITY[surface]
         self._client = client
         self._table = table_body
         self._dirt = dirt
+        self._table_z_m = table_z_m
         self._view = pybullet.computeViewMatrix(list(config.eye_m), list(config.target_m), [0, 0, 1], physicsClientId=client)
         self._projection = pybullet.computeProjectionMatrixFOV(
             config.fov_deg, config.width_px / config.height_px, config.near_m, config.far_m, physicsClientId=client
         )
+        self._matrices: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
         self.image_from_world = image_from_world_matrix(self._view, self._projection, config.width_px, config.height_px)
-        self.image_from_table = table_homography(self.image_from_world, table_z_m)
-        self._image_from_grid = self.image_from_table @ grid_to_table(dirt)
+        self.image_from_table, self._image_from_grid = self._table_matrices((config.width_px, config.height_px))
         self.frames_rendered = 0
 
-    def capture(self) -> Frame:
-        """Render the scene and paint the current dirt onto the visible table."""
+    def _table_matrices(self, size_px: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        """(image_from_table, image_from_grid), both (3, 3), for images of ``size_px`` (width, height)."""
+        matrices = self._matrices.get(size_px)
+        if matrices is None:
+            image_from_world = image_from_world_matrix(self._view, self._projection, *size_px)
+            image_from_table = table_homography(image_from_world, self._table_z_m)
+            matrices = self._matrices[size_px] = (image_from_table, image_from_table @ grid_to_table(self._dirt))
+        return matrices
+
+    def capture(self, size_px: tuple[int, int] | None = None) -> Frame:
+        """Render the scene and paint the current dirt onto the visible table.
+
+        ``size_px`` (width, height) renders the same view at another resolution (same
+        aspect ratio), e.g. larger frames for a video than perception needs; default:
+        the config's.
+        """
         cfg = self.config
+        width, height = (cfg.width_px, cfg.height_px) if size_px is None else (int(size_px[0]), int(size_px[1]))
+        if width * cfg.height_px != height * cfg.width_px:
+            raise ValueError(f"size_px = {size_px}: must keep the aspect ratio {cfg.width_px}:{cfg.height_px}")
+        image_from_table, image_from_grid = self._table_matrices((width, height))
         _, _, rgba, _, segmentation = pybullet.getCameraImage(
-            cfg.width_px,
-            cfg.height_px,
+            width,
+            height,
             self._view,
             self._projection,
             renderer=pybullet.ER_TINY_RENDERER,
             physicsClientId=self._client,
         )
-        rgb = np.asarray(rgba, dtype=np.uint8).reshape(cfg.height_px, cfg.width_px, 4)[:, :, :3]
-        labels = np.asarray(segmentation).reshape(cfg.height_px, cfg.width_px)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+        labels = np.asarray(segmentation).reshape(height, width)
         table_mask = labels == self._table  # base link: the label is the body id itself
-        painted = paint_dirt(rgb, table_mask, self._dirt.mass, self._image_from_grid)
+        painted = paint_dirt(rgb, table_mask, self._dirt.mass, image_from_grid, opacity=self._opacity)
         self.frames_rendered += 1
-        return Frame(painted, self.image_from_table, table_mask)
+        return Frame(painted, image_from_table, table_mask)

@@ -2,8 +2,24 @@
 
 Wires `bootstrap.skills.dirt_level` (pure image code) to the world's head camera:
 localise the dirt box B_w once from a frame with the arm parked out of the way, then
-take `frames_per_period` frames per wiping period, and report each period's d_max,i
-(eq. 21) as the reading ``dirt_camera``.  The stopping rule, eq. (1), asks this sensor.
+watch the table at a steady rate (`frames_per_period` frames per wiping period, from
+the start of the approach), and report each period's d_max,i (eq. 21) as the reading
+``dirt_camera``.  The stopping rule, eq. (1), asks this sensor.
+
+Why frames all through the period, but readings only at its end.  The hand, held
+object and forearm hide ~60 % of the box at any instant, and the hidden part is where
+the dirt goes.  Every frame refreshes the surface memory of the box (each pixel's
+state when last seen, and when), and the pixels the hand uncovers teach the removal
+rate that counts the still-hidden ones (`DirtLevelMonitor.observe`); that needs a
+dense view of the whole period.  The period's value, though, is compared with the
+state at the period's end (and eq. (1) compares successive periods): while the sand
+goes fast (0.3 of the box in the first period) the maximum over every frame of the
+period is the level at its start.  So eq. (21)'s maximum runs over the period's
+readings, its last `reading_frames` frames; the others only feed the memory.
+Measured over the catalogue (bench/camera_accuracy.py, seed 0): with one reading the
+worst period error is 0.09; the maximum over the last two readings (0.16 s apart) is
+up to 0.24 too high, because the hand uncovers most of the box only at the end of the
+pattern's period, and in the first periods the sand goes fast.
 """
 
 from __future__ import annotations
@@ -12,27 +28,45 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bootstrap.errors import BootstrapError
+from bootstrap.errors import BadInput, BootstrapError
 from bootstrap.sim.camera import PINK_SAND_RGB
 from bootstrap.sim.dirt import VISIBLE_MASS
 from bootstrap.sim.world import World
-from bootstrap.skills.dirt_level import DirtColour, DirtLevelMonitor, NoDirtFound, derive_dirt_colour
+from bootstrap.skills.dirt_level import (
+    REMOVAL_RATE_WINDOW_S,
+    DirtColour,
+    DirtLevelMonitor,
+    NoDirtFound,
+    derive_dirt_colour,
+)
 
 
 @dataclass(frozen=True)
 class CameraSensorSettings:
-    """How often the camera looks, when a frame is usable, and when the level has converged.
+    """How often the camera looks, which frames are readings, and when the level has converged.
 
-    A frame whose dirt box is less than ``min_visible_fraction`` visible (the arm in the
-    way) is skipped; ``d_eps`` is eq. (1)'s threshold, checked from ``min_periods`` on
-    (early periods of slow cleaners can look unchanged to the camera).
+    ``frames_per_period`` frames are taken per wiping period, at the same interval from
+    the start of the approach; the last ``reading_frames`` of each period are the
+    readings whose maximum is d_max,i (eq. 21).  A frame whose box is less than
+    ``min_visible_fraction`` inside the image is skipped.  ``rate_window_s`` is how far
+    back (s) the removal rate of hidden pixels is fitted.  ``d_eps`` is eq. (1)'s
+    threshold, checked from ``min_periods`` on (early periods of slow cleaners can look
+    unchanged to the camera).
     """
 
-    frames_per_period: int = 4
-    observed_share: float = 1.0
+    frames_per_period: int = 12
+    reading_frames: int = 1
     d_eps: float = 0.01
     min_periods: int = 3
     min_visible_fraction: float = 0.25
+    rate_window_s: float = REMOVAL_RATE_WINDOW_S
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.reading_frames <= self.frames_per_period:
+            raise BadInput(
+                f"CameraSensorSettings: reading_frames = {self.reading_frames}: "
+                f"must be in [1, frames_per_period = {self.frames_per_period}]"
+            )
 
 
 def table_colour(frame_rgb: np.ndarray, table_mask: np.ndarray) -> tuple[int, int, int]:
@@ -55,13 +89,14 @@ class CameraDirtSensor:
     def __init__(self, period_s: float, settings: CameraSensorSettings = CameraSensorSettings()) -> None:
         self.settings = settings
         self._period_s = period_s
-        # Frames evenly spread over the last `observed_share` of each period.
-        window = settings.observed_share * period_s
-        self._frame_offsets_s = [period_s - window + (i + 0.5) * window / settings.frames_per_period for i in range(settings.frames_per_period)]
+        self._interval_s = period_s / settings.frames_per_period
         self.monitor: DirtLevelMonitor | None = None
         self.dirt_start: float | None = None
-        self._period_start_t: float | None = None
         self._current_period = -1
+        self._offsets_s: list[float] = []
+        self._period_start_t = 0.0
+        self._wipe_start_t: float | None = None
+        self._next_approach_t = self._interval_s
         self._frame_index = 0
 
     def localize(self, world: World) -> float:
@@ -71,7 +106,9 @@ class CameraDirtSensor:
         # Calibrate the colour on the rendered table away from the dirt: the robot knows
         # the dirt's colour (the paper specifies pink sand) but not how its table renders.
         colour: DirtColour = derive_dirt_colour(table_colour(frame.rgb, frame.table_mask), PINK_SAND_RGB, VISIBLE_MASS)
-        self.monitor = DirtLevelMonitor(colour, min_visible_fraction=self.settings.min_visible_fraction)
+        self.monitor = DirtLevelMonitor(
+            colour, min_visible_fraction=self.settings.min_visible_fraction, rate_window_s=self.settings.rate_window_s
+        )
         found = self.monitor.localize(frame.rgb, frame.image_from_table)
         if isinstance(found, NoDirtFound):
             raise BootstrapError(f"head camera: {found}")
@@ -85,19 +122,38 @@ class CameraDirtSensor:
         """Called at the start pose: schedule the frames."""
         if self.monitor is None:
             raise BootstrapError("CameraDirtSensor: localize() before the trial")
+        # The period's frames end at one of its last two control steps: the period's first
+        # step lies up to dt after its start, so its last one lies more than P - 2 dt after
+        # its first; frame k of n is due k * (P - 2 dt) / n after the first step.
+        n = self.settings.frames_per_period
+        usable = self._period_s - 2.0 * world.config.control_dt_s
+        self._offsets_s = [(k + 1) * usable / n for k in range(n)]
         self._current_period = -1
+        self._wipe_start_t = None
+        self._next_approach_t = self._interval_s
 
     def step(self, world: World, t_s: float, period: int) -> None:
-        """Take a frame when one is due during the periodic part."""
+        """Take a frame when one is due: at a steady rate during the approach and the periods."""
         if period < 0:
+            if t_s + 1e-9 >= self._next_approach_t:
+                self._observe(world, 0.0, reading=False)
+                self._next_approach_t += self._interval_s
             return
         if period != self._current_period:
             self._current_period, self._period_start_t, self._frame_index = period, t_s, 0
-        offsets = self._frame_offsets_s
+            if self._wipe_start_t is None:
+                self._wipe_start_t = t_s
+        offsets = self._offsets_s
         if self._frame_index < len(offsets) and t_s - self._period_start_t + 1e-9 >= offsets[self._frame_index]:
-            frame = world.camera.capture()
-            self.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask)
             self._frame_index += 1
+            reading = self._frame_index > len(offsets) - self.settings.reading_frames
+            self._observe(world, t_s - self._wipe_start_t, reading)
+
+    def _observe(self, world: World, wiping_s: float, reading: bool) -> None:
+        # The clock of the hidden-pixel model is the wiping time: during the approach the
+        # hand hides the sand without touching it.
+        frame = world.camera.capture()
+        self.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask, t_s=wiping_s, reading=reading)
 
     def end_period(self, world: World, period: int) -> dict[str, float | None]:
         """The period's d_max,i (None if every frame was unreadable)."""
