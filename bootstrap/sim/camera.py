@@ -27,12 +27,13 @@ from bootstrap.sim.bullet import pybullet
 from bootstrap.sim.dirt import CELL_M, DirtField
 
 PINK_SAND_RGB = (232, 116, 170)
-GLASS_FILM_OPACITY = 0.5
+GLASS_FILM_OPACITY = 0.45
 """Share of the way a full dirt cell tints a glass pixel toward the sand's colour.
 
-A dirt cell of mass m paints pixel + 0.5 m (sand - pixel) on glass: the film reaches
+A dirt cell of mass m paints pixel + 0.45 m (sand - pixel) on glass: the film reaches
 the segmentation's threshold (a blend of 0.4, `bootstrap.sim.dirt.VISIBLE_MASS`) only
-where m > 0.8, while the ground truth counts m > 0.4 as dirty.
+where m > 0.89, while the ground truth counts m > 0.4 as dirty; a fresh heap (mass
+0.75-1) shows about half of itself, and a cell the tool has touched at all vanishes.
 """
 DIRT_OPACITY = {"wood": 1.0, "glass": GLASS_FILM_OPACITY}
 """How opaque a full dirt cell looks on each table surface (`bootstrap.sim.world.SURFACES`)."""
@@ -58,16 +59,16 @@ class CameraConfig:
     hide ~60 % of it at any instant, and a 4-6 cm stripe beside the tool's track
     (15-25 % of the box) for whole periods; only a camera above the arm would not.
 
-    160 x 120 pixels over 22 degrees vertically (a field between those of ARMAR's
-    wide- and narrow-angle eye cameras) give the 19 x 17 cm box ~4500 pixels, 2.7 mm
-    each on the table; a frame costs ~10 ms in the TinyRenderer (320 x 240: ~37 ms,
-    bench/camera.py).
+    320 x 240 pixels (the issue's default) over 22 degrees vertically (a field between
+    those of ARMAR's wide- and narrow-angle eye cameras) give the 19 x 17 cm box
+    ~18,000 pixels, 1.4 mm each on the table; a frame costs ~30 ms in the TinyRenderer
+    (160 x 120: ~10 ms, bench/camera.py).
     """
 
     eye_m: tuple[float, float, float] = (-0.186, 0.12, 1.493)
     target_m: tuple[float, float, float] = (0.10, 0.365, 0.80)
-    width_px: int = 160
-    height_px: int = 120
+    width_px: int = 320
+    height_px: int = 240
     fov_deg: float = 22.0
     near_m: float = 0.1
     far_m: float = 3.0

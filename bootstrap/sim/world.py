@@ -159,7 +159,7 @@ class World:
             patch_centre_xy=config.wipe_centre_xy_m,
             patch_radii_m=config.patch_radii_m,
         )
-        self.camera = HeadCamera(cid, self.table, config.table_top_z_m, self.dirt, config.camera)
+        self.camera = HeadCamera(cid, self.table, config.table_top_z_m, self.dirt, config.camera, surface=config.surface)
         self.q_command = np.zeros(7)
         self._tare = np.zeros(3)
         self._last_wrist_force = np.zeros(3)
