@@ -142,7 +142,7 @@ def effect_sensors(
 
     The haptic estimator costs little and needs no view, so it always runs beside the
     camera (its readings are logged for comparison); the camera runs only when it is
-    the learning sensor, because on glass it cannot even localise the dirt.
+    the learning sensor: its frames are costly, and on glass it sees only the thickest film.
     """
     haptic = HapticDirtSensor(ctx.rng(object_id, iteration, f"{stage}_haptic"), ctx.world.surface)
     if ctx.sensor == "haptic":
