@@ -58,7 +58,7 @@ FORCE_N = WipeParameters().force_target_n
 def observe_parked(world: World, camera: CameraDirtSensor) -> float:
     """The camera's dirt level with the arm parked out of view (B_w kept from localisation)."""
     world.park_arm()
-    frame = world.camera.capture()
+    frame = camera.capture(world)
     reading = camera.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask)
     if reading.dirt_level is None:
         raise RuntimeError(f"camera could not read the parked frame: {reading.problem}")

@@ -111,7 +111,7 @@ def test_arm_held_over_the_patch_lowers_the_frame_value_not_the_period_value(wor
     cx, cy = world.config.wipe_centre_xy_m
     world.place_tcp(np.array([cx, cy, world.config.table_top_z_m + 0.005]))
     try:
-        frame = world.camera.capture()
+        frame = camera.capture(world)
         for t_s in (0.5, 1.0):
             reading = camera.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask, t_s=t_s)
             assert reading.visible_share < 0.8

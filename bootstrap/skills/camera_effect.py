@@ -51,10 +51,14 @@ class CameraSensorSettings:
     ``min_visible_fraction`` inside the image is skipped.  ``rate_window_s`` is how far
     back (s) the removal rate of hidden pixels is fitted.  ``d_eps`` is eq. (1)'s
     threshold, checked from ``min_periods`` on (early periods of slow cleaners can look
-    unchanged to the camera).
+    unchanged to the camera).  ``frame_px`` is the resolution the sensor renders its
+    frames at (the head camera's default is 320 x 240, for frames and videos): 160 x 120
+    costs a quarter and measures the same (bench/camera_accuracy.py: worst period error
+    0.09 at 160 x 120, 0.10 at 320 x 240), which keeps the 12 frames a period affordable.
     """
 
     frames_per_period: int = 12
+    frame_px: tuple[int, int] = (160, 120)
     reading_frames: int = 1
     d_eps: float = 0.01
     min_periods: int = 3
@@ -102,7 +106,7 @@ class CameraDirtSensor:
     def localize(self, world: World) -> float:
         """Park the arm, find B_w and return the dirt level before wiping."""
         world.park_arm()
-        frame = world.camera.capture()
+        frame = self.capture(world)
         # Calibrate the colour on the rendered table away from the dirt: the robot knows
         # the dirt's colour (the paper specifies pink sand) but not how its table renders.
         colour: DirtColour = derive_dirt_colour(table_colour(frame.rgb, frame.table_mask), PINK_SAND_RGB, VISIBLE_MASS)
@@ -152,8 +156,12 @@ class CameraDirtSensor:
     def _observe(self, world: World, wiping_s: float, reading: bool) -> None:
         # The clock of the hidden-pixel model is the wiping time: during the approach the
         # hand hides the sand without touching it.
-        frame = world.camera.capture()
+        frame = self.capture(world)
         self.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask, t_s=wiping_s, reading=reading)
+
+    def capture(self, world: World):
+        """A head-camera frame at the sensor's resolution (`CameraSensorSettings.frame_px`)."""
+        return world.camera.capture(self.settings.frame_px)
 
     def end_period(self, world: World, period: int) -> dict[str, float | None]:
         """The period's d_max,i (None if every frame was unreadable)."""
