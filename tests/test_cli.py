@@ -30,26 +30,6 @@ def run_process(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run(CLI + args, cwd=cwd, capture_output=True, text=True, env=env, timeout=120)
 
 
-@pytest.fixture
-def run(capsys, monkeypatch):
-    """Run the CLI in this process (fast); returns a CompletedProcess-like result."""
-    sys.path.insert(0, str(ROOT))
-    import cli
-
-    def invoke(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
-        monkeypatch.chdir(cwd)
-        capsys.readouterr()
-        code = 0
-        try:
-            cli.main(args)
-        except SystemExit as exit_:
-            code = int(exit_.code or 0)
-        out, err = capsys.readouterr()
-        return subprocess.CompletedProcess(args, code, out, err)
-
-    return invoke
-
-
 def assert_bad_input(result: subprocess.CompletedProcess, *fragments: str) -> None:
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()

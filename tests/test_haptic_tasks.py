@@ -216,26 +216,6 @@ def test_collect_scenario_is_deterministic_for_a_seed():
 
 
 # ------------------------------------------------------------------------ CLI
-@pytest.fixture
-def run_cli(capsys, monkeypatch):
-    """Run the CLI in this process; returns (exit code, stdout, stderr)."""
-    sys.path.insert(0, str(ROOT))
-    import cli
-
-    def invoke(args: list[str], cwd: Path):
-        monkeypatch.chdir(cwd)
-        capsys.readouterr()
-        code = 0
-        try:
-            cli.main(args)
-        except SystemExit as exit_:
-            code = int(exit_.code or 0)
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return invoke
-
-
 @pytest.mark.parametrize(
     "args, fragment",
     [
@@ -250,11 +230,12 @@ def run_cli(capsys, monkeypatch):
         (["haptic", "absorb", "--catalog", "nowhere"], "--catalog nowhere"),
     ],
 )
-def test_cli_bad_input_exits_2_with_one_line_and_writes_nothing(run_cli, tmp_path, args, fragment):
+def test_cli_bad_input_exits_2_with_one_line_and_writes_nothing(run, tmp_path, args, fragment):
     """Bad TASK/--push/--seed/--tool/--plot/--catalog: exit 2, one stderr line naming it, no traceback, nothing written."""
     (tmp_path / "afile.txt").write_text("x")
     before = sorted(p.name for p in tmp_path.iterdir())
-    code, out, err = run_cli(args, tmp_path)
+    result = run(args, tmp_path)
+    code, out, err = result.returncode, result.stdout, result.stderr
     lines = err.strip().splitlines()
     assert code == 2, err
     assert len(lines) == 1 and "Traceback" not in err and out == ""
