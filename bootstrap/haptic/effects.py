@@ -328,14 +328,18 @@ def push(
             under = points_in_footprint(Footprint(kind, (cx, cy), 0.0, hx, hy, radius, inner), near_x, near_y)
             if surface is not None:
                 under &= near_alive
-            if not under.any():
+            index = np.flatnonzero(under)
+            if len(index) == 0:
                 continue
-            step = np.where(under, exit_distance(local, near_x - cx, near_y - cy, ux, uy), 0.0)
-            near_x += step * ux
-            near_y += step * uy
-            near_moved |= under
+            # Only the particles under this footprint move: work on them alone.
+            px, py = near_x[index], near_y[index]
+            step = exit_distance(local, px - cx, py - cy, ux, uy)
+            px += step * ux
+            py += step * uy
+            near_x[index], near_y[index] = px, py
+            near_moved[index] = True
             if surface is not None:
-                near_alive &= ~under | points_in_footprint(surface, near_x, near_y)
+                near_alive[index] = points_in_footprint(surface, px, py)
         x[near], y[near], alive[near], moved[near] = near_x, near_y, near_alive, near_moved
     changed = touched[moved]
     positions[changed] = np.column_stack([x[moved], y[moved]]) @ to_tool.T
