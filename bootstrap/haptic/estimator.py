@@ -147,7 +147,13 @@ def estimate_effect(
     pressed = None
     if plane is not None:
         pressing = valid & (normal >= model.f_contact_n)
-        pressed = fit_pressed_surface(tcp, normal, pressing, plane, model.f_norm_n, model.plane_eps_m, ransac_seed)
+        # The compliance can only turn a sample more than eps above the plane and
+        # pressing lighter than f_norm into contact; without such samples the labels are
+        # the plane's, and the second RANSAC fit is skipped.
+        light_above = pressing & (normal < model.f_norm_n)
+        light_above[light_above] = plane.height_m(tcp[light_above]) > model.plane_eps_m
+        if light_above.any():
+            pressed = fit_pressed_surface(tcp, normal, pressing, plane, model.f_norm_n, model.plane_eps_m, ransac_seed)
     labels = label_samples(tcp, normal, valid, plane, model.plane_eps_m, model.f_contact_n, pressed)
 
     probability = model.effect_probability(f_prime)
