@@ -36,6 +36,7 @@ app = typer.Typer(
 )
 
 CATALOG_HELP = "Directory of object TOML files (default: the shipped objects/)."
+SENSOR_HELP = "Effect sensor the cycle learns from: camera (head camera) or haptic (force and pose)."
 SURFACE_HELP = "Table surface: wood (the kitchen table) or glass (the dirt is a faint film the camera barely sees)."
 
 
@@ -198,9 +199,7 @@ def _object_list(text: Optional[str], catalog) -> list[str]:
 def cycle_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object of this iteration."),
     run: Path = typer.Option(..., "--run", help=RUN_HELP),
-    sensor: str = typer.Option(
-        "camera", "--sensor", help="Effect sensor the cycle learns from: camera (head camera) or haptic (force and pose)."
-    ),
+    sensor: str = typer.Option("camera", "--sensor", help=SENSOR_HELP),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
@@ -229,9 +228,7 @@ def campaign_command(
     objects_text: Optional[str] = typer.Option(
         None, "--objects", help="Comma-separated catalog ids, in order (default: the 12 of Table I, sponge_s first)."
     ),
-    sensor: str = typer.Option(
-        "camera", "--sensor", help="Effect sensor the cycle learns from: camera (head camera) or haptic (force and pose)."
-    ),
+    sensor: str = typer.Option("camera", "--sensor", help=SENSOR_HELP),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),

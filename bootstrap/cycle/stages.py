@@ -151,14 +151,6 @@ def effect_sensors(
     return camera, [camera, haptic]
 
 
-def _dirt_box_m(sensor: EffectSensor) -> list[float]:
-    """Where the sensor believes the dirt is: [x_min, y_min, x_max, y_max] (m, world)."""
-    if isinstance(sensor, CameraDirtSensor):
-        box = sensor.monitor.world_box
-        return [box.x_min, box.y_min, box.x_max, box.y_max]
-    return list(sensor.region_box_m)
-
-
 def run_trial(
     ctx: CycleContext, object_id: str, iteration: int, stage: str, amplitude: float, adapt: bool, periods: int, stop: bool
 ) -> tuple[WipeTrial, float | None]:
@@ -240,7 +232,7 @@ class ExploreStage:
             "softness_m": probe.softness_m,
             "height_mm": probe.height_mm,
             "probe_wall_s": probe.wall_s,
-            "dirt_box_m": _dirt_box_m(sensor),
+            "dirt_box_m": list(sensor.dirt_box_m),
             "dirt_level_start": dirt_start,
         }, None
 

@@ -148,6 +148,9 @@ class World:
             physicsClientId=cid,
         )
         self.object_height_m = spec.height_m
+        # Bullet's penetration is the whole series compliance; only the object's own share
+        # of it, k_total / k_object, deforms the object (the rest is the hand yielding).
+        self._object_compression_share = self.compliance.stiffness_n_m / self.compliance.object_stiffness_n_m
         self._object_to_flange_rotation = tool_in_flange(self.object_height_m)[:3, :3].T
         self._object_state: tuple | None = None
         self._object_rotation: np.ndarray | None = None
@@ -354,10 +357,7 @@ class World:
         if spec.shape == "tube":
             return Footprint("annulus", centre, yaw, radius_m=size[0] / 2, inner_radius_m=size[1] / 2)
         radius = size[0] / 2
-        # Bullet's penetration is the whole series compliance; only the ball's own share
-        # of it, k_total / k_object, flattens the ball (the rest is the hand yielding).
-        share = self.compliance.stiffness_n_m / self.compliance.object_stiffness_n_m
-        depth = min(penetration_m * share, radius)
+        depth = min(penetration_m * self._object_compression_share, radius)
         # Spherical cap on the plane, quantised to half a dirt cell (1 mm) for the stencil cache.
         contact_radius = math.sqrt(max(2 * radius * depth - depth * depth, 0.0))
         return Footprint("disk", centre, yaw, radius_m=round(contact_radius * 1000.0) / 1000.0)

@@ -167,6 +167,12 @@ class CameraDirtSensor:
         """The period's d_max,i (None if every frame was unreadable)."""
         return {"dirt_camera": self.monitor.end_period()}
 
+    @property
+    def dirt_box_m(self) -> tuple[float, float, float, float]:
+        """Where the camera localised the dirt: B_w as (x_min, y_min, x_max, y_max), m, world."""
+        box = self.monitor.world_box
+        return (box.x_min, box.y_min, box.x_max, box.y_max)
+
     def converged(self) -> bool:
         """Eq. (1) on the last two periods, once ``min_periods`` periods have passed."""
         return len(self.monitor.period_values) >= self.settings.min_periods and self.monitor.converged(self.settings.d_eps)

@@ -764,6 +764,22 @@ class FrameProblem(str, enum.Enum):
     BOX_NOT_IN_VIEW = "box_not_in_view"
 
 
+def levels_converged(period_values: Sequence[float | None], d_eps: float) -> bool:
+    """Eq. (1): |d_i - d_(i-1)| <= d_eps over the last two periods' dirt levels.
+
+    False with fewer than two periods or when either has no value; any effect sensor's
+    per-period levels (camera, haptic) go through this one rule.
+    """
+    if not (d_eps >= 0.0 and math.isfinite(d_eps)):
+        raise BadInput(f"d_eps = {d_eps}: must be a finite number >= 0")
+    if len(period_values) < 2:
+        return False
+    previous, last = period_values[-2], period_values[-1]
+    if previous is None or last is None:
+        return False
+    return abs(last - previous) <= d_eps
+
+
 def frame_problem(image: object) -> tuple[FrameProblem, str] | None:
     """What makes ``image`` unusable as an RGB frame, or None when it is usable.
 
@@ -1042,18 +1058,8 @@ class DirtLevelMonitor:
         return dict(self._skips)
 
     def converged(self, d_eps: float) -> bool:
-        """Eq. (1): |d_i - d_(i-1)| <= d_eps over the last two periods.
-
-        False with fewer than two closed periods or when either has no value.
-        """
-        if not (d_eps >= 0.0 and math.isfinite(d_eps)):
-            raise BadInput(f"d_eps = {d_eps}: must be a finite number >= 0")
-        if len(self._period_values) < 2:
-            return False
-        previous, last = self._period_values[-2], self._period_values[-1]
-        if previous is None or last is None:
-            return False
-        return abs(last - previous) <= d_eps
+        """Eq. (1) on this monitor's periods (`levels_converged`)."""
+        return levels_converged(self._period_values, d_eps)
 
 
 class _SurfaceMemory:

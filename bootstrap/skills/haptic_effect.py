@@ -23,10 +23,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bootstrap.haptic import ContactModel, HapticRecord, ParticleSet, SampleLabel, Task, estimate_effect
+from bootstrap.haptic import ContactModel, HapticEstimate, HapticRecord, ParticleSet, SampleLabel, Task, estimate_effect
 from bootstrap.haptic.calibration import absorb_calibration, contact_model_for
 from bootstrap.sim.dirt import Footprint
 from bootstrap.sim.world import World
+from bootstrap.skills.dirt_level import levels_converged
 
 SPHERE_INDENTATION_SHARE = 0.1
 """Default share of its radius a sphere is taken to be pressed in, for its footprint (geometry
@@ -71,12 +72,11 @@ class HapticDirtSensor:
     settings: HapticSensorSettings = HapticSensorSettings()
     name: str = field(default="haptic", init=False)
     model: ContactModel | None = field(default=None, init=False)
-    particles: ParticleSet | None = field(default=None, init=False)
     initial_particles: ParticleSet | None = field(default=None, init=False)
+    estimate: HapticEstimate | None = field(default=None, init=False)
+    """The estimate of the record so far (None before the first period ends)."""
     dirt_start: float | None = field(default=None, init=False)
     period_values: list[float] = field(default_factory=list, init=False)
-    labels: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int8), init=False)
-    invalid_samples: int = field(default=0, init=False)
     _patch_fill: float = field(default=math.pi / 4, init=False)
     _tool: Footprint | None = field(default=None, init=False)
     _seed: int = field(default=0, init=False)
@@ -88,10 +88,10 @@ class HapticDirtSensor:
         calibration = absorb_calibration()
         self.model = contact_model_for(world.spec.id, Task.ABSORB, self.surface)
         self._patch_fill = calibration.patch_fill
-        self.particles = ParticleSet.uniform_ellipse(
+        self.initial_particles = ParticleSet.uniform_ellipse(
             self.rng, self.settings.particles, config.wipe_centre_xy_m, config.patch_radii_m
         )
-        self.initial_particles = self.particles
+        self.estimate = None
         self._seed = int(self.rng.integers(2**63 - 1))
         self.dirt_start = self._patch_fill
         return self.dirt_start
@@ -99,7 +99,7 @@ class HapticDirtSensor:
     # -- TrialObserver
     def start(self, world: World) -> None:
         """Called at the start pose: fix the tool footprint, clear the record."""
-        if self.particles is None:
+        if self.initial_particles is None:
             self.localize(world)
         share = absorb_calibration().sphere_indentation_share.get(world.spec.id)
         self._tool = tool_footprint(world, share)
@@ -121,28 +121,33 @@ class HapticDirtSensor:
         if self._samples:
             t, tcp, force = zip(*self._samples)
             record = HapticRecord(np.asarray(t), np.asarray(tcp), np.asarray(force))
-            estimate = estimate_effect(
+            self.estimate = estimate_effect(
                 record, self.initial_particles, self._tool, Task.ABSORB, self.model,
                 np.random.default_rng(self._seed), per_grain=True,
             )
-            self.particles = estimate.particles
-            self.labels = estimate.labels
-            self.invalid_samples = estimate.invalid_samples
         level = self._patch_fill * self.particles.remaining_fraction()
         self.period_values.append(level)
         return {"dirt_haptic": level}
 
     @property
-    def region_box_m(self) -> tuple[float, float, float, float]:
-        """Bounding box (x_min, y_min, x_max, y_max) of the particles' start region (m, world)."""
+    def particles(self) -> ParticleSet | None:
+        """The particle model now: after the last estimate, or as spread at localisation."""
+        return self.initial_particles if self.estimate is None else self.estimate.particles
+
+    @property
+    def dirt_box_m(self) -> tuple[float, float, float, float]:
+        """Where the sensor believes the dirt is: its particles' start region (x_min, y_min, x_max, y_max), m."""
         positions = self.initial_particles.positions
         return (*positions.min(axis=0).tolist(), *positions.max(axis=0).tolist())
 
     def converged(self) -> bool:
         """Eq. (1) on the last two periods, once ``min_periods`` periods have passed."""
-        values = self.period_values
-        return len(values) >= max(2, self.settings.min_periods) and abs(values[-1] - values[-2]) <= self.settings.d_eps
+        return len(self.period_values) >= self.settings.min_periods and levels_converged(
+            self.period_values, self.settings.d_eps
+        )
 
     def label_counts(self) -> dict[str, int]:
         """Samples per label over the trial so far."""
-        return {label.name.lower(): int(np.count_nonzero(self.labels == label)) for label in SampleLabel}
+        if self.estimate is None:
+            return {label.name.lower(): 0 for label in SampleLabel}
+        return self.estimate.label_counts()
