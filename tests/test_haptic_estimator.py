@@ -417,6 +417,22 @@ def test_push_equals_the_naive_sequential_reference(name, region):
     np.testing.assert_array_equal(got[1], want[1])
 
 
+@pytest.mark.parametrize("region", [None, (0.23, -0.08, 0.37, 0.08)])
+def test_push_with_a_yawed_box_equals_the_naive_reference_up_to_rounding(region):
+    """A yawed box is pushed in its own frame; the result equals the world-frame loop to rounding."""
+    rng = np.random.default_rng(4)
+    xy = _wipe_path(300)
+    directions = np.gradient(xy, axis=0)
+    directions /= np.linalg.norm(directions, axis=1)[:, None]
+    positions = rng.uniform(0.2, 0.4, (2000, 2)) - [0.0, 0.3]
+    active = np.ones(2000, dtype=bool)
+    got = push(positions, active, xy, directions, BOX, region)
+    want = _naive_push(positions, active, xy, directions, BOX, region)
+    assert np.any(got[0] != positions)
+    np.testing.assert_allclose(got[0], want[0], rtol=0.0, atol=1e-12)
+    np.testing.assert_array_equal(got[1], want[1])
+
+
 def test_collect_gathers_particles_at_the_leading_edge():
     """A straight stroke along the yawed box's x axis leaves the swept band empty and piles it at the front."""
     yaw = BOX.yaw_rad

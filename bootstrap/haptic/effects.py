@@ -27,13 +27,14 @@ Collect and skim are sequential in time, but particles do not interact and a par
 only moves while it is under a footprint, after which it lies on that footprint's edge.
 So only the particles under some footprint at their starting place (found as for
 absorb) ever move; the samples are then processed in time order in short runs, each
-touching only the particles inside its own bounding box.  The cost is that of the
-particles under the footprint at each sample, which grows with the pile a collect
-pushes along (bench/haptic.py).
+touching only the particles inside its own bounding box, in a loop compiled with numba
+(`_push_kernel`).  The cost is that of the particles under the footprint at each
+sample, which grows with the pile a collect pushes along (bench/haptic.py).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from enum import Enum
 from typing import Sequence
@@ -48,6 +49,8 @@ from bootstrap.sim.dirt import CELL_M, Footprint, footprint_mask, points_in_foot
 FOOTPRINT_KINDS = ("box", "disk", "annulus")
 PUSH_RUN = 8
 """Samples per run in `push`: its bounding box selects the particles it may move."""
+RUNS_PER_SCAN = 16
+"""Runs per scan of all particles in `push`: that scan's box preselects the runs' particles."""
 ANNULUS_WALK_M = np.array([1.0, 0.7, 1.3, 0.45])
 """Path lengths, in ring mid radii, tried from the nearest centre of a particle in an annulus's hole."""
 COVER_CELL = 0.25
@@ -303,45 +306,97 @@ def push(
         return positions, active
     c, s = math.cos(footprint.yaw_rad), math.sin(footprint.yaw_rad)
     to_tool = np.array([[c, -s], [s, c]])  # row vectors: world @ to_tool = footprint frame
-    kind, hx, hy, radius, inner = footprint.kind, footprint.half_x_m, footprint.half_y_m, footprint.radius_m, footprint.inner_radius_m
-    local = Footprint(kind, (0.0, 0.0), 0.0, hx, hy, radius, inner)
-    surface = None
-    if region is not None:
-        x0, y0, x1, y1 = (float(v) for v in region)
-        middle = np.array([(x0 + x1) / 2.0, (y0 + y1) / 2.0]) @ to_tool
-        surface = Footprint("box", (float(middle[0]), float(middle[1])), -footprint.yaw_rad, half_x_m=(x1 - x0) / 2.0, half_y_m=(y1 - y0) / 2.0)
-    margin = (np.array([hx, hy]) if kind == "box" else np.full(2, radius)) * (1.0 + 1e-9)
     xy = positions[touched] @ to_tool
     x, y = xy[:, 0].copy(), xy[:, 1].copy()
     alive = np.ones(len(touched), dtype=bool)
     moved = np.zeros(len(touched), dtype=bool)
     centres, steps = centres_m @ to_tool, directions @ to_tool
-    for start in range(0, len(centres), PUSH_RUN):
-        run = slice(start, start + PUSH_RUN)
-        low = centres[run].min(axis=0) - margin
-        high = centres[run].max(axis=0) + margin
-        near = np.flatnonzero(alive & (x >= low[0]) & (x <= high[0]) & (y >= low[1]) & (y <= high[1]))
-        if len(near) == 0:
-            continue
-        near_x, near_y, near_alive, near_moved = x[near], y[near], alive[near], moved[near]
-        for (cx, cy), (ux, uy) in zip(centres[run].tolist(), steps[run].tolist()):
-            under = points_in_footprint(Footprint(kind, (cx, cy), 0.0, hx, hy, radius, inner), near_x, near_y)
-            if surface is not None:
-                under &= near_alive
-            index = np.flatnonzero(under)
-            if len(index) == 0:
-                continue
-            # Only the particles under this footprint move: work on them alone.
-            px, py = near_x[index], near_y[index]
-            step = exit_distance(local, px - cx, py - cy, ux, uy)
-            px += step * ux
-            py += step * uy
-            near_x[index], near_y[index] = px, py
-            near_moved[index] = True
-            if surface is not None:
-                near_alive[index] = points_in_footprint(surface, px, py)
-        x[near], y[near], alive[near], moved[near] = near_x, near_y, near_alive, near_moved
+    shape = np.array([
+        FOOTPRINT_KINDS.index(footprint.kind), footprint.half_x_m, footprint.half_y_m,
+        footprint.radius_m, footprint.inner_radius_m,
+    ])
+    surface = np.full(6, np.nan)  # collect: no surface
+    if region is not None:
+        # The surface's box in the footprint's frame: centre, cos and sin of its yaw, half sizes.
+        x0, y0, x1, y1 = (float(v) for v in region)
+        middle = np.array([(x0 + x1) / 2.0, (y0 + y1) / 2.0]) @ to_tool
+        surface = np.array([middle[0], middle[1], math.cos(-footprint.yaw_rad), math.sin(-footprint.yaw_rad), (x1 - x0) / 2.0, (y1 - y0) / 2.0])
+    _push_kernel()(x, y, alive, moved, centres, steps, shape, surface, PUSH_RUN)
     changed = touched[moved]
     positions[changed] = np.column_stack([x[moved], y[moved]]) @ to_tool.T
     active[touched] = alive
     return positions, active
+
+
+@functools.cache
+def _push_kernel():
+    """`push`'s time loop, compiled with numba (imported here: only collect and skim need it).
+
+    The loop is sequential in the samples and touches the few particles under each
+    footprint, so in numpy its cost was the per-call overhead (about 2 us per call on
+    arrays of a few hundred).  Compiled, it is the plain loop.  It repeats
+    `points_in_footprint` and `exit_distance` for scalars in the footprint's frame
+    (zero yaw), operation for operation, so the result is bit for bit theirs (tested
+    against the every-sample-every-particle loop written with them).
+    """
+    import numba
+
+    @numba.njit(cache=True, nogil=True)
+    def _in_box(centres, reach_x, reach_y, x, y, alive, among, count, out):
+        """Write to ``out`` the alive particles of ``among[:count]`` in the centres' box grown by the reach; return how many."""
+        low_x, low_y = centres[:, 0].min() - reach_x, centres[:, 1].min() - reach_y
+        high_x, high_y = centres[:, 0].max() + reach_x, centres[:, 1].max() + reach_y
+        found = 0
+        for n in range(count):
+            i = among[n]
+            if alive[i] and low_x <= x[i] <= high_x and low_y <= y[i] <= high_y:
+                out[found] = i
+                found += 1
+        return found
+
+    @numba.njit(cache=True, nogil=True)
+    def kernel(x, y, alive, moved, centres, steps, shape, surface, run_length):
+        kind, hx, hy, radius, inner = int(shape[0]), shape[1], shape[2], shape[3], shape[4]
+        r2, inner2 = radius**2, inner**2
+        reach_x, reach_y = (hx, hy) if kind == 0 else (radius, radius)
+        reach_x *= 1.0 + 1e-9
+        reach_y *= 1.0 + 1e-9
+        skim = not np.isnan(surface[0])
+        sc, ss = surface[2], surface[3]
+        wide = np.empty(len(x), dtype=np.int64)
+        near = np.empty(len(x), dtype=np.int64)
+        # Two levels of runs: the particles in a long run's box, then in each short run's box among them.
+        for outer in range(0, len(centres), run_length * RUNS_PER_SCAN):
+            outer_stop = min(outer + run_length * RUNS_PER_SCAN, len(centres))
+            wide_count = _in_box(centres[outer:outer_stop], reach_x, reach_y, x, y, alive, np.arange(len(x)), len(x), wide)
+            for start in range(outer, outer_stop, run_length):
+                stop = min(start + run_length, outer_stop)
+                count = _in_box(centres[start:stop], reach_x, reach_y, x, y, alive, wide, wide_count, near)
+                for k in range(start, stop):
+                    cx, cy, ux, uy = centres[k, 0], centres[k, 1], steps[k, 0], steps[k, 1]
+                    for n in range(count):
+                        i = near[n]
+                        if skim and not alive[i]:
+                            continue
+                        dx, dy = x[i] - cx, y[i] - cy
+                        if kind == 0:
+                            if not (abs(dx) <= hx and abs(dy) <= hy):
+                                continue
+                            exit_u = (np.copysign(hx, ux) - dx) / ux if abs(ux) > 1e-12 else np.inf
+                            exit_v = (np.copysign(hy, uy) - dy) / uy if abs(uy) > 1e-12 else np.inf
+                            step = min(exit_u, exit_v)
+                        else:
+                            d2 = dx * dx + dy * dy
+                            if not (d2 <= r2 and (kind == 1 or d2 >= inner2)):
+                                continue
+                            along = dx * ux + dy * uy
+                            step = np.sqrt(max(along * along - (d2 - r2), 0.0)) - along
+                        x[i] += step * ux
+                        y[i] += step * uy
+                        moved[i] = True
+                        if skim:
+                            du, dv = x[i] - surface[0], y[i] - surface[1]
+                            u, v = sc * du + ss * dv, -ss * du + sc * dv
+                            alive[i] = abs(u) <= surface[4] and abs(v) <= surface[5]
+
+    return kernel
