@@ -4,8 +4,9 @@ Prints, from the run log: our table with the in-sample re-estimates (models that
 already include the object, as the paper's a_hat and d_hat appear to be) beside Table
 I; the median relative amplitude error over soft objects (s >= 0.02), both for our
 predictions made before each experiment and for the re-estimates; and the learning
-curve: control steps until the force holds its band, for execution trials from a_hat
-(no adaptation) against adaptation trials from a0 = 1.
+curve: control steps until the force holds its band, for execution trials with the
+learned a_hat (the refit f_A's, no adaptation) against adaptation trials from a0 = 1,
+and for the adaptive trials from the predicted a_hat against the same.
 
     python bench/campaign_report.py --run DIR
 """
@@ -22,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import pandas as pd  # noqa: E402
 
 from bootstrap.cycle.engine import LearningCycle  # noqa: E402
-from bootstrap.cycle.stages import CycleContext, ExperimentStage, ModelStage  # noqa: E402
+from bootstrap.cycle.stages import CycleContext, ExecutionStage, ExperimentStage, ModelStage  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 
 # learn-to-wipe Table I: a_hat, a, d_hat, d.
@@ -42,12 +43,13 @@ def main() -> None:
     args = parser.parse_args()
     log = RunLog.read(args.run)
     cycle = LearningCycle(CycleContext(log, {}))
-    rows, predicted_err, reestimated_err, execution_steps, baseline_steps = [], [], [], [], []
+    rows, predicted_err, reestimated_err, learning_curve = [], [], [], []
     adaptive_steps = []
     for obj in cycle.done():
         iteration = cycle.iteration_of(obj)
         exp = log.get_stage(obj, iteration, ExperimentStage.name)
         model = log.get_stage(obj, iteration, ModelStage.name)
+        execution = log.get_stage(obj, iteration, ExecutionStage.name)
         a, s = exp["main"]["amplitude"], exp["softness_m"]
         paper = TABLE_I.get(obj, (None,) * 4)
         rows.append({
@@ -62,10 +64,14 @@ def main() -> None:
                 predicted_err.append(abs(exp["amplitude_hat"] - a) / a)
             if model["amplitude_reestimate"] is not None:
                 reestimated_err.append(abs(model["amplitude_reestimate"] - a) / a)
+        learning_curve.append({
+            "object": obj, "a": a, "a_exec": execution["amplitude"], "a_exec from": execution["amplitude_source"],
+            "execution": execution["execution"]["steps_to_band"],
+            "execution in band": execution["execution"]["force_in_band"],
+            "adaptation from a0 = 1": execution["baseline"]["steps_to_band"],
+        })
         if exp["amplitude_hat"] is not None:
-            execution_steps.append(exp["execution"]["steps_to_band"])
-            baseline_steps.append(exp["baseline"]["steps_to_band"])
-            adaptive_steps.append(exp["main"]["steps_to_band"])
+            adaptive_steps.append((exp["main"]["steps_to_band"], execution["baseline"]["steps_to_band"]))
     log.close()
     frame = pd.DataFrame(rows)
     print(frame.astype(object).where(frame.notna(), "").to_markdown(index=False, floatfmt=".3g"))
@@ -75,22 +81,24 @@ def main() -> None:
 
     print(f"\nsoft objects (s >= 0.02), median |a_hat - a| / a, predicted before the experiment: {median(predicted_err)}")
     print(f"soft objects (s >= 0.02), median |a_re - a| / a, in-sample re-estimate:           {median(reestimated_err)}")
-    pairs = [(e, b) for e, b in zip(execution_steps, baseline_steps) if e is not None and b is not None]
-    never_e = sum(e is None for e in execution_steps)
-    never_b = sum(b is None for b in baseline_steps)
-    if pairs:
+    curve = pd.DataFrame(learning_curve)
+    print("\nlearning curve (Fig. 5): control steps until the force holds its band (0.5 s); '-' never")
+    print(curve.astype(object).where(curve.notna(), "-").to_markdown(index=False, floatfmt=".3g"))
+    learned = curve[curve["a_exec from"] == "f_A"]
+    both = learned.dropna(subset=["execution", "adaptation from a0 = 1"])
+    never = int(learned["execution"].isna().sum())
+    if len(both):
+        faster = int((both["execution"] < both["adaptation from a0 = 1"]).sum())
         print(
-            f"learning curve: control steps to the force band, mean over {len(pairs)} objects with predictions: "
-            f"execution from a_hat {statistics.mean(e for e, _ in pairs):.0f}, adaptation from a0 = 1 "
-            f"{statistics.mean(b for _, b in pairs):.0f}; never reached: execution {never_e}, adaptation {never_b}"
+            f"execution from the learned a_hat (no adaptation) against adaptation from a0 = 1, mean over the "
+            f"{len(both)} of {len(learned)} objects where both reach the band: {both['execution'].mean():.0f} against "
+            f"{both['adaptation from a0 = 1'].mean():.0f} control steps (faster for {faster}); execution never reached it for {never}"
         )
-    else:
-        print(f"learning curve: no execution trial from a_hat reached the force band ({never_e} objects with predictions)")
-    pairs = [(m, b) for m, b in zip(adaptive_steps, baseline_steps) if m is not None and b is not None]
+    pairs = [(m, b) for m, b in adaptive_steps if m is not None and b is not None]
     if pairs:
         faster = sum(m < b for m, b in pairs)
         print(
-            f"adaptation from a_hat against adaptation from a0 = 1 (both with eq. 5), control steps to the band, "
+            f"adaptation from the predicted a_hat against adaptation from a0 = 1 (both with eq. 5), control steps to the band, "
             f"mean over {len(pairs)} objects: {statistics.mean(m for m, _ in pairs):.0f} against "
             f"{statistics.mean(b for _, b in pairs):.0f} (faster from a_hat for {faster})"
         )

@@ -49,6 +49,32 @@ def test_rows_are_filled(uninterrupted):
     assert rows[2]["a_hat"] is not None and rows[2]["d_hat"] is not None
 
 
+def test_execution_uses_the_refit_models_amplitude_and_is_not_grounded(uninterrupted):
+    """The execution trial runs at the model stage's re-estimate (the first object: its grounded a), without adaptation."""
+    run, rows = uninterrupted
+    log = RunLog.read(run)
+    try:
+        for iteration, row in enumerate(rows, start=1):
+            model = log.get_stage(row["object"], iteration, "model")
+            execution = log.get_stage(row["object"], iteration, "execution")
+            samples = log.get_stage(row["object"], iteration, "ground")["samples"]
+            expected = model["amplitude_reestimate"]
+            if expected is None:
+                assert execution["amplitude_source"] == "grounded" and execution["amplitude"] == row["a"]
+            else:
+                assert execution["amplitude_source"] == "f_A" and execution["amplitude"] == expected
+            trial = execution["execution"]
+            assert trial["adapt"] is False
+            assert trial["amplitude"] == pytest.approx(execution["amplitude"], rel=1e-12)
+            assert trial["amplitude_start"] == pytest.approx(execution["amplitude"], rel=1e-12)
+            assert execution["baseline"]["amplitude_start"] == 1.0 and execution["baseline"]["adapt"] is True
+            assert {s["kind"] for s in samples} <= {"experiment", "exploration"}
+            assert len(samples) == 1 + len(log.get_stage(row["object"], iteration, "experiment")["exploration"])
+    finally:
+        log.close()
+    assert rows[0]["a_hat"] is None
+
+
 def test_repeating_does_no_work_and_logs_nothing_twice(uninterrupted):
     """Running the same objects again returns the same rows and logs no stage twice."""
     run, rows = uninterrupted

@@ -24,10 +24,10 @@ from bootstrap.cycle.stages import (
     REFERENCE_OBJECT,
     CycleContext,
     CycleSettings,
+    ExecutionStage,
     ExperimentStage,
     ExploreStage,
     GroundActionStage,
-    ModelStage,
 )
 from bootstrap.errors import BadInput
 from bootstrap.haptic.calibration import absorb_calibration
@@ -59,7 +59,7 @@ class LearningCycle:
 
     def done(self) -> list[str]:
         """Objects whose last stage is logged, in the order they were run."""
-        return self.ctx.log.objects_done(ModelStage.name)
+        return self.ctx.log.objects_done(OBJECT_STAGES[-1].name)
 
     def iteration_of(self, object_id: str) -> int:
         """The object's iteration: its place in the run's order (from 1)."""
@@ -118,8 +118,9 @@ def simulated_totals(log: RunLog, physics_hz: int) -> tuple[float, int]:
         if record.stage == GroundActionStage.name:
             steps += int(payload.get("physics_steps", 0))
         elif record.stage == ExperimentStage.name:
-            trials = [payload["main"], payload["execution"], payload["baseline"], *payload.get("exploration", [])]
-            steps += sum(int(t["physics_steps"]) for t in trials)
+            steps += sum(int(t["physics_steps"]) for t in [payload["main"], *payload.get("exploration", [])])
+        elif record.stage == ExecutionStage.name:
+            steps += sum(int(payload[t]["physics_steps"]) for t in ("execution", "baseline"))
     return steps / physics_hz, steps
 
 

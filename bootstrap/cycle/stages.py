@@ -10,8 +10,9 @@ Stages: `GroundActionStage` (iteration 1 only: DMP from the demonstration, surfa
 adaptation with the reference object), then per object `ExploreStage` (probe s and h,
 localise the dirt), `ExperimentStage` (predict a_hat and d_hat, wipe from a_hat with the
 amplitude rule until the dirt level converges, explore parameters around a_hat when the
-effect differs from the expectation, then an execution trial with a_hat and no
-adaptation, and for the learning curve the same from a0 = 1), `GroundStage` (the (P, A, E) samples) and `ModelStage` (refit f_A, f_E).
+effect differs from the expectation), `GroundStage` (the (P, A, E) samples),
+`ModelStage` (refit f_A, f_E) and `ExecutionStage` (the learning curve: an execution
+trial with the refit model's a_hat and no adaptation, and adaptation from a0 = 1).
 """
 
 from __future__ import annotations
@@ -238,7 +239,7 @@ class ExploreStage:
 
 
 class ExperimentStage:
-    """Predict, wipe from a_hat with adaptation, explore around it if surprised, then execute."""
+    """Predict, wipe from a_hat with adaptation, and explore around it if surprised."""
 
     name = "experiment"
 
@@ -261,18 +262,6 @@ class ExperimentStage:
                     ctx, object_id, iteration, f"trial_explore_{k}", start * factor, False, settings.max_periods, True
                 )
                 extra.append(_trial_summary(ctx, trial, level))
-        ctx.report(stage=self.name, trial="execution")
-        execution, level = run_trial(
-            ctx, object_id, iteration, "trial_execution", start, False, settings.execution_periods, False
-        )
-        telemetry.update(_telemetry("execution", execution))
-        # The paper's adaptation phase (Fig. 5): the same object from a0 = 1, for the
-        # learning curve only (not grounded).
-        ctx.report(stage=self.name, trial="adaptation from a0 = 1")
-        baseline, baseline_level = run_trial(
-            ctx, object_id, iteration, "trial_baseline", 1.0, True, settings.execution_periods, False
-        )
-        telemetry.update(_telemetry("baseline", baseline))
         return {
             "softness_m": s,
             "height_mm": h,
@@ -280,8 +269,6 @@ class ExperimentStage:
             "dirt_level_hat": d_hat,
             "main": _trial_summary(ctx, main, d),
             "exploration": extra,
-            "execution": _trial_summary(ctx, execution, level),
-            "baseline": _trial_summary(ctx, baseline, baseline_level),
         }, telemetry
 
 
@@ -323,4 +310,36 @@ class ModelStage:
         }, None
 
 
-OBJECT_STAGES: tuple[Stage, ...] = (ExploreStage(), ExperimentStage(), GroundStage(), ModelStage())
+class ExecutionStage:
+    """The learning curve (Fig. 5): execute with the learned a_hat, no adaptation; and adapt from a0 = 1.
+
+    The execution phase uses the amplitude the refit f_A now gives for the object (the
+    model stage's re-estimate: "with increasing knowledge ... the execution converges
+    faster"); for the first object, whose one sample is too few for a prediction, the
+    amplitude it was grounded with.  The adaptation phase is the same object wiped from
+    the default a0 = 1 with the amplitude rule, as a reference.  Neither is grounded.
+    """
+
+    name = "execution"
+
+    def run(self, ctx: CycleContext, object_id: str, iteration: int):
+        model = ctx.log.get_stage(object_id, iteration, ModelStage.name)
+        experiment = ctx.log.get_stage(object_id, iteration, ExperimentStage.name)
+        amplitude, source = model["amplitude_reestimate"], "f_A"
+        if amplitude is None or amplitude <= 0:
+            amplitude, source = experiment["main"]["amplitude"], "grounded"
+        periods = ctx.settings.execution_periods
+        ctx.report(stage=self.name, trial="execution from a_hat")
+        execution, level = run_trial(ctx, object_id, iteration, "trial_execution", amplitude, False, periods, False)
+        ctx.report(stage=self.name, trial="adaptation from a0 = 1")
+        baseline, baseline_level = run_trial(ctx, object_id, iteration, "trial_baseline", 1.0, True, periods, False)
+        telemetry = {**_telemetry("execution", execution), **_telemetry("baseline", baseline)}
+        return {
+            "amplitude": amplitude,
+            "amplitude_source": source,
+            "execution": _trial_summary(ctx, execution, level),
+            "baseline": _trial_summary(ctx, baseline, baseline_level),
+        }, telemetry
+
+
+OBJECT_STAGES: tuple[Stage, ...] = (ExploreStage(), ExperimentStage(), GroundStage(), ModelStage(), ExecutionStage())

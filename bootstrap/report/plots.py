@@ -2,7 +2,7 @@
 
 * ``phases_<object>.png``: wrist force and dirt level over time in the learning
   (surface adaptation with the reference sponge), adaptation (the object's main trial)
-  and execution (a_hat, no adaptation) phases: the paper's Fig. 5.
+  and execution (the refit model's a_hat, no adaptation) phases: the paper's Fig. 5.
 * ``predictions.png``: a_hat against a, and d_hat against d, per object.
 * ``dirt_<object>.png``: the ground-truth dirt field before and after the main trial.
 """
@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from bootstrap.cycle.engine import LearningCycle, table_rows  # noqa: E402
-from bootstrap.cycle.stages import REFERENCE_OBJECT, CycleContext, ExperimentStage, GroundActionStage  # noqa: E402
+from bootstrap.cycle.stages import REFERENCE_OBJECT, CycleContext, ExecutionStage, ExperimentStage, GroundActionStage  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 
 FORCE_TARGET_N = 25.0
@@ -57,17 +57,22 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
         for row in rows:
             iteration = cycle.iteration_of(row["object"])
             arrays = log.load_telemetry(row["object"], iteration, ExperimentStage.name) or {}
-            data.append((row["object"], arrays, log.get_stage(row["object"], iteration, ExperimentStage.name)))
+            arrays.update(log.load_telemetry(row["object"], iteration, ExecutionStage.name) or {})
+            data.append((
+                row["object"], arrays,
+                log.get_stage(row["object"], iteration, ExperimentStage.name),
+                log.get_stage(row["object"], iteration, ExecutionStage.name),
+            ))
     finally:
         log.close()
     out_dir.mkdir(parents=True, exist_ok=True)
-    for obj, arrays, experiment in data:
+    for obj, arrays, experiment, execution in data:
         fig, (ax_force, ax_dirt) = plt.subplots(1, 2, figsize=(11, 3.8))
         t0 = 0.0
         if learning:
             t0 = _phase(ax_force, ax_dirt, learning, "learning", "learning", t0, None)
         t0 = _phase(ax_force, ax_dirt, arrays, "main", "adaptation", t0, experiment["main"]["per_period"])
-        _phase(ax_force, ax_dirt, arrays, "execution", "execution", t0, experiment["execution"]["per_period"])
+        _phase(ax_force, ax_dirt, arrays, "execution", "execution", t0, execution["execution"]["per_period"])
         ax_force.axhline(FORCE_TARGET_N, color="k", lw=0.6, ls=":")
         ax_force.set(xlabel="time (s)", ylabel="|f| (N)", title=f"{obj}: force")
         ax_dirt.set(xlabel="time (s)", ylabel="dirt level", title=f"{obj}: dirt level per period", ylim=(0, 1))
