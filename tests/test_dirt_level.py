@@ -17,6 +17,7 @@ import pytest
 
 from bootstrap.errors import BadInput, BootstrapError
 from bootstrap.skills.dirt_level import (
+    SurvivalCurve,
     ALPHA_THRESHOLD,
     GLASS_TABLE_RGB,
     PINK_SAND_RGB,
@@ -432,6 +433,63 @@ def test_hidden_dirt_fades_at_the_rate_learnt_from_uncovered_pixels():
     assert third.dirt_px == pytest.approx(half + full * 0.25, rel=1e-6)
     assert third.raw_level == pytest.approx(half / third.box_px)
     assert third.visible_share == pytest.approx(0.5)
+
+
+def test_survival_curve_is_the_non_increasing_share_still_dirty():
+    """SurvivalCurve fits the share still dirty per work bin, never rising with work, and is 1 without work or events."""
+    curve = SurvivalCurve(bin_m=0.01)
+    assert np.all(curve(np.array([0.0, 0.05, 1.0])) == 1.0)  # no event yet
+    rng = np.random.default_rng(0)
+    work = rng.uniform(0.0, 0.2, 20000)
+    step = rng.random(work.size) < np.where(work < 0.08, 0.95, 0.05)  # a threshold, not a constant hazard
+    curve.add(work, step)
+    assert curve.events == np.count_nonzero(work > 0)
+    probe = np.linspace(0.0, 0.3, 301)
+    survival = curve(probe)
+    assert survival[0] == 1.0 and np.all(np.diff(survival[1:]) <= 1e-12)
+    assert curve(np.array([0.03]))[0] == pytest.approx(0.95, abs=0.02)
+    assert curve(np.array([0.15, 0.5]))[0] == pytest.approx(0.05, abs=0.02)  # held beyond the events
+    with pytest.raises(BadInput, match="bin_m"):
+        SurvivalCurve(bin_m=0.0)
+
+
+def test_with_the_tools_work_only_worked_hidden_pixels_fade():
+    """work_m: a pixel hidden without work (the forearm) keeps its state; hidden worked ones fade as the uncovered did."""
+    alpha = np.zeros(SHAPE)
+    alpha[80:160, 100:220] = 1.0
+    image = paint(alpha)
+    monitor = localized(image)
+    grey = (128, 128, 128)
+    hand, tool, forearm = (slice(80, 160), slice(100, 130)), (slice(80, 160), slice(130, 160)), (slice(80, 160), slice(190, 220))
+    work = np.zeros(SHAPE)
+
+    def observe(hidden, wiped, t_s):
+        a = alpha.copy()
+        for region in wiped:
+            a[region] = 0.0
+        rgb = paint(a)
+        visible = np.ones(SHAPE, bool)
+        for region in hidden:
+            rgb[region] = grey
+            visible[region] = False
+        return monitor.observe(rgb, TOP_DOWN, visible, t_s=t_s, work_m=work.copy())
+
+    observe([forearm], [], 0.0)
+    # The tool slides 0.05 m over columns 130-160 while the forearm hides its own strip:
+    # when the hand moves on, a third of those columns is clean.
+    work[80:160, 130:160] += 0.05
+    observe([tool, forearm], [], 0.5)
+    first = observe([forearm], [(slice(80, 160), slice(130, 140))], 1.0)
+    assert first.removal_rate_per_s is None
+    # Now the hand hides columns 100-130 while the tool does the same work there.
+    work[80:160, 100:130] += 0.05
+    third = observe([hand, forearm], [(slice(80, 160), slice(130, 140))], 1.5)
+    seen_dirty = 80 * (190 - 140)  # in view and dirty
+    forearm_px = 80 * 30  # hidden since the start, never worked: still dirty
+    hand_px = 80 * 30 * (2.0 / 3.0)  # worked 0.05 m while hidden: the survival of the uncovered
+    assert third.dirt_px == pytest.approx(seen_dirty + forearm_px + hand_px, rel=1e-6)
+    with pytest.raises(BadInput, match="work_m"):
+        monitor.observe(image, TOP_DOWN, np.ones(SHAPE, bool), t_s=2.0, work_m=np.zeros((3, 3)))
 
 
 def test_frames_that_are_not_readings_do_not_enter_the_period_value():

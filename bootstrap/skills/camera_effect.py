@@ -31,7 +31,9 @@ import numpy as np
 from bootstrap.errors import BadInput, BootstrapError
 from bootstrap.sim.camera import PINK_SAND_RGB
 from bootstrap.sim.dirt import VISIBLE_MASS
+from bootstrap.haptic.effects import exposure
 from bootstrap.sim.world import World
+from bootstrap.skills.haptic_effect import tool_footprint
 from bootstrap.skills.dirt_level import (
     REMOVAL_RATE_WINDOW_S,
     DirtColour,
@@ -64,6 +66,8 @@ class CameraSensorSettings:
     min_periods: int = 3
     min_visible_fraction: float = 0.25
     rate_window_s: float = REMOVAL_RATE_WINDOW_S
+    tool_work: bool = True
+    contact_force_n: float = 5.0
 
     def __post_init__(self) -> None:
         if not 1 <= self.reading_frames <= self.frames_per_period:
@@ -71,6 +75,23 @@ class CameraSensorSettings:
                 f"CameraSensorSettings: reading_frames = {self.reading_frames}: "
                 f"must be in [1, frames_per_period = {self.frames_per_period}]"
             )
+
+
+FAR_AWAY_M = 1e3
+"""Where `pixel_table_points` puts pixels that do not see the table plane in front of the camera (m)."""
+
+
+def pixel_table_points(image_from_table: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Table-plane (x, y) in metres (H * W, 2) of every pixel centre of an image of ``shape`` (H, W)."""
+    height, width = shape
+    u, v = np.meshgrid(np.arange(width, dtype=float), np.arange(height, dtype=float))
+    pixels = np.stack([u.ravel(), v.ravel(), np.ones(u.size)])
+    table = np.linalg.solve(image_from_table, pixels)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        points = (table[:2] / table[2]).T
+    # Pixels above the horizon meet the plane behind the camera or nowhere: put them far off.
+    points[~np.isfinite(points).all(axis=1) | (table[2] <= 0.0)] = FAR_AWAY_M
+    return points
 
 
 def table_colour(frame_rgb: np.ndarray, table_mask: np.ndarray) -> tuple[int, int, int]:
@@ -102,6 +123,11 @@ class CameraDirtSensor:
         self._wipe_start_t: float | None = None
         self._next_approach_t = self._interval_s
         self._frame_index = 0
+        self._tool = None
+        self._contacts: list[tuple[np.ndarray, float]] = []
+        self._last_xy: np.ndarray | None = None
+        self._pixel_xy: np.ndarray | None = None
+        self._work_m: np.ndarray | None = None
 
     def localize(self, world: World) -> float:
         """Park the arm, find B_w and return the dirt level before wiping."""
@@ -135,9 +161,19 @@ class CameraDirtSensor:
         self._current_period = -1
         self._wipe_start_t = None
         self._next_approach_t = self._interval_s
+        self._tool = tool_footprint(world)
+        self._contacts = []
+        self._last_xy = None
+        self._pixel_xy = None
+        self._work_m = None
 
     def step(self, world: World, t_s: float, period: int) -> None:
         """Take a frame when one is due: at a steady rate during the approach and the periods."""
+        if self.settings.tool_work:
+            xy = world.tcp_position()[:2].copy()
+            if self._last_xy is not None and float(np.linalg.norm(world.last_wrist_force)) > self.settings.contact_force_n:
+                self._contacts.append((xy, float(np.linalg.norm(xy - self._last_xy))))
+            self._last_xy = xy
         if period < 0:
             if t_s + 1e-9 >= self._next_approach_t:
                 self._observe(world, 0.0, reading=False)
@@ -157,7 +193,18 @@ class CameraDirtSensor:
         # The clock of the hidden-pixel model is the wiping time: during the approach the
         # hand hides the sand without touching it.
         frame = self.capture(world)
-        self.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask, t_s=wiping_s, reading=reading)
+        work = None
+        if self.settings.tool_work:
+            if self._pixel_xy is None:
+                self._pixel_xy = pixel_table_points(frame.image_from_table, frame.rgb.shape[:2])
+                self._work_m = np.zeros(frame.rgb.shape[:2])
+            if self._contacts:
+                centres = np.asarray([c for c, _ in self._contacts])
+                slid = np.asarray([d for _, d in self._contacts])
+                self._work_m += exposure(self._pixel_xy, centres, slid, self._tool).reshape(self._work_m.shape)
+                self._contacts = []
+            work = self._work_m
+        self.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask, t_s=wiping_s, reading=reading, work_m=work)
 
     def capture(self, world: World):
         """A head-camera frame at the sensor's resolution (`CameraSensorSettings.frame_px`)."""

@@ -54,6 +54,7 @@ from functools import cached_property
 from typing import Sequence
 
 import cv2
+from sklearn.isotonic import IsotonicRegression
 import numpy as np
 
 from bootstrap.errors import BadInput, BootstrapError
@@ -83,6 +84,8 @@ MIN_HUE_SEPARATION = 8
 REMOVAL_RATE_WINDOW_S = 0.5
 """Uncovering events of the last this many seconds (wiping clock) fit the removal rate."""
 MAX_REMOVAL_RATE_PER_S = 50.0
+SURVIVAL_BIN_M = 0.001
+"""Bin width (m of the tool's sliding) of `SurvivalCurve`."""
 """Bound of the fitted removal rate (1/s): every uncovered pixel clean means "gone at once"."""
 
 _ALPHA_SAMPLES = 1001
@@ -750,6 +753,61 @@ def fit_removal_rate(
     return math.sqrt(low * high)
 
 
+class SurvivalCurve:
+    """P(still dirty | the tool's work on a pixel while it was hidden), from uncovered pixels.
+
+    The work is how far the tool slid over the pixel (m, `CameraDirtSensor`).  Under the
+    tool a grain's mass falls as exp(-k w), and a pixel shows dirt while its mass is
+    above the visibility threshold, so the survival is close to a step, not the
+    exponential of a constant hazard; it is fitted without a shape: the events
+    (`add`) are binned in work (``bin_m``) and a non-increasing function of the work is
+    fitted to the share still dirty per bin, weighted by the bin's events (scikit-learn's
+    `IsotonicRegression`).  Beyond the events' range it is held at the nearest fitted
+    value; with no event it is 1 (nothing known to have gone).
+    """
+
+    def __init__(self, bin_m: float = SURVIVAL_BIN_M) -> None:
+        if not (bin_m > 0.0 and math.isfinite(bin_m)):
+            raise BadInput(f"SurvivalCurve: bin_m = {bin_m}: must be a finite number > 0")
+        self.bin_m = float(bin_m)
+        self._dirty = np.zeros(0)
+        self._total = np.zeros(0)
+        self._fit: IsotonicRegression | None = None
+
+    @property
+    def events(self) -> int:
+        """Uncovered pixels with work > 0 seen so far."""
+        return int(self._total.sum())
+
+    def add(self, work_m: np.ndarray, still_dirty: np.ndarray) -> None:
+        """Events: pixels seen dirty, hidden while the tool did ``work_m`` on them, now seen again."""
+        work = np.asarray(work_m, dtype=float).ravel()
+        dirty = np.asarray(still_dirty, dtype=bool).ravel()
+        keep = work > 0.0
+        if not keep.any():
+            return
+        bins = np.floor(work[keep] / self.bin_m).astype(np.int64)
+        size = max(len(self._total), int(bins.max()) + 1)
+        self._total = np.pad(self._total, (0, size - len(self._total))) + np.bincount(bins, minlength=size)
+        self._dirty = np.pad(self._dirty, (0, size - len(self._dirty))) + np.bincount(
+            bins, weights=dirty[keep].astype(float), minlength=size
+        )
+        self._fit = None
+
+    def __call__(self, work_m: np.ndarray) -> np.ndarray:
+        """Survival (same shape as ``work_m``): 1 where no work was done."""
+        work = np.asarray(work_m, dtype=float)
+        occupied = np.flatnonzero(self._total)
+        if occupied.size == 0:
+            return np.ones_like(work)
+        if self._fit is None:
+            self._fit = IsotonicRegression(increasing=False, y_min=0.0, y_max=1.0, out_of_bounds="clip").fit(
+                (occupied + 0.5) * self.bin_m, self._dirty[occupied] / self._total[occupied], sample_weight=self._total[occupied]
+            )
+        survival = self._fit.predict(work.ravel()).reshape(work.shape)
+        return np.where(work > 0.0, survival, 1.0)
+
+
 # ---------------------------------------------------------------------------- frames
 
 
@@ -966,6 +1024,7 @@ class DirtLevelMonitor:
         visible: np.ndarray | None = None,
         t_s: float | None = None,
         reading: bool = True,
+        work_m: np.ndarray | None = None,
     ) -> FrameReading:
         """d_i(t) of one frame, eq. (20), over B_w projected into it; skipped frames are counted.
 
@@ -1018,7 +1077,15 @@ class DirtLevelMonitor:
                 self._memory = _SurfaceMemory(window, np.zeros((y1 - y0, x1 - x0), np.uint8), self.rate_window_s)
             region = _polygon_mask(inset - (x0, y0), local, self._buffers).view(bool)
             seen = visible_arr[y0:y1, x0:x1]
-            dirt_px, rate = self._memory.update(mask, seen, region, t_s)
+            work = None
+            if work_m is not None:
+                work_array = np.asarray(work_m, dtype=float)
+                if work_array.shape != rgb.shape[:2]:
+                    raise BadInput(f"observe: work_m {work_array.shape}: must match the frame {rgb.shape[:2]}")
+                if t_s is None:
+                    raise BadInput("observe: work_m needs the clock t_s as well")
+                work = work_array[y0:y1, x0:x1]
+            dirt_px, rate = self._memory.update(mask, seen, region, t_s, work)
             level = dirt_px / box_px
             visible_share = float(np.count_nonzero(seen & region)) / box_px
         if reading:
@@ -1078,18 +1145,28 @@ class _SurfaceMemory:
         self.rate_window_s = rate_window_s
         self.events: collections.deque[tuple[float, np.ndarray, np.ndarray]] = collections.deque()
         self.clock_s = 0.0
+        self.seen_work = np.zeros(dirty.shape, dtype=float)
+        self.survival = SurvivalCurve()
 
     def update(
-        self, dirt: np.ndarray, seen: np.ndarray, region: np.ndarray, t_s: float | None
+        self, dirt: np.ndarray, seen: np.ndarray, region: np.ndarray, t_s: float | None, work_m: np.ndarray | None = None
     ) -> tuple[float, float | None]:
         """Take one frame's dirt mask and visibility (window-sized bool); return the box's
-        expected dirt pixels and the removal rate used (None without a clock)."""
+        expected dirt pixels and the removal rate used (None without a clock or with work).
+
+        ``work_m`` (window-sized, non-decreasing per pixel): how far the robot's tool has
+        slid over each pixel's surface so far (m); hidden pixels then age by the work they
+        got while hidden, through the `SurvivalCurve` of the uncovered ones, instead of by
+        the time (a pixel the forearm hides without wiping it keeps its state).
+        """
         if t_s is None:
             self.dirty[seen] = dirt[seen]
             return float(np.count_nonzero(self.dirty & region)), None
         t = max(float(t_s), self.clock_s)
         self.clock_s = t
         uncovered = seen & self.hidden & self.dirty & region
+        if work_m is not None:
+            return self._update_by_work(dirt, seen, region, uncovered, np.maximum(work_m, self.seen_work))
         if np.any(uncovered):
             self.events.append((t, t - self.seen_s[uncovered], dirt[uncovered].copy()))
         while self.events and self.events[0][0] <= t - self.rate_window_s:
@@ -1107,6 +1184,19 @@ class _SurfaceMemory:
         hidden_dirty = ~seen & region & self.dirty
         expected = np.count_nonzero(self.dirty & in_view) + np.exp(-rate * (t - self.seen_s[hidden_dirty])).sum()
         return float(expected), rate
+
+    def _update_by_work(
+        self, dirt: np.ndarray, seen: np.ndarray, region: np.ndarray, uncovered: np.ndarray, work: np.ndarray
+    ) -> tuple[float, None]:
+        """`update` with the tool's work as each pixel's clock and the `SurvivalCurve` of the events."""
+        if np.any(uncovered):
+            self.survival.add(work[uncovered] - self.seen_work[uncovered], dirt[uncovered])
+        self.dirty[seen] = dirt[seen]
+        self.seen_work[seen] = work[seen]
+        self.hidden = ~seen
+        hidden_dirty = ~seen & region & self.dirty
+        survived = self.survival(work[hidden_dirty] - self.seen_work[hidden_dirty])
+        return float(np.count_nonzero(self.dirty & seen & region) + survived.sum()), None
 
 
 def _polygon_mask(inset: np.ndarray, window: tuple[int, int, int, int], buffers: FrameBuffers) -> np.ndarray:
