@@ -125,11 +125,11 @@ def wipe_command(
     ),
     video: Optional[Path] = typer.Option(None, "--video", help="Write the trial as seen by the head camera to FILE.mp4."),
     camera: bool = typer.Option(
-        False,
-        "--camera",
+        True,
+        "--camera/--no-camera",
         help=(
-            "Also measure the dirt level with the head camera (eqs. 20-21) and stop when it converges (eq. 1). "
-            "Work in progress: not yet within 0.05 of the ground truth for every object."
+            "Measure the dirt level with the head camera (eqs. 20-21) and stop when it converges (eq. 1, from "
+            "the third period); --no-camera runs all --periods without it (faster)."
         ),
     ),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),

@@ -1,4 +1,4 @@
-"""Benchmark of one default wiping experiment (`bootstrap wipe sponge_s`).
+"""Benchmark of one wiping experiment (`bootstrap wipe sponge_s`).
 
 Prints, as medians over ``--repeats`` runs interleaved with their baselines:
 
@@ -8,7 +8,9 @@ Prints, as medians over ``--repeats`` runs interleaved with their baselines:
   (same world, object pressed on the table) for the same number of physics steps,
   measured in the same run right after it, because these machines are noisy.
 
-Targets (issue 2): >= 15x real time and a ratio <= 2.
+Targets (issue 2): >= 15x real time and a ratio <= 2, for the trial's physics and control
+(no perception).  The command is timed twice: with ``--no-camera`` and with the head
+camera, the CLI's default since issue 3.
 
     python bench/wipe.py [--repeats 5] [--object sponge_s]
 """
@@ -42,17 +44,19 @@ def main() -> None:
     spec = catalog[args.object]
     config = WorldConfig()
     action, _ = ground_reference(catalog, 0, config)
-    trial_rt, command_rt, ratios, trial_wall, bare_wall = [], [], [], [], []
+    trial_rt, command_rt, camera_rt, ratios, trial_wall, bare_wall = [], [], [], [], [], []
     for repeat in range(args.repeats):
         with World(spec, config, stage_rng(repeat, spec.id, "wipe"), dirt_rng=stage_rng(repeat, "table", "dirt_patch")) as world:
             started = time.perf_counter()
             trial = wipe_trial(world, action, 1.0, True, 6)
             wall = time.perf_counter() - started
         bare = bare_stepping_s(spec, config, trial.physics_steps)
-        result = run_wipe(spec, catalog, WipeOptions(seed=repeat), config)
+        result = run_wipe(spec, catalog, WipeOptions(seed=repeat, camera=False), config)
         total_sim = result.trial.sim_s + result.grounding_sim_s
         trial_rt.append(trial.sim_s / wall)
         command_rt.append(total_sim / result.wall_s)
+        seen = run_wipe(spec, catalog, WipeOptions(seed=repeat), config)
+        camera_rt.append((seen.trial.sim_s + seen.grounding_sim_s) / seen.wall_s)
         ratios.append(wall / bare)
         trial_wall.append(wall)
         bare_wall.append(bare)
@@ -61,7 +65,8 @@ def main() -> None:
     print(f"trial wall time            median {statistics.median(trial_wall):.3f} s")
     print(f"bare stepSimulation        median {statistics.median(bare_wall):.3f} s (same scene, same steps)")
     print(f"trial real-time factor     median {statistics.median(trial_rt):.1f}x  (target >= 15)")
-    print(f"command real-time factor   median {statistics.median(command_rt):.1f}x  (grounding + trial, process start excluded)")
+    print(f"command real-time factor   median {statistics.median(command_rt):.1f}x  (grounding + trial, --no-camera, process start excluded)")
+    print(f"  with the head camera     median {statistics.median(camera_rt):.1f}x  (the default: 12 frames a period, eq. 1 may stop it early)")
     print(f"ratio trial / bare physics median {statistics.median(ratios):.2f}   (target <= 2)")
 
 

@@ -37,7 +37,7 @@ class WipeOptions:
     gui: bool = False
     frames_dir: Path | None = None
     video_path: Path | None = None
-    camera: bool = False
+    camera: bool = True
     surface: str = "wood"
 
 

@@ -449,6 +449,7 @@ def test_survival_curve_is_the_non_increasing_share_still_dirty():
     assert survival[0] == 1.0 and np.all(np.diff(survival[1:]) <= 1e-12)
     assert curve(np.array([0.03]))[0] == pytest.approx(0.95, abs=0.02)
     assert curve(np.array([0.15, 0.5]))[0] == pytest.approx(0.05, abs=0.02)  # held beyond the events
+    assert curve(np.zeros(0)).shape == (0,)  # no hidden pixel to count
     with pytest.raises(BadInput, match="bin_m"):
         SurvivalCurve(bin_m=0.0)
 

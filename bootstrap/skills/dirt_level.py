@@ -798,7 +798,7 @@ class SurvivalCurve:
         """Survival (same shape as ``work_m``): 1 where no work was done."""
         work = np.asarray(work_m, dtype=float)
         occupied = np.flatnonzero(self._total)
-        if occupied.size == 0:
+        if occupied.size == 0 or work.size == 0:
             return np.ones_like(work)
         if self._fit is None:
             self._fit = IsotonicRegression(increasing=False, y_min=0.0, y_max=1.0, out_of_bounds="clip").fit(
