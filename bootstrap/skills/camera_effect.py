@@ -9,17 +9,17 @@ the start of the approach), and report each period's d_max,i (eq. 21) as the rea
 Why frames all through the period, but readings only at its end.  The hand, held
 object and forearm hide ~60 % of the box at any instant, and the hidden part is where
 the dirt goes.  Every frame refreshes the surface memory of the box (each pixel's
-state when last seen, and when), and the pixels the hand uncovers teach the removal
-rate that counts the still-hidden ones (`DirtLevelMonitor.observe`); that needs a
-dense view of the whole period.  The period's value, though, is compared with the
+state when last seen), and the pixels the hand uncovers teach how much of the dirt the
+tool's sliding removes, which counts the still-hidden ones (`DirtLevelMonitor.observe`
+with ``work_m``: the sensor keeps, per pixel, how far the tool has slid over it, from
+the robot's own TCP, wrist force and tool footprint, never from the dirt field); that
+needs a dense view of the whole period.  The period's value, though, is compared with the
 state at the period's end (and eq. (1) compares successive periods): while the sand
 goes fast (0.3 of the box in the first period) the maximum over every frame of the
 period is the level at its start.  So eq. (21)'s maximum runs over the period's
 readings, its last `reading_frames` frames; the others only feed the memory.
 Measured over the catalogue (bench/camera_accuracy.py, seed 0): with one reading the
-worst period error is 0.09; the maximum over the last two readings (0.16 s apart) is
-up to 0.24 too high, because the hand uncovers most of the box only at the end of the
-pattern's period, and in the first periods the sand goes fast.
+worst period error is 0.036.
 """
 
 from __future__ import annotations
@@ -55,8 +55,11 @@ class CameraSensorSettings:
     threshold, checked from ``min_periods`` on (early periods of slow cleaners can look
     unchanged to the camera).  ``frame_px`` is the resolution the sensor renders its
     frames at (the head camera's default is 320 x 240, for frames and videos): 160 x 120
-    costs a quarter and measures the same (bench/camera_accuracy.py: worst period error
-    0.09 at 160 x 120, 0.10 at 320 x 240), which keeps the 12 frames a period affordable.
+    costs a quarter and measured the same (bench/camera_accuracy.py, with the earlier
+    time-based fade: worst period error 0.09 at 160 x 120, 0.10 at 320 x 240), which keeps
+    the 12 frames a period affordable.  With ``tool_work`` hidden pixels age by the
+    tool's sliding over them (contact: wrist force above ``contact_force_n``); without
+    it, by the time since they were last seen.
     """
 
     frames_per_period: int = 12

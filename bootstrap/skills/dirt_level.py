@@ -1035,7 +1035,11 @@ class DirtLevelMonitor:
         ``t_s`` (seconds, non-decreasing; the time the dirt can change, e.g. since wiping
         began) a pixel last seen dirty and hidden for t counts exp(-lambda t) of a dirt
         pixel, lambda fitted from the pixels the robot uncovers (`fit_removal_rate`).
-        Without ``t_s`` hidden pixels keep their last seen state.  A frame showing less
+        Without ``t_s`` hidden pixels keep their last seen state.  With ``work_m`` (H, W),
+        how far the robot's tool has slid over each pixel's surface so far (m, never
+        decreasing), a hidden pixel instead counts the `SurvivalCurve` of the uncovered
+        pixels at the sliding it got while hidden: one the tool did not touch keeps its
+        state.  A frame showing less
         than ``min_visible_fraction`` of the box inside the image is skipped.  With
         ``reading`` False the frame only refreshes the memory: it is not one of the
         period's readings of eq. (21).
