@@ -117,20 +117,22 @@ def wipe_command(
     adapt: bool = typer.Option(
         True, "--adapt/--no-adapt", help="Explore the amplitude online by the force rule, eq. (5)."
     ),
-    periods: int = typer.Option(6, "--periods", help="Number of wiping periods (at least 1)."),
+    periods: int = typer.Option(6, "--periods", help="Number of wiping periods (at least 1); with the camera, the most: eq. (1) may stop earlier."),
     seed: int = typer.Option(0, "--seed", help="Seed of everything random (dirt patch, sensor noise)."),
     gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
     frames: Optional[Path] = typer.Option(
         None, "--frames", help="Directory to save the head camera's PNG into, once per period (created if needed)."
     ),
     video: Optional[Path] = typer.Option(None, "--video", help="Write the trial as seen by the head camera to FILE.mp4."),
-    camera: bool = typer.Option(
-        True,
+    camera: Optional[bool] = typer.Option(
+        None,
         "--camera/--no-camera",
         help=(
             "Measure the dirt level with the head camera (eqs. 20-21) and stop when it converges (eq. 1, from "
-            "the third period); --no-camera runs all --periods without it (faster)."
+            "the third period); --no-camera runs all --periods without it (faster). Default: on for wood, off "
+            "for glass, whose faint film the camera cannot see."
         ),
+        show_default=False,
     ),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
@@ -205,7 +207,7 @@ def cycle_command(
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print the object's row as one JSON object."),
 ) -> None:
-    """Run one iteration of the learning cycle for OBJECT (explore, experiment, ground, model).
+    """Run one iteration of the learning cycle for OBJECT (explore, experiment, ground, model, execution).
 
     If OBJECT is already done in the run, print its row and do nothing.
     """

@@ -81,6 +81,9 @@ def main() -> None:
 
     print(f"\nsoft objects (s >= 0.02), median |a_hat - a| / a, predicted before the experiment: {median(predicted_err)}")
     print(f"soft objects (s >= 0.02), median |a_re - a| / a, in-sample re-estimate:           {median(reestimated_err)}")
+    if not learning_curve:
+        print("\nlearning curve: no object has finished its execution stage yet")
+        return
     curve = pd.DataFrame(learning_curve)
     print("\nlearning curve (Fig. 5): control steps until the force holds its band (0.5 s); '-' never")
     print(curve.astype(object).where(curve.notna(), "-").to_markdown(index=False, floatfmt=".3g"))

@@ -26,6 +26,11 @@ from bootstrap.sim.world import World, WorldConfig
 REFERENCE_OBJECT = "sponge_s"
 
 
+CAMERA_SURFACES = ("wood",)
+"""Surfaces on which `wipe` measures with the head camera by default: on glass the film is
+too faint for it (it would read "clean" and stop the trial early on eq. 1)."""
+
+
 @dataclass(frozen=True)
 class WipeOptions:
     """What the user chose for one experiment."""
@@ -37,8 +42,14 @@ class WipeOptions:
     gui: bool = False
     frames_dir: Path | None = None
     video_path: Path | None = None
-    camera: bool = True
+    camera: bool | None = None
+    """Measure with the head camera (and stop on eq. 1); None: on the surfaces whose dirt it can see (`CAMERA_SURFACES`)."""
     surface: str = "wood"
+
+    @property
+    def camera_on(self) -> bool:
+        """Whether the head camera measures this experiment."""
+        return self.surface in CAMERA_SURFACES if self.camera is None else self.camera
 
 
 @dataclass
@@ -152,7 +163,7 @@ def run_wipe(
     if options.frames_dir is not None or options.video_path is not None:
         recorder = MediaRecorder(options.frames_dir, options.video_path)
         observers.append(recorder)
-    camera = CameraDirtSensor(action.period_s) if options.camera else None
+    camera = CameraDirtSensor(action.period_s) if options.camera_on else None
     haptic = HapticDirtSensor(stage_rng(options.seed, spec.id, "haptic"), options.surface)
     with World(spec, config, noise, gui=options.gui, dirt_rng=stage_rng(options.seed, "table", "dirt_patch")) as world:
         haptic.localize(world)

@@ -12,7 +12,8 @@ from bootstrap.sim.bullet import pybullet
 from bootstrap.sim.camera import GLASS_FILM_OPACITY, PINK_SAND_RGB, HeadCamera, paint_dirt
 from bootstrap.sim.dirt import VISIBLE_MASS
 from bootstrap.sim.world import World, WorldConfig
-from bootstrap.skills.camera_effect import CameraDirtSensor, CameraSensorSettings, table_colour
+from bootstrap.errors import BootstrapError
+from bootstrap.skills.camera_effect import FAR_AWAY_M, CameraDirtSensor, CameraSensorSettings, pixel_table_points, table_colour
 from bootstrap.skills.dirt_level import DirtLevelMonitor, derive_dirt_colour
 
 CATALOG = load_catalog()
@@ -145,6 +146,31 @@ def test_sensor_takes_its_frames_per_period_and_reads_only_the_last(world):
     last_of_first = max(t for p, t in frames if p == 0)
     assert transient_s + period_s - 2 * dt <= last_of_first < transient_s + period_s
     assert len(camera.monitor.period_values) == 2 and None not in camera.monitor.period_values
+
+
+def test_pixel_table_points_invert_the_homography_and_park_the_sky(world):
+    """Every pixel's table point maps back onto the pixel; pixels that see no table in front of the camera lie far off."""
+    frame = world.camera.capture((160, 120))
+    points = pixel_table_points(frame.image_from_table, (120, 160))
+    seen = np.abs(points).max(axis=1) < FAR_AWAY_M
+    assert seen.mean() > 0.9
+    back = frame.image_from_table @ np.vstack([points[seen].T, np.ones(seen.sum())])
+    v, u = np.divmod(np.flatnonzero(seen), 160)
+    np.testing.assert_allclose(back[:2] / back[2], np.vstack([u, v]), atol=1e-6)
+    # A camera looking up at the horizon: its top rows meet the plane behind it or never.
+    h = np.array([[100.0, 0.0, 80.0], [0.0, 100.0, 60.0], [0.0, 1.0, 1.0]])
+    parked = pixel_table_points(h, (120, 160))
+    assert np.all(np.abs(parked) <= FAR_AWAY_M)
+    assert np.any(parked == FAR_AWAY_M)
+
+
+def test_sensor_refuses_a_trial_without_localizing_again(world):
+    """Each trial starts from its own localisation (surface memory, survival curve): start() twice raises."""
+    camera = CameraDirtSensor(2.0)
+    camera.localize(world)
+    camera.start(world)
+    with pytest.raises(BootstrapError, match="localize"):
+        camera.start(world)
 
 
 def test_sensor_settings_reject_more_readings_than_frames():

@@ -101,7 +101,7 @@ def test_killed_and_resumed_equals_uninterrupted(uninterrupted, tmp_path):
     run = tmp_path / "b"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     command = [sys.executable, str(ROOT / "cli.py"), "campaign", "--run", str(run), "--objects", ",".join(OBJECTS), "--json"]
-    for kill_after_stages in (3, 8):
+    for kill_after_stages in (3, 8, 10):  # killed in the first ground, the second ground, the second execution
         process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         deadline = time.time() + 120
         while time.time() < deadline and process.poll() is None:
@@ -120,6 +120,13 @@ def test_killed_and_resumed_equals_uninterrupted(uninterrupted, tmp_path):
     keys = _stage_keys(run)
     assert len(keys) == len(set(keys))
     assert keys == _stage_keys(reference_run)
+    resumed, reference = RunLog.read(run), RunLog.read(reference_run)
+    try:
+        for iteration, obj in enumerate(OBJECTS, start=1):
+            assert resumed.get_stage(obj, iteration, "execution") == reference.get_stage(obj, iteration, "execution")
+    finally:
+        resumed.close()
+        reference.close()
 
 
 @pytest.mark.parametrize("fmt", ["markdown", "csv", "latex", "json"])

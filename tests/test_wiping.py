@@ -111,3 +111,9 @@ def test_wipe_json_has_the_issue_keys():
     assert len(data["dirt_haptic_per_period"]) == 2 and data["dirt_haptic"] == data["dirt_haptic_per_period"][-1]
     assert 0.0 <= data["dirt_haptic"] < data["dirt_haptic_start"] <= 1.0
     assert data["haptic_samples"]["contact"] > 0 and data["haptic_samples"]["invalid"] == 0
+
+
+def test_camera_is_on_by_default_on_wood_and_off_on_glass():
+    """The head camera measures wipe by default where it can see the dirt (wood), not on glass; an explicit choice wins."""
+    assert WipeOptions().camera_on and not WipeOptions(surface="glass").camera_on
+    assert WipeOptions(surface="glass", camera=True).camera_on and not WipeOptions(camera=False).camera_on

@@ -1,1 +1,1 @@
-"""The learning-cycle engine: stages explore -> experiment -> ground -> model on a run log."""
+"""The learning-cycle engine: stages explore -> experiment -> ground -> model (-> execution, the learning curve) on a run log."""

@@ -102,7 +102,8 @@ def table_row(log: RunLog, object_id: str, iteration: int) -> dict[str, Any]:
         "d": main.get("dirt_level"),
         "d_truth": main.get("dirt_truth"),
         "periods": main.get("periods"),
-        "trials": 3 + len(experiment.get("exploration", [])) if experiment else None,
+        # The main trial and the explorations, and the execution stage's execution and adaptation from a0 = 1.
+        "trials": 1 + len(experiment.get("exploration", [])) + 2 if experiment else None,
     }
 
 

@@ -4,8 +4,8 @@ Infers what a wiping motion did to the medium from the recorded TCP positions an
 wrist forces alone: normalized force (eq. 3), high-confidence samples (eq. 4), RANSAC
 surface plane (eq. 5), a log-normal contact model (eq. 6) deciding per contact sample
 whether the particles under the tool footprint are absorbed, collected or skimmed, and
-KDE waypoints for a recovery motion (Sec. V).  Pure numpy/scipy/scikit-learn: nothing
-here imports PyBullet.
+KDE waypoints for a recovery motion (Sec. V).  numpy, scipy and scikit-learn, with collect's and
+skim's time loop compiled by numba: nothing here imports PyBullet.
 
 Modules, one concept each: `record` (the telemetry), `contact_model` (eqs. 3, 6 and
 the force-to-effect mapping), `surface` (eqs. 4-5 and sample labels), `particles`

@@ -51,7 +51,7 @@ class CameraSensorSettings:
     the start of the approach; the last ``reading_frames`` of each period are the
     readings whose maximum is d_max,i (eq. 21).  A frame whose box is less than
     ``min_visible_fraction`` inside the image is skipped.  ``rate_window_s`` is how far
-    back (s) the removal rate of hidden pixels is fitted.  ``d_eps`` is eq. (1)'s
+    back (s) the removal rate of hidden pixels is fitted when ``tool_work`` is off.  ``d_eps`` is eq. (1)'s
     threshold, checked from ``min_periods`` on (early periods of slow cleaners can look
     unchanged to the camera).  ``frame_px`` is the resolution the sensor renders its
     frames at (the head camera's default is 320 x 240, for frames and videos): 160 x 120
@@ -81,6 +81,8 @@ class CameraSensorSettings:
 
 
 FAR_AWAY_M = 1e3
+MIN_SLIDING_M = 1e-6
+"""Sliding (m) below which a pixel counts as untouched by the tool in a frame interval."""
 """Where `pixel_table_points` puts pixels that do not see the table plane in front of the camera (m)."""
 
 
@@ -93,7 +95,8 @@ def pixel_table_points(image_from_table: np.ndarray, shape: tuple[int, int]) -> 
     with np.errstate(divide="ignore", invalid="ignore"):
         points = (table[:2] / table[2]).T
     # Pixels above the horizon meet the plane behind the camera or nowhere: put them far off.
-    points[~np.isfinite(points).all(axis=1) | (table[2] <= 0.0)] = FAR_AWAY_M
+    far = ~np.isfinite(points).all(axis=1) | (table[2] <= 0.0) | (np.abs(points) > FAR_AWAY_M).any(axis=1)
+    points[far] = FAR_AWAY_M
     return points
 
 
@@ -126,6 +129,7 @@ class CameraDirtSensor:
         self._wipe_start_t: float | None = None
         self._next_approach_t = self._interval_s
         self._frame_index = 0
+        self._localized = False
         self._tool = None
         self._contacts: list[tuple[np.ndarray, float]] = []
         self._last_xy: np.ndarray | None = None
@@ -148,13 +152,15 @@ class CameraDirtSensor:
         self.dirt_start = self.monitor.observe(frame.rgb, frame.image_from_table).dirt_level
         # Localise again: that restarts the periods, so the start frame is not period 1's.
         self.monitor.localize(frame.rgb, frame.image_from_table)
+        self._localized = True
         return float("nan") if self.dirt_start is None else float(self.dirt_start)
 
     # -- TrialObserver
     def start(self, world: World) -> None:
         """Called at the start pose: schedule the frames."""
-        if self.monitor is None:
-            raise BootstrapError("CameraDirtSensor: localize() before the trial")
+        if self.monitor is None or not self._localized:
+            raise BootstrapError("CameraDirtSensor: localize() before each trial")
+        self._localized = False  # the surface memory and its survival curve belong to this trial
         # The period's frames end at one of its last two control steps: the period's first
         # step lies up to dt after its start, so its last one lies more than P - 2 dt after
         # its first; frame k of n is due k * (P - 2 dt) / n after the first step.
@@ -204,7 +210,9 @@ class CameraDirtSensor:
             if self._contacts:
                 centres = np.asarray([c for c, _ in self._contacts])
                 slid = np.asarray([d for _, d in self._contacts])
-                self._work_m += exposure(self._pixel_xy, centres, slid, self._tool).reshape(self._work_m.shape)
+                slid_over = exposure(self._pixel_xy, centres, slid, self._tool).reshape(self._work_m.shape)
+                slid_over[slid_over < MIN_SLIDING_M] = 0.0  # the FFT's rounding off the path, not sliding
+                self._work_m += slid_over
                 self._contacts = []
             work = self._work_m
         self.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask, t_s=wiping_s, reading=reading, work_m=work)

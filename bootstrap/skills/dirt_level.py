@@ -19,11 +19,15 @@ Pipeline, as in the paper:
 Self-occlusion.  During wiping the robot's own hand, held object and forearm hide about
 60 % of the box from the head camera at any instant, and the hidden part is exactly
 where the dirt is being removed.  Given the robot's visibility mask (its body model),
-the monitor keeps a surface memory of every box pixel (the state last seen and when),
-and counts a hidden pixel last seen dirty as still dirty with probability
-exp(-lambda * hidden time) (`fit_removal_rate`): lambda is learnt online, by maximum
-likelihood, from the pixels the hand uncovers (dirty when last seen; dirty or clean
-now).  Only pixels enter the estimate; the dirt field is never read.
+the monitor keeps a surface memory of every box pixel (the state last seen and when).
+Given also how far the robot's tool has slid over each pixel (its own motion, from the
+caller), a hidden pixel last seen dirty counts as still dirty with the probability that
+uncovered pixels with the same sliding while hidden were still dirty (`SurvivalCurve`,
+a non-increasing curve fitted to every pixel the hand has uncovered); a pixel hidden
+without sliding (the forearm above it) keeps its state.  Without the sliding, a hidden
+pixel counts exp(-lambda * hidden time) (`fit_removal_rate`), lambda learnt online by
+maximum likelihood from the recently uncovered pixels.  Only pixels and the robot's own
+body and motion enter the estimate; the dirt field is never read.
 
 Pixel coordinates are OpenCV's: u to the right, v down, and the centre of pixel
 (column u, row v) is the point (u, v), so pixel (u, v) covers [u - 0.5, u + 0.5] x
@@ -84,9 +88,9 @@ MIN_HUE_SEPARATION = 8
 REMOVAL_RATE_WINDOW_S = 0.5
 """Uncovering events of the last this many seconds (wiping clock) fit the removal rate."""
 MAX_REMOVAL_RATE_PER_S = 50.0
+"""Bound of the fitted removal rate (1/s): every uncovered pixel clean means "gone at once"."""
 SURVIVAL_BIN_M = 0.001
 """Bin width (m of the tool's sliding) of `SurvivalCurve`."""
-"""Bound of the fitted removal rate (1/s): every uncovered pixel clean means "gone at once"."""
 
 _ALPHA_SAMPLES = 1001
 _FILL_SHIFT = 8  # fractional bits of the fillConvexPoly vertices (1/256 px)
