@@ -34,6 +34,7 @@ from bootstrap.sim.dirt import VISIBLE_MASS
 from bootstrap.haptic.effects import exposure
 from bootstrap.sim.world import World
 from bootstrap.skills.haptic_effect import tool_footprint
+from bootstrap.skills.wiping import WipeParameters
 from bootstrap.skills.dirt_level import (
     REMOVAL_RATE_WINDOW_S,
     DirtColour,
@@ -70,7 +71,7 @@ class CameraSensorSettings:
     min_visible_fraction: float = 0.25
     rate_window_s: float = REMOVAL_RATE_WINDOW_S
     tool_work: bool = True
-    contact_force_n: float = 5.0
+    contact_force_n: float = WipeParameters.contact_threshold_n
 
     def __post_init__(self) -> None:
         if not 1 <= self.reading_frames <= self.frames_per_period:
@@ -81,9 +82,9 @@ class CameraSensorSettings:
 
 
 FAR_AWAY_M = 1e3
+"""Where `pixel_table_points` puts pixels that do not see the table plane in front of the camera (m)."""
 MIN_SLIDING_M = 1e-6
 """Sliding (m) below which a pixel counts as untouched by the tool in a frame interval."""
-"""Where `pixel_table_points` puts pixels that do not see the table plane in front of the camera (m)."""
 
 
 def pixel_table_points(image_from_table: np.ndarray, shape: tuple[int, int]) -> np.ndarray:

@@ -1090,8 +1090,6 @@ class DirtLevelMonitor:
                 work_array = np.asarray(work_m, dtype=float)
                 if work_array.shape != rgb.shape[:2]:
                     raise BadInput(f"observe: work_m {work_array.shape}: must match the frame {rgb.shape[:2]}")
-                if t_s is None:
-                    raise BadInput("observe: work_m needs the clock t_s as well")
                 work = work_array[y0:y1, x0:x1]
             dirt_px, rate = self._memory.update(mask, seen, region, t_s, work)
             level = dirt_px / box_px
@@ -1167,14 +1165,14 @@ class _SurfaceMemory:
         got while hidden, through the `SurvivalCurve` of the uncovered ones, instead of by
         the time (a pixel the forearm hides without wiping it keeps its state).
         """
+        uncovered = seen & self.hidden & self.dirty & region
+        if work_m is not None:
+            return self._update_by_work(dirt, seen, region, uncovered, np.maximum(work_m, self.seen_work))
         if t_s is None:
             self.dirty[seen] = dirt[seen]
             return float(np.count_nonzero(self.dirty & region)), None
         t = max(float(t_s), self.clock_s)
         self.clock_s = t
-        uncovered = seen & self.hidden & self.dirty & region
-        if work_m is not None:
-            return self._update_by_work(dirt, seen, region, uncovered, np.maximum(work_m, self.seen_work))
         if np.any(uncovered):
             self.events.append((t, t - self.seen_s[uncovered], dirt[uncovered].copy()))
         while self.events and self.events[0][0] <= t - self.rate_window_s:

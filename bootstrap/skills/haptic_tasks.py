@@ -62,6 +62,7 @@ from bootstrap.sim.dirt import Footprint
 from bootstrap.sim.world import World, WorldConfig
 from bootstrap.report.haptic_plots import check_plot_dir
 from bootstrap.skills.haptic_effect import tool_footprint
+from bootstrap.skills.wiping import WipeParameters
 
 TASKS = tuple(task.value for task in Task)
 
@@ -100,9 +101,9 @@ class StrokeParameters:
         travel height.
     """
 
-    force_target_n: float = 25.0
-    surface_gain_m_s_n: float = 0.004
-    contact_force_n: float = 5.0
+    force_target_n: float = WipeParameters.force_target_n
+    surface_gain_m_s_n: float = WipeParameters.surface_gain_m_s_n
+    contact_force_n: float = WipeParameters.contact_threshold_n
     approach_speed_m_s: float = 0.7
     lift_speed_m_s: float = 0.5
     slide_speed_m_s: float = 0.08
