@@ -22,6 +22,7 @@ try:  # Typer >= 0.25 vendors Click; its exceptions are not the installed click'
 except ImportError:  # pragma: no cover - older Typer on plain Click
     from click.exceptions import NoArgsIsHelpError, UsageError
 
+from bootstrap.catalog import REFERENCE_OBJECT
 from bootstrap.errors import BadInput, BootstrapError
 
 app = typer.Typer(
@@ -60,7 +61,7 @@ def objects_command(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
 ) -> None:
     """List the object catalog: id, name, shape and height."""
-    from bootstrap.console import print_objects
+    from bootstrap.report.console import print_objects
 
     objects = _catalog(catalog)
     rows = [
@@ -140,8 +141,8 @@ def wipe_command(
 ) -> None:
     """Run one wiping experiment: ground the action with the reference sponge, then wipe with OBJECT."""
     from bootstrap.catalog import get_object
-    from bootstrap.experiment import WipeOptions, run_wipe
-    from bootstrap.console import print_wipe
+    from bootstrap.experiments.wipe import WipeOptions, run_wipe
+    from bootstrap.report.console import print_wipe
 
     _positive_amplitude(amplitude)
     if periods < 1:
@@ -155,9 +156,9 @@ def wipe_command(
         from bootstrap.sim.bullet import check_gui_available
 
         check_gui_available()
-    from bootstrap.report.media import check_frames_dir, check_video_path
+    from bootstrap.files import check_output_dir, check_video_path
 
-    frames_dir = None if frames is None else check_frames_dir(frames)
+    frames_dir = None if frames is None else check_output_dir("--frames", frames)
     video_path = None if video is None else check_video_path(video)
     options = WipeOptions(
         amplitude_start=1.0 if amplitude is None else amplitude,
@@ -239,7 +240,7 @@ def campaign_command(
     """Run the learning cycle over a list of objects; running it again on the same --run resumes."""
     import time
 
-    from bootstrap.console import campaign_progress
+    from bootstrap.report.console import campaign_progress
     from bootstrap.cycle.engine import TABLE_COLUMNS, campaign_summary, open_cycle
     from bootstrap.report.table import format_table
 
@@ -291,9 +292,9 @@ def plot_command(
 
     if not (run / "log.sqlite").is_file():
         raise BadInput(f"--run {run}: no run log there (expected {run / 'log.sqlite'})")
-    target = out if out is not None else run / "plots"
-    if target.exists() and not target.is_dir():
-        raise BadInput(f"--out {target}: exists and is not a directory")
+    from bootstrap.files import check_output_dir
+
+    target = check_output_dir("--out", out if out is not None else run / "plots")
     for path in plot_run(run, target):
         print(path)
 
@@ -301,7 +302,7 @@ def plot_command(
 @app.command("haptic")
 def haptic_command(
     task: str = typer.Argument(..., metavar="TASK", help="absorb, collect or skim."),
-    tool: str = typer.Option("sponge_s", "--tool", help="Catalog id of the tool the arm holds."),
+    tool: str = typer.Option(REFERENCE_OBJECT, "--tool", help="Catalog id of the tool the arm holds."),
     push: int = typer.Option(0, "--push", help="External pushes on the arm during the motion, like a person's (0-6)."),
     seed: int = typer.Option(0, "--seed", help="Seed of everything random (chippings, pushes, particles, sensor noise)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the figures."),
@@ -316,17 +317,20 @@ def haptic_command(
     dirt patch; the estimate reads only TCP poses and wrist forces.
     """
     from bootstrap.catalog import get_object
-    from bootstrap.report.haptic_plots import print_haptic
-    from bootstrap.skills.haptic_tasks import HapticOptions, check_options, run_haptic_task
+    from bootstrap.experiments.haptic_scenarios import HapticOptions, check_options, run_haptic_task
+    from bootstrap.files import check_output_dir
+    from bootstrap.report.haptic_plots import plot_haptic, print_haptic
 
-    options = HapticOptions(task=task, pushes=push, seed=seed, plot_dir=plot)
+    options = HapticOptions(task=task, pushes=push, seed=seed)
     check_options(options)
+    plot_dir = None if plot is None else check_output_dir("--plot", plot)
     spec = get_object(_catalog(catalog), tool)
     result = run_haptic_task(spec, options)
+    plots = [] if plot_dir is None else plot_haptic(result, plot_dir)
     if as_json:
         print(json.dumps(result.to_dict()))
     else:
-        print_haptic(result)
+        print_haptic(result, plots)
 
 
 def _offending_value(args: list[str], param: object) -> Optional[str]:

@@ -32,12 +32,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import numpy as np  # noqa: E402
 
 from bootstrap.catalog import load_catalog  # noqa: E402
-from bootstrap.experiment import ground_reference, stage_rng  # noqa: E402
+from bootstrap.experiments.wipe import ground_reference  # noqa: E402
+from bootstrap.seeding import stage_rng  # noqa: E402
 from bootstrap.haptic import ContactModel, HapticRecord, ParticleSet, Task, estimate_effect  # noqa: E402
 from bootstrap.haptic.calibration import CALIBRATION_FILE, DEFAULT_SIGMA, AbsorbCalibration  # noqa: E402
 from bootstrap.sim.world import World, WorldConfig  # noqa: E402
-from bootstrap.skills.camera_effect import CameraDirtSensor  # noqa: E402
-from bootstrap.skills.haptic_effect import (  # noqa: E402
+from bootstrap.sensors.camera import CameraDirtSensor  # noqa: E402
+from bootstrap.sensors.haptic import (  # noqa: E402
     SPHERE_INDENTATION_SHARE,
     HapticSensorSettings,
     sphere_footprint,

@@ -1,6 +1,6 @@
 """Accuracy of the camera's dirt level against the ground truth, per object and period.
 
-Runs `bootstrap wipe OBJECT --camera` (`bootstrap.experiment.run_wipe`, seed 0, the
+Runs `bootstrap wipe OBJECT --camera` (`bootstrap.experiments.wipe.run_wipe`, seed 0, the
 default table) for every catalog object and prints, per period, |dirt_camera -
 dirt_truth| (the truth is the fraction of the dirt box's cells visibly dirty at the
 end of the period), the largest error per object, and the camera's cost (frames,
@@ -20,7 +20,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from bootstrap.catalog import TABLE_I_ORDER, load_catalog  # noqa: E402
-from bootstrap.experiment import WipeOptions, run_wipe  # noqa: E402
+from bootstrap.experiments.wipe import WipeOptions, run_wipe  # noqa: E402
 
 TARGET = 0.05
 

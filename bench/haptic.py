@@ -37,7 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from bootstrap.haptic import PAPER_SPONGE, HapticRecord, ParticleSet, Task, estimate_effect  # noqa: E402
 from bootstrap.haptic.effects import centred, exit_distance, motion_directions  # noqa: E402
 from bootstrap.haptic.particles import points_in_region  # noqa: E402
-from bootstrap.sim.dirt import Footprint, points_in_footprint  # noqa: E402
+from bootstrap.geometry import Footprint, points_in_footprint  # noqa: E402
 
 PATCH = (0.2, -0.1, 0.4, 0.1)
 TABLE_Z = 0.75

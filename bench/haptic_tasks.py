@@ -25,7 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from bootstrap.catalog import load_catalog  # noqa: E402
-from bootstrap.skills.haptic_tasks import TASKS, HapticOptions, run_haptic_task  # noqa: E402
+from bootstrap.experiments.haptic_scenarios import TASKS, HapticOptions, run_haptic_task  # noqa: E402
 
 
 def _ints(text: str) -> list[int]:

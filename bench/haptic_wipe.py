@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from bootstrap.catalog import load_catalog  # noqa: E402
 from bootstrap.errors import BootstrapError  # noqa: E402
-from bootstrap.experiment import WipeOptions, run_wipe  # noqa: E402
+from bootstrap.experiments.wipe import WipeOptions, run_wipe  # noqa: E402
 
 
 def _errors(per_period: list, truth: list) -> tuple[float | None, float | None]:

@@ -30,7 +30,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baseline import bare_stepping_s  # noqa: E402
 
 from bootstrap.catalog import load_catalog  # noqa: E402
-from bootstrap.experiment import WipeOptions, ground_reference, run_wipe, stage_rng  # noqa: E402
+from bootstrap.experiments.wipe import WipeOptions, ground_reference, run_wipe  # noqa: E402
+from bootstrap.seeding import stage_rng  # noqa: E402
 from bootstrap.sim.world import World, WorldConfig  # noqa: E402
 from bootstrap.skills.wiping import wipe_trial  # noqa: E402
 

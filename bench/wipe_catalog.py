@@ -20,7 +20,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import pandas as pd  # noqa: E402
 
 from bootstrap.catalog import TABLE_I_ORDER, load_catalog  # noqa: E402
-from bootstrap.experiment import ground_reference, stage_rng  # noqa: E402
+from bootstrap.experiments.wipe import ground_reference  # noqa: E402
+from bootstrap.seeding import stage_rng  # noqa: E402
 from bootstrap.sim.world import World, WorldConfig  # noqa: E402
 from bootstrap.skills.wiping import wipe_trial  # noqa: E402
 

@@ -46,6 +46,9 @@ TABLE_I_ORDER: tuple[str, ...] = (
 )
 """Ids of the 12 objects of learn-to-wipe Table I, in the paper's row order."""
 
+REFERENCE_OBJECT: str = "sponge_s"
+"""The object the wiping action is grounded with (iteration 1); its amplitude is 1 by definition."""
+
 SAFE_HEIGHT_MM: tuple[float, float] = (50.0, 150.0)
 """Inclusive object height range the arm may hold (mm).
 

@@ -10,11 +10,11 @@ from bootstrap.catalog import load_catalog
 from bootstrap.errors import BadInput
 from bootstrap.sim.bullet import pybullet
 from bootstrap.sim.camera import GLASS_FILM_OPACITY, PINK_SAND_RGB, HeadCamera, paint_dirt
-from bootstrap.sim.dirt import VISIBLE_MASS
+from bootstrap.dirt.field import VISIBLE_MASS
 from bootstrap.sim.world import World, WorldConfig
 from bootstrap.errors import BootstrapError
-from bootstrap.skills.camera_effect import FAR_AWAY_M, CameraDirtSensor, CameraSensorSettings, pixel_table_points, table_colour
-from bootstrap.skills.dirt_level import DirtLevelMonitor, derive_dirt_colour
+from bootstrap.sensors.camera import FAR_AWAY_M, CameraDirtSensor, CameraSensorSettings, pixel_table_points, table_colour
+from bootstrap.perception.dirt_level import DirtLevelMonitor, derive_dirt_colour
 
 CATALOG = load_catalog()
 

@@ -173,8 +173,8 @@ def test_frames_and_video_are_written(tmp_path):
     import cv2
 
     from bootstrap.catalog import load_catalog
-    from bootstrap.experiment import WipeOptions, run_wipe
-    from bootstrap.report.media import read_video_frames
+    from bootstrap.experiments.wipe import WipeOptions, run_wipe
+    from bootstrap.sensors.media import read_video_frames
 
     catalog = load_catalog()
     frames, video = tmp_path / "frames", tmp_path / "trial.mp4"

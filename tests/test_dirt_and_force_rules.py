@@ -10,7 +10,8 @@ import pytest
 
 from bootstrap.catalog import ObjectSpec
 from bootstrap.sim.compliance import contact_compliance, object_stiffness
-from bootstrap.sim.dirt import DirtField, DirtParameters, Footprint, footprint_mask, removal_factor
+from bootstrap.dirt.field import DirtField, DirtParameters, removal_factor
+from bootstrap.geometry import Footprint, footprint_mask
 from bootstrap.skills.force_adaptation import amplitude_update, fraction_in_band, steps_to_band, surface_velocity
 
 

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from bootstrap.errors import BadInput, BootstrapError
-from bootstrap.skills.dirt_level import (
+from bootstrap.perception.dirt_level import (
     SurvivalCurve,
     ALPHA_THRESHOLD,
     GLASS_TABLE_RGB,
@@ -204,7 +204,7 @@ def test_default_thresholds_on_an_image_patchwork():
 
 def test_defaults_are_the_wood_derivation():
     """DirtColour() equals derive_dirt_colour(wood, pink, 0.4), and its threshold is the truth's."""
-    from bootstrap.sim.dirt import VISIBLE_MASS
+    from bootstrap.dirt.field import VISIBLE_MASS
 
     assert DirtColour() == derive_dirt_colour(WOOD_TABLE_RGB, PINK_SAND_RGB, ALPHA_THRESHOLD)
     assert ALPHA_THRESHOLD == VISIBLE_MASS
@@ -336,7 +336,7 @@ def test_monitor_window_equals_full_frame_computation():
 
 def test_camera_measures_the_truth_quantity():
     """Camera d equals the ground truth's share of cells with mass > 0.4 in the patch box (1 px per cell)."""
-    from bootstrap.sim.dirt import initial_patch
+    from bootstrap.dirt.field import initial_patch
 
     rng = np.random.default_rng(7)
     mass = initial_patch(rng, SHAPE, (160.0, 120.0), (60.0, 35.0))

@@ -22,7 +22,7 @@ from bootstrap.haptic import (
 from bootstrap.haptic.effects import absorbed, centred, exit_distance, exposure, push
 from bootstrap.haptic.particles import points_in_region
 from bootstrap.haptic.surface import fit_plane
-from bootstrap.sim.dirt import Footprint, footprint_mask, points_in_footprint
+from bootstrap.geometry import Footprint, footprint_mask, points_in_footprint
 
 TABLE_Z = 0.75
 SURE = ContactModel(mu=50.0, sigma=1.0, f_max_n=25.0, f_norm_n=25.0)
@@ -587,4 +587,4 @@ def test_package_does_not_import_pybullet():
         parts = module.split(".")
         pending += [".".join(parts[:i]) for i in range(1, len(parts))]
         pending += [name for name in imported if name.split(".")[0] == "bootstrap"]
-    assert {"bootstrap.sim.dirt", "bootstrap.sim", "bootstrap.haptic.effects"} <= seen
+    assert {"bootstrap.geometry", "bootstrap.haptic.effects"} <= seen

@@ -25,8 +25,8 @@ from bootstrap.runlog import (
     StageAlreadyRecorded,
     acquire,
     compare,
-    stage_seed,
 )
+from bootstrap.seeding import stage_seed
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -358,7 +358,7 @@ def test_stage_seeds_are_stable_across_processes() -> None:
     ]
     code = """
         import json, sys
-        from bootstrap.runlog import stage_seed
+        from bootstrap.seeding import stage_seed
         keys = json.loads(sys.argv[1])
         print(json.dumps([stage_seed(*key).generate_state(4).tolist() for key in keys]))
     """

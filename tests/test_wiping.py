@@ -12,7 +12,8 @@ import itertools
 import pytest
 
 from bootstrap.catalog import TABLE_I_ORDER, load_catalog
-from bootstrap.experiment import WipeOptions, ground_reference, run_wipe, stage_rng
+from bootstrap.experiments.wipe import WipeOptions, ground_reference, run_wipe
+from bootstrap.seeding import stage_rng
 from bootstrap.sim.world import World, WorldConfig
 from bootstrap.skills.wiping import WipeParameters, wipe_trial
 

@@ -18,10 +18,9 @@ from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
 from bootstrap import __version__
-from bootstrap.catalog import TABLE_I_ORDER, catalog_hash
+from bootstrap.catalog import REFERENCE_OBJECT, TABLE_I_ORDER, catalog_hash
 from bootstrap.cycle.stages import (
     OBJECT_STAGES,
-    REFERENCE_OBJECT,
     CycleContext,
     CycleSettings,
     ExecutionStage,

@@ -22,17 +22,17 @@ from typing import Any, Mapping, Protocol
 
 import numpy as np
 
+from bootstrap.catalog import REFERENCE_OBJECT
+from bootstrap.experiments.trial import EffectSensor, run_trial, sensor_level
+from bootstrap.haptic.calibration import absorb_calibration
 from bootstrap.models import InternalModel, amplitude_model, effect_model
 from bootstrap.runlog import RunLog
+from bootstrap.sensors.camera import CameraDirtSensor, CameraSensorSettings
+from bootstrap.sensors.haptic import HapticDirtSensor
 from bootstrap.sim.world import World, WorldConfig
 from bootstrap.skills.force_adaptation import steps_to_band
-from bootstrap.skills.camera_effect import CameraDirtSensor, CameraSensorSettings
-from bootstrap.haptic.calibration import absorb_calibration
-from bootstrap.skills.haptic_effect import HapticDirtSensor
 from bootstrap.skills.probe import probe_object
-from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial, ground_action, wipe_trial
-
-REFERENCE_OBJECT = "sponge_s"
+from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial, ground_action
 BAND_HOLD_S = 0.5
 """The force counts as having reached its band once it stays there this long (learning curve)."""
 
@@ -125,17 +125,6 @@ class Stage(Protocol):
         ...
 
 
-EffectSensor = CameraDirtSensor | HapticDirtSensor
-
-
-def _sensor_level(trial: WipeTrial, sensor: EffectSensor) -> float | None:
-    """The effect the robot perceived at the end of a trial (its sensor's last readable period)."""
-    key = f"dirt_{sensor.name}"
-    values = [p.readings.get(key) for p in trial.periods]
-    values = [v for v in values if v is not None]
-    return values[-1] if values else None
-
-
 def effect_sensors(
     ctx: CycleContext, object_id: str, iteration: int, stage: str, period_s: float
 ) -> tuple[EffectSensor, list[EffectSensor]]:
@@ -152,18 +141,15 @@ def effect_sensors(
     return camera, [camera, haptic]
 
 
-def run_trial(
+def cycle_trial(
     ctx: CycleContext, object_id: str, iteration: int, stage: str, amplitude: float, adapt: bool, periods: int, stop: bool
 ) -> tuple[WipeTrial, float | None]:
-    """One wiping trial in a fresh world, the learning sensor measuring the effect."""
+    """One wiping trial in a fresh world, the learning sensor measuring the effect (and, if ``stop``, ending it)."""
     action = ctx.action()
     with ctx.world_for(object_id, iteration, stage) as world:
         sensor, sensors = effect_sensors(ctx, object_id, iteration, stage, action.period_s)
-        for each in sensors:
-            each.localize(world)
-        stop_rule = (lambda _records: sensor.converged()) if stop else None  # noqa: E731 - eq. (1)
-        trial = wipe_trial(world, action, amplitude, adapt, periods, ctx.wipe, stop_rule, sensors)
-    return trial, _sensor_level(trial, sensor)
+        trial = run_trial(world, action, sensors, amplitude, adapt, periods, ctx.wipe, stop_on=sensor if stop else None)
+    return trial, sensor_level(trial, sensor)
 
 
 def _trial_summary(ctx: CycleContext, trial: WipeTrial, perceived: float | None) -> dict[str, Any]:
@@ -252,13 +238,13 @@ class ExperimentStage:
         d_hat = f_e.predict(np.array([s, h, start])) if a_hat is not None else None
         settings = ctx.settings
         ctx.report(stage=self.name, trial="adaptation")
-        main, d = run_trial(ctx, object_id, iteration, "trial_main", start, True, settings.max_periods, True)
+        main, d = cycle_trial(ctx, object_id, iteration, "trial_main", start, True, settings.max_periods, True)
         telemetry = _telemetry("main", main)
         extra = []
         if d_hat is not None and d is not None and abs(d - d_hat) > settings.effect_tolerance:
             for k, factor in enumerate(settings.exploration_factors):
                 ctx.report(stage=self.name, trial=f"exploration {k + 1}")
-                trial, level = run_trial(
+                trial, level = cycle_trial(
                     ctx, object_id, iteration, f"trial_explore_{k}", start * factor, False, settings.max_periods, True
                 )
                 extra.append(_trial_summary(ctx, trial, level))
@@ -330,9 +316,9 @@ class ExecutionStage:
             amplitude, source = experiment["main"]["amplitude"], "grounded"
         periods = ctx.settings.execution_periods
         ctx.report(stage=self.name, trial="execution from a_hat")
-        execution, level = run_trial(ctx, object_id, iteration, "trial_execution", amplitude, False, periods, False)
+        execution, level = cycle_trial(ctx, object_id, iteration, "trial_execution", amplitude, False, periods, False)
         ctx.report(stage=self.name, trial="adaptation from a0 = 1")
-        baseline, baseline_level = run_trial(ctx, object_id, iteration, "trial_baseline", 1.0, True, periods, False)
+        baseline, baseline_level = cycle_trial(ctx, object_id, iteration, "trial_baseline", 1.0, True, periods, False)
         telemetry = {**_telemetry("execution", execution), **_telemetry("baseline", baseline)}
         return {
             "amplitude": amplitude,

@@ -1,9 +1,9 @@
 """What a contact sample does to the particles under the tool: absorb, collect, skim.
 
 haptic-effect-inference Sec. III (the effect model of [8]) and Sec. IV (re-executing
-the recorded motion).  The tool's footprint (`bootstrap.sim.dirt.Footprint`: its kind,
+the recorded motion).  The tool's footprint (`bootstrap.geometry.Footprint`: its kind,
 size and yaw; its centre is ignored) is placed on the TCP's x-y at every sample that
-acts; which particles lie under it is decided by `bootstrap.sim.dirt.points_in_footprint`
+acts; which particles lie under it is decided by `bootstrap.geometry.points_in_footprint`
 alone, so the estimator and the ground-truth dirt field share one geometry.
 
 * absorb (a sponge taking up liquid): every active particle under a footprint becomes
@@ -43,8 +43,7 @@ import numpy as np
 from scipy.signal import fftconvolve
 from scipy.spatial import cKDTree
 
-from bootstrap.haptic.particles import points_in_region
-from bootstrap.sim.dirt import CELL_M, Footprint, footprint_mask, points_in_footprint
+from bootstrap.geometry import CELL_M, Footprint, footprint_mask, points_in_footprint
 
 FOOTPRINT_KINDS = ("box", "disk", "annulus")
 PUSH_RUN = 8
@@ -161,7 +160,7 @@ def exposure(positions_m: np.ndarray, centres_m: np.ndarray, weights: np.ndarray
     samples' -log(1 - P(effect)), so exp(-exposure) is a particle's chance to survive
     every sample that touched it.  On the dirt field's 2 mm cell grid: the weights are
     summed per cell of the footprint centres, convolved (FFT, scipy) with the
-    footprint's cell mask (`bootstrap.sim.dirt.footprint_mask`), and read at each
+    footprint's cell mask (`bootstrap.geometry.footprint_mask`), and read at each
     particle's cell.  Exact up to the cell size and to rounding, and the cost depends on
     the area the path covers, not on the number of samples or particles.
     """

@@ -42,7 +42,7 @@ from bootstrap.haptic.surface import (
     label_samples,
     normal_force_n,
 )
-from bootstrap.sim.dirt import Footprint
+from bootstrap.geometry import Footprint
 
 
 @dataclass(frozen=True)

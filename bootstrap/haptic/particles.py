@@ -13,8 +13,6 @@ from typing import Sequence
 
 import numpy as np
 
-Region = tuple[float, float, float, float]
-
 
 def points_in_region(positions_m: np.ndarray, region: Sequence[float]) -> np.ndarray:
     """(N,) bool: points (N, 2) inside the box ``(x_min, y_min, x_max, y_max)`` (m)."""

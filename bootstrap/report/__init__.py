@@ -1,1 +1,1 @@
-"""Outputs people read: results tables, figures, frames and videos."""
+"""Outputs people read: results tables, figures and console output, from run logs and result records."""

@@ -13,11 +13,11 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
-from bootstrap.errors import BadInput
+from bootstrap.files import check_output_dir
 from bootstrap.haptic import SampleLabel
 
 GREEN, RED, GREY = "#2ca02c", "#d62728", "#9a9a9a"
@@ -30,21 +30,6 @@ def _pyplot():
     import matplotlib.pyplot as plt
 
     return plt
-
-
-def check_plot_dir(directory: Path) -> Path:
-    """Raise BadInput unless ``directory`` is a directory or can be created as one (nothing is created)."""
-    directory = Path(directory)
-    if directory.exists():
-        if not directory.is_dir():
-            raise BadInput(f"--plot {directory}: exists and is not a directory")
-        return directory
-    for parent in directory.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise BadInput(f"--plot {directory}: {parent} is not a directory")
-            break
-    return directory
 
 
 def _intervals(mask: np.ndarray, t: np.ndarray) -> list[tuple[float, float]]:
@@ -182,8 +167,8 @@ def plot_particles(result: Any, path: Path) -> Path:
 
 
 def plot_haptic(result: Any, directory: Path) -> list[Path]:
-    """Write both figures of ``result`` (a `bootstrap.skills.haptic_tasks.HapticResult`) into ``directory``."""
-    directory = check_plot_dir(directory)
+    """Write both figures of ``result`` (a `bootstrap.experiments.haptic_scenarios.HapticResult`) into ``directory``."""
+    directory = check_output_dir("--plot", directory)
     directory.mkdir(parents=True, exist_ok=True)
     return [
         plot_force_height(result, directory / f"{result.task}_force_height.png"),
@@ -191,7 +176,7 @@ def plot_haptic(result: Any, directory: Path) -> list[Path]:
     ]
 
 
-def print_haptic(result: Any) -> None:
+def print_haptic(result: Any, plots: Sequence[Path] = ()) -> None:
     """Print a haptic scenario's figures as a Rich table (the CLI's non-JSON output)."""
     from rich.console import Console
     from rich.table import Table
@@ -219,5 +204,5 @@ def print_haptic(result: Any) -> None:
         f"recall {_fmt(data['disturbed_recall'])} ({int(result.motion.disturbed.sum())} pushed samples); "
         f"contact model mu = {result.model.mu:g}, sigma = {result.model.sigma:g}; {data['wall_s']:.1f} s"
     )
-    for path in result.plots:
+    for path in plots:
         console.print(str(path))

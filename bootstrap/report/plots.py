@@ -18,7 +18,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from bootstrap.cycle.engine import LearningCycle, table_rows  # noqa: E402
-from bootstrap.cycle.stages import REFERENCE_OBJECT, CycleContext, ExecutionStage, ExperimentStage, GroundActionStage  # noqa: E402
+from bootstrap.catalog import REFERENCE_OBJECT  # noqa: E402
+from bootstrap.cycle.stages import CycleContext, ExecutionStage, ExperimentStage, GroundActionStage  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 
 FORCE_TARGET_N = 25.0

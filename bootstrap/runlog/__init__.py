@@ -2,8 +2,8 @@
 
 ``RunLog.open(run_dir, config)`` creates or resumes a run under its `RunConfig`;
 every finished stage is one transaction keyed by (object, iteration, stage) with a
-JSON payload and optional telemetry arrays; `stage_seed` derives each stage's
-randomness from the run seed.  See `bootstrap.runlog.log` for the guarantees and
+JSON payload and optional telemetry arrays; each stage draws from the run seed and
+its key (`bootstrap.seeding`).  See `bootstrap.runlog.log` for the guarantees and
 `bootstrap.runlog.database` for the schema.
 """
 
@@ -18,7 +18,7 @@ from bootstrap.runlog.lease import (
     acquire,
     pid_alive,
 )
-from bootstrap.runlog.log import RunLog, StageAlreadyRecorded, StageRecord, stage_seed
+from bootstrap.runlog.log import RunLog, StageAlreadyRecorded, StageRecord
 
 __all__ = [
     "DATABASE_NAME",
@@ -36,5 +36,4 @@ __all__ = [
     "acquire",
     "compare",
     "pid_alive",
-    "stage_seed",
 ]

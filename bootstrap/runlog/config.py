@@ -57,7 +57,7 @@ class RunConfig:
     ----------
     seed
         The run's one seed (>= 0); every stage's randomness derives from it
-        (`bootstrap.runlog.stage_seed`).
+        (`bootstrap.seeding.stage_seed`).
     catalog_hash
         Hash of the object catalog's contents (`bootstrap.catalog.catalog_hash`).
     sensor

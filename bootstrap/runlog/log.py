@@ -48,9 +48,7 @@ from bootstrap.runlog.database import (
     reported_as_damage,
 )
 from bootstrap.runlog.lease import HEARTBEAT_INTERVAL_S, STALE_AFTER_S, Lease, acquire
-
-NAME_PATTERN: re.Pattern[str] = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
-"""Allowed object and stage names (they become parts of telemetry file names)."""
+from bootstrap.seeding import check_stage_key, stage_seed
 
 TELEMETRY_KEY_PATTERN: re.Pattern[str] = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,99}")
 """Allowed telemetry array names."""
@@ -102,39 +100,6 @@ class StageRecord:
     def key(self) -> tuple[str, int, str]:
         """(object, iteration, stage)."""
         return (self.object, self.iteration, self.stage)
-
-
-def _name_word(name: str) -> int:
-    """A stable 64-bit integer of a name (not Python's salted ``hash``)."""
-    return int.from_bytes(hashlib.sha256(name.encode("utf-8")).digest()[:8], "little")
-
-
-def stage_seed(seed: int, object: str, iteration: int, stage: str) -> np.random.SeedSequence:
-    """The seed sequence of one stage: ``SeedSequence(seed, spawn_key=(object, iteration, stage))``.
-
-    Names enter the spawn key as the first 64 bits of their UTF-8 sha256, so the
-    result is the same in every process and on every machine.  Use it as
-    ``np.random.default_rng(stage_seed(...))``; spawn children from it for parts of
-    a stage.
-    """
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed = {seed!r}: must be an integer >= 0")
-    key = _check_key(object, iteration, stage)
-    return np.random.SeedSequence(
-        int(seed), spawn_key=(_name_word(key[0]), key[1], _name_word(key[2]))
-    )
-
-
-def _check_key(object: str, iteration: int, stage: str) -> tuple[str, int, str]:
-    for what, name in (("object", object), ("stage", stage)):
-        if not isinstance(name, str) or NAME_PATTERN.fullmatch(name) is None:
-            raise ValueError(
-                f"{what} = {name!r}: must be 1-100 characters of letters, digits, '_', '.', "
-                "'-', starting with a letter or digit"
-            )
-    if isinstance(iteration, bool) or not isinstance(iteration, (int, np.integer)) or iteration < 0:
-        raise ValueError(f"iteration = {iteration!r}: must be an integer >= 0")
-    return (object, int(iteration), stage)
 
 
 def _json_value(value: Any, where: str) -> Any:
@@ -333,16 +298,16 @@ class RunLog:
 
     def has_stage(self, object: str, iteration: int, stage: str) -> bool:
         """Whether the stage (object, iteration, stage) is recorded."""
-        return self._fetch(_check_key(object, iteration, stage)) is not None
+        return self._fetch(check_stage_key(object, iteration, stage)) is not None
 
     def get_stage(self, object: str, iteration: int, stage: str) -> dict[str, Any] | None:
         """The recorded stage's JSON payload, or None when it is not recorded."""
-        record = self._fetch(_check_key(object, iteration, stage))
+        record = self._fetch(check_stage_key(object, iteration, stage))
         return None if record is None else record.payload
 
     def get_record(self, object: str, iteration: int, stage: str) -> StageRecord | None:
         """The recorded stage's full row, or None when it is not recorded."""
-        return self._fetch(_check_key(object, iteration, stage))
+        return self._fetch(check_stage_key(object, iteration, stage))
 
     def stages(self, object: str | None = None, stage: str | None = None) -> list[StageRecord]:
         """Recorded stages in insertion order, optionally only one object's or one stage's."""
@@ -380,7 +345,7 @@ class RunLog:
         BadInput
             The file is missing, truncated or damaged (named; nothing is deleted).
         """
-        key = _check_key(object, iteration, stage)
+        key = check_stage_key(object, iteration, stage)
         record = self._fetch(key)
         if record is None:
             return None
@@ -434,7 +399,7 @@ class RunLog:
         TypeError, ValueError
             A bad key, a payload that is not JSON, or telemetry that is not numeric arrays.
         """
-        key = _check_key(object, iteration, stage)
+        key = check_stage_key(object, iteration, stage)
         where = f"stage {key}"
         if not isinstance(payload, Mapping):
             raise TypeError(f"{where}: payload must be a dict, got {type(payload).__name__}")

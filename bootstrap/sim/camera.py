@@ -24,14 +24,15 @@ import cv2
 import numpy as np
 
 from bootstrap.sim.bullet import pybullet
-from bootstrap.sim.dirt import CELL_M, DirtField
+from bootstrap.dirt.field import DirtField
+from bootstrap.geometry import CELL_M
 
 PINK_SAND_RGB = (232, 116, 170)
 GLASS_FILM_OPACITY = 0.45
 """Share of the way a full dirt cell tints a glass pixel toward the sand's colour.
 
 A dirt cell of mass m paints pixel + 0.45 m (sand - pixel) on glass: the film reaches
-the segmentation's threshold (a blend of 0.4, `bootstrap.sim.dirt.VISIBLE_MASS`) only
+the segmentation's threshold (a blend of 0.4, `bootstrap.dirt.field.VISIBLE_MASS`) only
 where m > 0.89, while the ground truth counts m > 0.4 as dirty; a fresh heap (mass
 0.75-1) shows about half of itself, and a cell the tool has touched at all vanishes.
 """

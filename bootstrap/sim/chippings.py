@@ -56,15 +56,13 @@ from typing import Sequence
 import numpy as np
 
 from bootstrap.sim.bullet import pybullet
-from bootstrap.sim.dirt import Footprint
+from bootstrap.geometry import Footprint, Region
 
 GLASS_DENSITY_KG_M3 = 2500.0
 STATIC_GROUP = 0x02  # PyBullet's default group of static bodies (the table)
 BOARD_GROUP = 0x10
 CHIPPING_GROUP = 0x20
 SKIN_GROUP = 0x40
-Region = tuple[float, float, float, float]
-"""An axis-aligned box (x_min, y_min, x_max, y_max) on the surface, world frame (m)."""
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,8 @@ from bootstrap.sim.arm_model import (
 from bootstrap.sim.camera import CameraConfig, HeadCamera
 from bootstrap.sim.chippings import BoardSpec, ChippingBed, ChippingSpec
 from bootstrap.sim.compliance import ContactCompliance, contact_compliance
-from bootstrap.sim.dirt import DirtField, Footprint
+from bootstrap.dirt.field import DirtField
+from bootstrap.geometry import Footprint
 from bootstrap.sim.kinematics import KinematicModel
 
 ARM_JOINTS = list(range(7))

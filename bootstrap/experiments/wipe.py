@@ -14,17 +14,14 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping
 
-import numpy as np
-
-from bootstrap.report.media import MediaRecorder
-from bootstrap.runlog import stage_seed
-from bootstrap.skills.camera_effect import CameraDirtSensor
-from bootstrap.skills.haptic_effect import HapticDirtSensor
-from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial, ground_action, wipe_trial
+from bootstrap.catalog import ObjectSpec
+from bootstrap.experiments.trial import ground_reference, run_trial
+from bootstrap.seeding import stage_rng
+from bootstrap.sensors.camera import CameraDirtSensor
+from bootstrap.sensors.haptic import HapticDirtSensor
+from bootstrap.sensors.media import MediaRecorder
 from bootstrap.sim.world import World, WorldConfig
-
-REFERENCE_OBJECT = "sponge_s"
-
+from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial
 
 CAMERA_SURFACES = ("wood",)
 """Surfaces on which `wipe` measures with the head camera by default: on glass the film is
@@ -125,30 +122,9 @@ class WipeResult:
         }
 
 
-def stage_rng(seed: int, object_id: str, purpose: str = "world") -> np.random.Generator:
-    """A generator for one purpose of a stand-alone experiment, keyed as the run log keys stages.
-
-    The same derivation as the learning cycle's (`bootstrap.runlog.stage_seed`), with
-    iteration 0 for experiments outside a run.
-    """
-    return np.random.default_rng(stage_seed(seed, object_id, 0, purpose))
-
-
-def ground_reference(
-    catalog: Mapping[str, Any], seed: int, config: WorldConfig = WorldConfig(), params: WipeParameters = WipeParameters()
-) -> tuple[GroundedAction, int]:
-    """Iteration 1: learn and surface-adapt the wiping DMP with the reference object.
-
-    Returns the action and the physics steps it took.
-    """
-    with World(catalog[REFERENCE_OBJECT], config, stage_rng(seed, REFERENCE_OBJECT, "ground")) as world:
-        action, _ = ground_action(world, params)
-        return action, world.physics_steps
-
-
 def run_wipe(
-    spec: Any,
-    catalog: Mapping[str, Any],
+    spec: ObjectSpec,
+    catalog: Mapping[str, ObjectSpec],
     options: WipeOptions,
     config: WorldConfig = WorldConfig(),
     params: WipeParameters = WipeParameters(),
@@ -165,17 +141,12 @@ def run_wipe(
         observers.append(recorder)
     camera = CameraDirtSensor(action.period_s) if options.camera_on else None
     haptic = HapticDirtSensor(stage_rng(options.seed, spec.id, "haptic"), options.surface)
+    sensors = [haptic] if camera is None else [haptic, camera]
     with World(spec, config, noise, gui=options.gui, dirt_rng=stage_rng(options.seed, "table", "dirt_patch")) as world:
-        haptic.localize(world)
-        observers.append(haptic)
-        stop = None
-        if camera is not None:
-            camera.localize(world)
-            observers.append(camera)
-            stop = lambda _records: camera.converged()  # noqa: E731 - eq. (1) on the camera's periods
         try:
-            trial = wipe_trial(
-                world, action, options.amplitude_start, options.adapt, options.periods, params, stop, observers
+            trial = run_trial(
+                world, action, sensors, options.amplitude_start, options.adapt, options.periods, params,
+                stop_on=camera, observers=observers,
             )
         finally:
             if recorder is not None:

@@ -1,6 +1,6 @@
 """The camera effect sensor: the dirt-level skill on the head camera during a trial.
 
-Wires `bootstrap.skills.dirt_level` (pure image code) to the world's head camera:
+Wires `bootstrap.perception.dirt_level` (pure image code) to the world's head camera:
 localise the dirt box B_w once from a frame with the arm parked out of the way, then
 watch the table at a steady rate (`frames_per_period` frames per wiping period, from
 the start of the approach), and report each period's d_max,i (eq. 21) as the reading
@@ -30,12 +30,12 @@ import numpy as np
 
 from bootstrap.errors import BadInput, BootstrapError
 from bootstrap.sim.camera import PINK_SAND_RGB
-from bootstrap.sim.dirt import VISIBLE_MASS
+from bootstrap.dirt.field import VISIBLE_MASS
 from bootstrap.haptic.effects import exposure
 from bootstrap.sim.world import World
-from bootstrap.skills.haptic_effect import tool_footprint
+from bootstrap.sensors.haptic import tool_footprint
 from bootstrap.skills.wiping import WipeParameters
-from bootstrap.skills.dirt_level import (
+from bootstrap.perception.dirt_level import (
     REMOVAL_RATE_WINDOW_S,
     DirtColour,
     DirtLevelMonitor,

@@ -11,23 +11,21 @@ import pytest
 
 from bootstrap.catalog import load_catalog
 from bootstrap.haptic import SampleLabel
-from bootstrap.sim.chippings import BoardSpec, ChippingSpec, draw_chippings
-from bootstrap.sim.world import World, WorldConfig
-from bootstrap.skills.haptic_tasks import (
+from bootstrap.experiments.haptic_scenarios import (
     HapticOptions,
     PushSettings,
-    Stroke,
-    Push,
     build_scenario,
     disturbance_scores,
-    execute_strokes,
-    footprint_half_extents,
     lane_positions,
     plan_pushes,
     recovery_strokes,
     run_haptic_task,
-    tool_footprint,
 )
+from bootstrap.geometry import footprint_half_extents
+from bootstrap.sensors.haptic import tool_footprint
+from bootstrap.sim.chippings import BoardSpec, ChippingSpec, draw_chippings
+from bootstrap.sim.world import World, WorldConfig
+from bootstrap.skills.strokes import Push, Stroke, execute_strokes
 
 ROOT = Path(__file__).resolve().parent.parent
 CATALOG = load_catalog()

@@ -25,9 +25,9 @@ import numpy as np
 
 from bootstrap.haptic import ContactModel, HapticEstimate, HapticRecord, ParticleSet, SampleLabel, Task, estimate_effect
 from bootstrap.haptic.calibration import absorb_calibration, contact_model_for
-from bootstrap.sim.dirt import Footprint
+from bootstrap.geometry import Footprint
 from bootstrap.sim.world import World
-from bootstrap.skills.dirt_level import levels_converged
+from bootstrap.perception.dirt_level import levels_converged
 
 SPHERE_INDENTATION_SHARE = 0.1
 """Default share of its radius a sphere is taken to be pressed in, for its footprint (geometry

@@ -39,7 +39,7 @@ footprint and leaves d unchanged, because B_w is found and re-projected through 
 Colour model (how the simulator paints the sand, and how thresholds are derived): a spot
 with dirt mass alpha in [0, 1] shows pixel = (1 - alpha) * table + alpha * pink.  A pixel
 counts as dirt iff alpha > 0.4, the same visibility threshold as the ground-truth field
-(`bootstrap.sim.dirt.VISIBLE_MASS`), so camera and truth measure the same quantity.
+(`bootstrap.dirt.field.VISIBLE_MASS`), so camera and truth measure the same quantity.
 
 Wiring to a camera: pass the RGB (or RGBA) frame and the 3x3 homography from table-plane
 metres to pixels.  The thresholds depend on the table colour *as rendered*: where the
@@ -70,7 +70,7 @@ WOOD_TABLE_RGB = (158, 115, 77)
 GLASS_TABLE_RGB = (191, 217, 230)
 """The glass table top, the world's rgba (0.75, 0.85, 0.90) in 8 bits."""
 ALPHA_THRESHOLD = 0.4
-"""A spot counts as dirt iff its dirt mass alpha exceeds this (= sim.dirt.VISIBLE_MASS)."""
+"""A spot counts as dirt iff its dirt mass alpha exceeds this (= bootstrap.dirt.field.VISIBLE_MASS)."""
 
 MIN_BLOB_AREA_PX = 20
 """Blobs smaller than this (pixels) are specks, not the dirt patch."""

@@ -7,30 +7,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from bootstrap.errors import BadInput, BootstrapError
+from bootstrap.errors import BootstrapError
 
 VIDEO_FPS = 10.0
-
-
-def check_frames_dir(path: Path) -> Path:
-    """Validate ``--frames``: a directory or a path that can become one (created later)."""
-    if path.exists() and not path.is_dir():
-        raise BadInput(f"--frames {path}: exists and is not a directory")
-    parent = next((p for p in [path, *path.parents] if p.exists()), None)
-    if parent is not None and not parent.is_dir():
-        raise BadInput(f"--frames {path}: {parent} is not a directory")
-    return path
-
-
-def check_video_path(path: Path) -> Path:
-    """Validate ``--video``: an .mp4 file in an existing directory."""
-    if path.suffix.lower() != ".mp4":
-        raise BadInput(f"--video {path}: must end in .mp4")
-    if not path.parent.is_dir():
-        raise BadInput(f"--video {path}: directory {path.parent} does not exist")
-    if path.is_dir():
-        raise BadInput(f"--video {path}: is a directory")
-    return path
 
 
 class MediaRecorder:

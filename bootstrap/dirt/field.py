@@ -1,9 +1,9 @@
 """The ground-truth dirt field on the table: a grid of dirt mass, removed under the tool.
 
-Pure numpy: the world passes the held object's footprint (from its pose, geometry and
-penetration), its normal force and sliding speed; nothing here imports PyBullet.  The
-robot never reads this field: the head camera sees it only as pixels (perception
-issue) and the haptic estimator infers it from forces.  For contrast, robosuite's Wipe
+Pure numpy: the world passes the held object's footprint (`bootstrap.geometry.Footprint`,
+from its pose, geometry and penetration), its normal force and sliding speed; nothing
+here imports PyBullet.  The robot never reads this field: the head camera sees it only
+as pixels and the haptic estimator infers it from forces.  For contrast, robosuite's Wipe
 task deletes visual markers by tool geometry alone; here removal depends on pressure,
 sliding speed and material, so force (amplitude), coverage (pattern size), footprint
 (shape) and material all decide the effect.
@@ -23,7 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-CELL_M = 0.002
+from bootstrap.geometry import CELL_M, Footprint, footprint_mask
+
 VISIBLE_MASS = 0.4
 """A cell counts as visibly dirty while it holds more than this share of a full cell."""
 
@@ -36,72 +37,6 @@ class DirtParameters:
     threshold_pressure_pa: float = 300.0  # below this, the tool glides over the sand
     removal_length_m: float = 0.06
     visible_mass: float = VISIBLE_MASS
-
-
-@dataclass(frozen=True)
-class Footprint:
-    """Where the held object touches the table, world frame (m).
-
-    ``kind`` is "box" (half extents along the object's own x, y axes), "disk"
-    (outer radius) or "annulus" (outer and inner radius); ``yaw_rad`` is the object
-    x axis's angle to the world x axis.
-    """
-
-    kind: str
-    centre_xy: tuple[float, float]
-    yaw_rad: float
-    half_x_m: float = 0.0
-    half_y_m: float = 0.0
-    radius_m: float = 0.0
-    inner_radius_m: float = 0.0
-
-    @property
-    def area_m2(self) -> float:
-        """Contact area (m^2)."""
-        if self.kind == "box":
-            return 4.0 * self.half_x_m * self.half_y_m
-        return float(np.pi * (self.radius_m**2 - self.inner_radius_m**2))
-
-    @property
-    def reach_m(self) -> float:
-        """Radius (m) of a circle around the centre that contains the footprint."""
-        if self.kind == "box":
-            return float(np.hypot(self.half_x_m, self.half_y_m))
-        return self.radius_m
-
-
-def points_in_footprint(footprint: Footprint, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Whether points (``x``, ``y``, world frame, m) lie under ``footprint``, boundary included.
-
-    The one place that holds the footprint geometry.  ``x`` and ``y`` broadcast
-    against each other (e.g. (N,) and (N,), or (1, nx) and (ny, 1)); the result has
-    their broadcast shape.  Box: ``|u| <= half_x_m`` and ``|v| <= half_y_m`` in the
-    object's frame (yawed by ``yaw_rad``); disk: ``r <= radius_m``; annulus:
-    ``inner_radius_m <= r <= radius_m``.
-    """
-    dx = np.asarray(x, dtype=float) - footprint.centre_xy[0]
-    dy = np.asarray(y, dtype=float) - footprint.centre_xy[1]
-    if footprint.kind == "box":
-        if footprint.yaw_rad == 0.0:  # callers that work in the object's frame skip the rotation
-            u, v = dx, dy
-        else:
-            c, s = np.cos(footprint.yaw_rad), np.sin(footprint.yaw_rad)
-            u = c * dx + s * dy
-            v = -s * dx + c * dy
-        return (np.abs(u) <= footprint.half_x_m) & (np.abs(v) <= footprint.half_y_m)
-    r2 = dx * dx + dy * dy
-    inside = r2 <= footprint.radius_m**2
-    if footprint.kind == "annulus":
-        inside &= r2 >= footprint.inner_radius_m**2
-    return inside
-
-
-def footprint_mask(footprint: Footprint, cell_x: np.ndarray, cell_y: np.ndarray) -> np.ndarray:
-    """Boolean mask of cells (cell centres ``cell_x`` (nx,), ``cell_y`` (ny,), m) under a footprint.
-
-    Returns an array (ny, nx), rows along y.
-    """
-    return points_in_footprint(footprint, np.asarray(cell_x)[None, :], np.asarray(cell_y)[:, None])
 
 
 def removal_factor(

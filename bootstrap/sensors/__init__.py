@@ -1,0 +1,1 @@
+"""Trial observers: the effect sensors (head camera, haptic estimator) and the frame and video recorder."""
