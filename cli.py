@@ -42,11 +42,9 @@ SURFACE_HELP = "Table surface: wood (the kitchen table) or glass (the dirt is a 
 
 
 def _surface(value: str) -> str:
-    from bootstrap.sim.world import SURFACES
+    from bootstrap.surfaces import get_surface
 
-    if value not in SURFACES:
-        raise BadInput(f"--surface {value}: must be one of {', '.join(SURFACES)}")
-    return value
+    return get_surface(value).name
 
 
 def _catalog(catalog: Optional[Path]):

@@ -81,7 +81,7 @@ def record_trials(spec, catalog, seed: int, config: WorldConfig, action) -> list
                 {
                     "periods": periods,
                     "record": HapticRecord.from_arrays(trial.telemetry.arrays()),
-                    "tool": tool_footprint(world),
+                    "tool": tool_footprint(world.spec),
                     "camera_start": start,
                     "camera_end": end,
                     "centre": config.wipe_centre_xy_m,
@@ -102,11 +102,11 @@ def remaining(trial: dict, mu: float, seed: int, f_max_n: float = FORCE_N) -> fl
 def fit_model(trials: list[dict], seed: int, spec) -> tuple[float, float, float | None, float]:
     """Grid search of mu, f_max and (spheres) the indentation share; returns them and the rms error."""
     observed = np.array([t["camera_end"] / t["camera_start"] for t in trials])
-    shares = INDENTATION_GRID if spec.shape == "sphere" else (None,)
+    shares = INDENTATION_GRID if spec.shape.point_contact else (None,)
     best = (float("inf"), 0.0, 0.0, None)
     for share in shares:
         if share is not None:
-            trials = [{**t, "tool": sphere_footprint(spec.radius_m, share)} for t in trials]
+            trials = [{**t, "tool": sphere_footprint(spec, share)} for t in trials]
         for factor in F_MAX_GRID:
             for mu in MU_GRID:
                 predicted = np.array([remaining(t, mu, seed, factor * FORCE_N) for t in trials])

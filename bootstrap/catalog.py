@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from bootstrap.errors import BadInput
+from bootstrap.shapes import Shape
 
 DEFAULT_CATALOG_DIR: Path = Path(__file__).resolve().parent.parent / "objects"
 """The shipped catalog: ``objects/`` at the repository root, next to ``bootstrap/``."""
@@ -59,18 +60,8 @@ damage to the robot" (learn-to-wipe, Sec. V) without giving numbers; these are o
 MAX_MASS_KG: float = 1.0
 """Heaviest object the arm may hold (kg, inclusive); see `SAFE_HEIGHT_MM`."""
 
-SHAPES: tuple[str, ...] = ("box", "cylinder", "sphere", "tube")
-"""Allowed values of ``shape``."""
-
-SIZE_AXES: dict[str, tuple[str, ...]] = {
-    "box": ("x", "y", "height"),
-    "cylinder": ("diameter", "height"),
-    "sphere": ("diameter",),
-    "tube": ("outer_diameter", "inner_diameter", "height"),
-}
-"""Meaning of each entry of ``size_mm`` per shape (all in mm)."""
-
-_HEIGHT_INDEX: dict[str, int] = {"box": 2, "cylinder": 1, "sphere": 0, "tube": 2}
+SHAPES: tuple[str, ...] = tuple(Shape)
+"""Allowed values of ``shape`` (`bootstrap.shapes.Shape`)."""
 
 REQUIRED_KEYS: tuple[str, ...] = (
     "name",
@@ -101,10 +92,10 @@ class ObjectSpec:
         The file's stem (lowercase letters, digits, underscores), e.g. ``"sponge_s"``.
     name : str
         Display name as in the paper's Table I, e.g. ``"sponge (s)"``.
-    shape : str
-        One of `SHAPES`.
+    shape : Shape
+        `bootstrap.shapes.Shape` (a str enum: ``"box"``, ``"cylinder"``, ``"sphere"``, ``"tube"``).
     size_mm : tuple of float
-        Dimensions in mm, meaning per shape given by `SIZE_AXES`: box ``(x, y,
+        Dimensions in mm, meaning per shape given by `Shape.size_axes`: box ``(x, y,
         height)``, cylinder ``(diameter, height)``, sphere ``(diameter,)``, tube
         ``(outer_diameter, inner_diameter, height)``.  Height is along the axis
         normal to the table while wiping (the bottom face touches the table).
@@ -125,7 +116,7 @@ class ObjectSpec:
 
     id: str
     name: str
-    shape: str
+    shape: Shape
     size_mm: tuple[float, ...]
     mass_kg: float
     youngs_modulus_pa: float
@@ -134,13 +125,13 @@ class ObjectSpec:
     cleaning_efficacy: float
     source: Path
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "shape", Shape(self.shape))
+
     @property
     def height_mm(self) -> float:
-        """Height normal to the table (mm).
-
-        Box and tube ``size_mm[2]``, cylinder ``size_mm[1]``, sphere ``size_mm[0]``.
-        """
-        return self.size_mm[_HEIGHT_INDEX[self.shape]]
+        """Height normal to the table (mm): box and tube ``size_mm[2]``, cylinder ``size_mm[1]``, sphere ``size_mm[0]``."""
+        return self.size_mm[self.shape.height_index]
 
     @property
     def height_m(self) -> float:
@@ -154,71 +145,35 @@ class ObjectSpec:
 
     @property
     def radius_m(self) -> float:
-        """Outer radius (m) of a cylinder, sphere or tube.
-
-        Raises
-        ------
-        ValueError
-            For a box, which has no radius (use `half_extents_m`).
-        """
-        if self.shape == "box":
-            raise ValueError(f"object {self.id!r} is a box and has no radius")
-        return self.size_m[0] / 2.0
+        """Outer radius (m) of a cylinder, sphere or tube; ValueError for a box (use `half_extents_m`)."""
+        return self.shape.radius_m(self.size_mm)
 
     @property
     def inner_radius_m(self) -> float:
-        """Inner radius (m) of a tube's hole; 0.0 for the solid cylinder and sphere.
-
-        Raises
-        ------
-        ValueError
-            For a box, which has no radius.
-        """
-        if self.shape == "box":
-            raise ValueError(f"object {self.id!r} is a box and has no radius")
-        if self.shape == "tube":
-            return self.size_m[1] / 2.0
-        return 0.0
+        """Radius (m) of a tube's hole; 0.0 for the solid cylinder and sphere; ValueError for a box."""
+        return self.shape.inner_radius_m(self.size_mm)
 
     @property
     def half_extents_m(self) -> tuple[float, float, float]:
-        """Half extents (m) of the object's axis-aligned bounding box, shape (3,).
+        """Half extents (m) of the object's axis-aligned bounding box, shape (3,), object frame (z along its height).
 
-        Frame: the object's own, z along its height.  For a box these are the
-        box's half extents (as ``p.createCollisionShape(p.GEOM_BOX, ...)`` takes them);
-        for round shapes ``(r, r, height / 2)``.
+        For a box these are the box's half extents; for round shapes ``(r, r, height / 2)``.
         """
-        if self.shape == "box":
-            x, y, height = self.size_m
-            return (x / 2.0, y / 2.0, height / 2.0)
-        radius = self.radius_m
-        return (radius, radius, self.height_m / 2.0)
+        return self.shape.half_extents_m(self.size_mm)
 
     @property
     def footprint_area_m2(self) -> float:
-        """Nominal area (m^2) of the bottom face that touches the table while wiping.
+        """Nominal area (m^2) of the bottom face that touches the table while wiping (`Shape.footprint_area_m2`).
 
-        Box ``x * y``; cylinder ``pi d^2 / 4``; tube the annulus
-        ``pi (d_o^2 - d_i^2) / 4``; sphere 0.0: a sphere touches a plane in a point,
-        so its contact footprint is not nominal but follows from how far it
-        penetrates the table under load (a disc of radius ``sqrt(2 r depth)``),
-        which the simulator computes from the contact.
+        0.0 for a sphere: it touches a plane in a point, and its contact footprint
+        follows from how far it is pressed in, which the simulator computes.
         """
-        size = self.size_m
-        if self.shape == "box":
-            return size[0] * size[1]
-        if self.shape == "cylinder":
-            return math.pi * size[0] ** 2 / 4.0
-        if self.shape == "tube":
-            return math.pi * (size[0] ** 2 - size[1] ** 2) / 4.0
-        return 0.0
+        return self.shape.footprint_area_m2(self.size_mm)
 
     @property
     def volume_m3(self) -> float:
         """Volume (m^3) of the nominal solid."""
-        if self.shape == "sphere":
-            return math.pi * self.size_m[0] ** 3 / 6.0
-        return self.footprint_area_m2 * self.height_m
+        return self.shape.volume_m3(self.size_mm)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict of the spec: the file's keys plus ``id`` and ``source`` (str)."""
@@ -385,12 +340,13 @@ def _spec_from_table(data: dict[str, Any], object_id: str, path: Path, where: st
         )
     if shape not in SHAPES:
         raise BadInput(f"{where}: shape = {_show(shape)}: must be one of {', '.join(SHAPES)}")
+    shape = Shape(shape)
 
     size_raw = data["size_mm"]
     if not isinstance(size_raw, list):
         raise BadInput(f"{where}: size_mm = {_show(size_raw)}: must be an array of numbers (mm)")
     size = tuple(_number(where, f"size_mm[{i}]", value) for i, value in enumerate(size_raw))
-    axes = SIZE_AXES[shape]
+    axes = shape.size_axes
     if len(size) != len(axes):
         raise BadInput(
             f"{where}: size_mm = {_show(list(size))}: a {shape} needs {len(axes)} "
@@ -400,7 +356,7 @@ def _spec_from_table(data: dict[str, Any], object_id: str, path: Path, where: st
 
     for i, value in enumerate(size):
         _require(where, f"size_mm[{i}]", value, value > 0, "must be > 0")
-    if shape == "tube":
+    if shape is Shape.TUBE:
         outer, inner = size[0], size[1]
         _require(
             where, "size_mm[1]", inner, inner < outer,
@@ -421,7 +377,7 @@ def _spec_from_table(data: dict[str, Any], object_id: str, path: Path, where: st
     efficacy = numbers["cleaning_efficacy"]
     _require(where, "cleaning_efficacy", efficacy, 0.0 <= efficacy <= 1.0, "must be in [0, 1]")
 
-    height_index = _HEIGHT_INDEX[shape]
+    height_index = shape.height_index
     low, high = SAFE_HEIGHT_MM
     height = size[height_index]
     _require(

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
@@ -19,16 +20,24 @@ Region = tuple[float, float, float, float]
 """An axis-aligned rectangle of the table plane, (x_min, y_min, x_max, y_max), world frame (m)."""
 
 
+class FootprintKind(StrEnum):
+    """The outline of a contact footprint; ``str(FootprintKind.BOX) == "box"``."""
+
+    BOX = "box"
+    DISK = "disk"
+    ANNULUS = "annulus"
+
+
 @dataclass(frozen=True)
 class Footprint:
     """Where the held object touches the table, world frame (m).
 
     ``kind`` is "box" (half extents along the object's own x, y axes), "disk"
-    (outer radius) or "annulus" (outer and inner radius); ``yaw_rad`` is the object
-    x axis's angle to the world x axis.
+    (outer radius) or "annulus" (outer and inner radius), as a `FootprintKind` or its
+    name; ``yaw_rad`` is the object x axis's angle to the world x axis.
     """
 
-    kind: str
+    kind: FootprintKind
     centre_xy: tuple[float, float]
     yaw_rad: float
     half_x_m: float = 0.0
@@ -36,17 +45,20 @@ class Footprint:
     radius_m: float = 0.0
     inner_radius_m: float = 0.0
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kind", FootprintKind(self.kind))
+
     @property
     def area_m2(self) -> float:
         """Contact area (m^2)."""
-        if self.kind == "box":
+        if self.kind is FootprintKind.BOX:
             return 4.0 * self.half_x_m * self.half_y_m
         return float(np.pi * (self.radius_m**2 - self.inner_radius_m**2))
 
     @property
     def reach_m(self) -> float:
         """Radius (m) of a circle around the centre that contains the footprint."""
-        if self.kind == "box":
+        if self.kind is FootprintKind.BOX:
             return float(np.hypot(self.half_x_m, self.half_y_m))
         return self.radius_m
 
@@ -62,7 +74,7 @@ def points_in_footprint(footprint: Footprint, x: np.ndarray, y: np.ndarray) -> n
     """
     dx = np.asarray(x, dtype=float) - footprint.centre_xy[0]
     dy = np.asarray(y, dtype=float) - footprint.centre_xy[1]
-    if footprint.kind == "box":
+    if footprint.kind is FootprintKind.BOX:
         if footprint.yaw_rad == 0.0:  # callers that work in the object's frame skip the rotation
             u, v = dx, dy
         else:
@@ -72,7 +84,7 @@ def points_in_footprint(footprint: Footprint, x: np.ndarray, y: np.ndarray) -> n
         return (np.abs(u) <= footprint.half_x_m) & (np.abs(v) <= footprint.half_y_m)
     r2 = dx * dx + dy * dy
     inside = r2 <= footprint.radius_m**2
-    if footprint.kind == "annulus":
+    if footprint.kind is FootprintKind.ANNULUS:
         inside &= r2 >= footprint.inner_radius_m**2
     return inside
 
@@ -87,7 +99,7 @@ def footprint_mask(footprint: Footprint, cell_x: np.ndarray, cell_y: np.ndarray)
 
 def footprint_half_extents(footprint: Footprint) -> tuple[float, float]:
     """Half extents (m) of the footprint along world x and y."""
-    if footprint.kind == "box":
+    if footprint.kind is FootprintKind.BOX:
         c, s = abs(math.cos(footprint.yaw_rad)), abs(math.sin(footprint.yaw_rad))
         return (c * footprint.half_x_m + s * footprint.half_y_m, s * footprint.half_x_m + c * footprint.half_y_m)
     return (footprint.radius_m, footprint.radius_m)

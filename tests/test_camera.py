@@ -9,7 +9,8 @@ import pytest
 from bootstrap.catalog import load_catalog
 from bootstrap.errors import BadInput
 from bootstrap.sim.bullet import pybullet
-from bootstrap.sim.camera import GLASS_FILM_OPACITY, PINK_SAND_RGB, HeadCamera, paint_dirt
+from bootstrap.sim.camera import HeadCamera, paint_dirt
+from bootstrap.surfaces import DIRT_RGB, GLASS_FILM_OPACITY
 from bootstrap.dirt.field import VISIBLE_MASS
 from bootstrap.sim.world import World, WorldConfig
 from bootstrap.errors import BootstrapError
@@ -55,7 +56,7 @@ def test_frame_shows_dirt_only_on_the_table(world):
     frame = world.camera.capture()
     cfg = world.camera.config
     assert frame.rgb.shape == (cfg.height_px, cfg.width_px, 3) and frame.rgb.dtype == np.uint8
-    pink = np.all(np.abs(frame.rgb.astype(int) - PINK_SAND_RGB) < 40, axis=2)
+    pink = np.all(np.abs(frame.rgb.astype(int) - DIRT_RGB) < 40, axis=2)
     assert pink.sum() > 1000
     assert not np.any(pink & ~frame.table_mask)
 
@@ -67,7 +68,7 @@ def test_paint_dirt_blends_by_mass():
     mask[0, 0] = False
     mass = np.full((4, 4), 0.5)
     out = paint_dirt(rgb, mask, mass, np.eye(3))
-    expected = np.round(100 + 0.5 * (np.array(PINK_SAND_RGB) - 100))
+    expected = np.round(100 + 0.5 * (np.array(DIRT_RGB) - 100))
     assert np.allclose(out[2, 2], expected, atol=1)
     assert np.array_equal(out[0, 0], rgb[0, 0])
 
@@ -76,7 +77,7 @@ def test_paint_dirt_opacity_scales_the_blend():
     """With opacity k a cell of mass m moves its pixel a share k * m of the way (the film on glass)."""
     rgb = np.full((2, 2, 3), 100, np.uint8)
     out = paint_dirt(rgb, np.ones((2, 2), bool), np.full((2, 2), 1.0), np.eye(3), opacity=GLASS_FILM_OPACITY)
-    expected = np.round(100 + GLASS_FILM_OPACITY * (np.array(PINK_SAND_RGB) - 100))
+    expected = np.round(100 + GLASS_FILM_OPACITY * (np.array(DIRT_RGB) - 100))
     assert np.allclose(out[1, 1], expected, atol=1)
 
 
@@ -89,7 +90,7 @@ def test_glass_shows_the_dirt_as_a_faint_film():
         opaque = HeadCamera(glass._client, glass.table, config.table_top_z_m, glass.dirt, config.camera, surface="wood")
         thin, thick = film.capture(), opaque.capture()
         table = table_colour(thin.rgb, thin.table_mask & (thin.rgb == thick.rgb).all(axis=2))
-        colour = derive_dirt_colour(table, PINK_SAND_RGB, VISIBLE_MASS)
+        colour = derive_dirt_colour(table, DIRT_RGB, VISIBLE_MASS)
         levels = []
         for frame in (thin, thick):
             monitor = DirtLevelMonitor(colour)

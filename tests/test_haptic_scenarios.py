@@ -56,7 +56,7 @@ def test_chippings_spawn_on_the_board_and_are_counted_right(sponge_world):
     world = sponge_world
     board = BoardSpec((CX, CY), (0.15, 0.11))
     spawn = (CX - 0.05, CY - 0.05, CX + 0.05, CY + 0.05)
-    bed = world.add_chipping_bed(board, ChippingSpec(count=60, spawn_region=spawn), tool_footprint(world), np.random.default_rng(1))
+    bed = world.add_chipping_bed(board, ChippingSpec(count=60, spawn_region=spawn), tool_footprint(world.spec), np.random.default_rng(1))
     world.park_arm()
     world.settle(0.5)
     positions = bed.positions_m()
@@ -83,7 +83,7 @@ def test_chipping_pushed_off_the_edge_lands_on_the_table_and_counts_as_off(spong
 
     world = sponge_world
     board = BoardSpec((CX, CY), (0.10, 0.10))
-    bed = world.add_chipping_bed(board, ChippingSpec(count=3, spawn_region=(CX, CY, CX + 0.01, CY + 0.01)), tool_footprint(world), np.random.default_rng(2))
+    bed = world.add_chipping_bed(board, ChippingSpec(count=3, spawn_region=(CX, CY, CX + 0.01, CY + 0.01)), tool_footprint(world.spec), np.random.default_rng(2))
     world.park_arm()
     chip = int(bed.ids[0])
     pybullet.resetBasePositionAndOrientation(chip, [CX + 0.13, CY, bed.surface_z_m + 0.01], [0, 0, 0, 1], physicsClientId=world._client)
@@ -119,7 +119,7 @@ def test_stroke_pushes_chippings_ahead_of_the_tool(sponge_world):
     world = sponge_world
     board = BoardSpec((CX, CY), (0.15, 0.11))
     spawn = (CX - 0.06, CY - 0.02, CX, CY + 0.02)
-    tool = tool_footprint(world)
+    tool = tool_footprint(world.spec)
     bed = world.add_chipping_bed(board, ChippingSpec(count=25, spawn_region=spawn), tool, np.random.default_rng(3))
     end_x = CX + 0.08
     stroke = Stroke(((CX - 0.11, CY), (end_x, CY)))
@@ -165,7 +165,7 @@ def test_scenarios_and_recovery_plans_fit_the_task(task):
     """Planned strokes cover the medium; collect's strokes and recovery end with the tool in the goal."""
     world = World(CATALOG["sponge_s"], CONFIG, np.random.default_rng(0))
     try:
-        tool = tool_footprint(world)
+        tool = tool_footprint(world.spec)
     finally:
         world.close()
     scenario = build_scenario(task, CONFIG, tool)

@@ -31,7 +31,8 @@ from bootstrap.cycle.stages import (
 from bootstrap.errors import BadInput
 from bootstrap.haptic.calibration import absorb_calibration
 from bootstrap.runlog import RunConfig, RunLog
-from bootstrap.sim.world import SURFACES, WorldConfig
+from bootstrap.sim.world import WorldConfig
+from bootstrap.surfaces import get_surface
 
 SENSORS = ("camera", "haptic")
 TABLE_COLUMNS = ("object", "h_mm", "s", "a_hat", "a", "d_hat", "d", "d_truth", "periods", "trials")
@@ -43,8 +44,7 @@ def run_config(
     """The settings a run is started with and must be resumed with."""
     if sensor not in SENSORS:
         raise BadInput(f"--sensor {sensor}: must be one of {', '.join(SENSORS)}")
-    if surface not in SURFACES:
-        raise BadInput(f"--surface {surface}: must be one of {', '.join(SURFACES)}")
+    get_surface(surface)
     # The haptic contact models belong to the run: a resume must estimate with the same ones.
     parameters = {"cycle": settings.to_dict(), "surface": surface, "haptic_calibration": absorb_calibration().digest[:16]}
     return RunConfig(seed, catalog_hash(catalog), sensor, parameters, __version__)

@@ -500,7 +500,7 @@ def run_haptic_task(spec: ObjectSpec, options: HapticOptions, config: WorldConfi
     seed, tool_id = options.seed, spec.id
     dirt_rng = stage_rng(seed, "table", "dirt_patch")
     with World(spec, config, stage_rng(seed, tool_id, f"haptic-{task.value}-sensor"), dirt_rng=dirt_rng) as world:
-        tool = tool_footprint(world, absorb_calibration().sphere_indentation_share.get(world.spec.id))
+        tool = tool_footprint(world.spec, absorb_calibration().sphere_indentation_share.get(world.spec.id))
         scenario = build_scenario(task, config, tool, _reach_of(world, params))
         if scenario.board is not None:
             chippings = ChippingSpec(count=options.chippings, spawn_region=scenario.medium_region)

@@ -22,11 +22,7 @@ from bootstrap.sensors.haptic import HapticDirtSensor
 from bootstrap.sensors.media import MediaRecorder
 from bootstrap.sim.world import World, WorldConfig
 from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial
-
-CAMERA_SURFACES = ("wood",)
-"""Surfaces on which `wipe` measures with the head camera by default: on glass the film is
-too faint for it (it would read "clean" and stop the trial early on eq. 1)."""
-
+from bootstrap.surfaces import SURFACES
 
 @dataclass(frozen=True)
 class WipeOptions:
@@ -40,13 +36,13 @@ class WipeOptions:
     frames_dir: Path | None = None
     video_path: Path | None = None
     camera: bool | None = None
-    """Measure with the head camera (and stop on eq. 1); None: on the surfaces whose dirt it can see (`CAMERA_SURFACES`)."""
+    """Measure with the head camera (and stop on eq. 1); None: where it can see the dirt (`Surface.camera_sees_dirt`)."""
     surface: str = "wood"
 
     @property
     def camera_on(self) -> bool:
         """Whether the head camera measures this experiment."""
-        return self.surface in CAMERA_SURFACES if self.camera is None else self.camera
+        return SURFACES[self.surface].camera_sees_dirt if self.camera is None else self.camera
 
 
 @dataclass

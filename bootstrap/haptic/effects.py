@@ -43,9 +43,10 @@ import numpy as np
 from scipy.signal import fftconvolve
 from scipy.spatial import cKDTree
 
-from bootstrap.geometry import CELL_M, Footprint, footprint_mask, points_in_footprint
+from bootstrap.geometry import CELL_M, Footprint, FootprintKind, footprint_mask, points_in_footprint
 
-FOOTPRINT_KINDS = ("box", "disk", "annulus")
+_KERNEL_KINDS = tuple(FootprintKind)
+"""Footprint kinds by the integer `_push_kernel` knows them as (0 box, 1 disk, 2 annulus)."""
 PUSH_RUN = 8
 """Samples per run in `push`: its bounding box selects the particles it may move."""
 RUNS_PER_SCAN = 16
@@ -68,13 +69,11 @@ class Task(str, Enum):
 
 def check_footprint(footprint: Footprint) -> None:
     """Raise ValueError unless ``footprint`` is a box, disk or annulus of positive size."""
-    if footprint.kind not in FOOTPRINT_KINDS:
-        raise ValueError(f"tool footprint kind {footprint.kind!r}: expected one of {', '.join(FOOTPRINT_KINDS)}")
-    if footprint.kind == "box" and not (footprint.half_x_m > 0.0 and footprint.half_y_m > 0.0):
+    if footprint.kind is FootprintKind.BOX and not (footprint.half_x_m > 0.0 and footprint.half_y_m > 0.0):
         raise ValueError(f"box footprint half sizes {footprint.half_x_m}, {footprint.half_y_m}: must be > 0")
-    if footprint.kind != "box" and not footprint.radius_m > 0.0:
+    if footprint.kind is not FootprintKind.BOX and not footprint.radius_m > 0.0:
         raise ValueError(f"{footprint.kind} footprint radius {footprint.radius_m}: must be > 0")
-    if footprint.kind == "annulus" and not 0.0 <= footprint.inner_radius_m < footprint.radius_m:
+    if footprint.kind is FootprintKind.ANNULUS and not 0.0 <= footprint.inner_radius_m < footprint.radius_m:
         raise ValueError(
             f"annulus inner radius {footprint.inner_radius_m}: must be >= 0 and < radius {footprint.radius_m}"
         )
@@ -115,7 +114,7 @@ def _unit_ball_frame(footprint: Footprint) -> tuple[np.ndarray, float]:
     Box: its own frame scaled by its half sizes, Chebyshev norm (p = inf); disk and
     annulus: scaled by the outer radius, Euclidean norm.
     """
-    if footprint.kind == "box":
+    if footprint.kind is FootprintKind.BOX:
         c, s = np.cos(footprint.yaw_rad), np.sin(footprint.yaw_rad)
         hx, hy = footprint.half_x_m, footprint.half_y_m
         return np.array([[c / hx, -s / hy], [s / hx, c / hy]]), np.inf
@@ -135,7 +134,7 @@ def absorbed(positions_m: np.ndarray, centres_m: np.ndarray, footprint: Footprin
     hit = np.zeros(len(positions_m), dtype=bool)
     if len(positions_m) == 0 or len(centres_m) == 0:
         return hit
-    if footprint.kind == "annulus" and footprint.inner_radius_m > 0.0:
+    if footprint.kind is FootprintKind.ANNULUS and footprint.inner_radius_m > 0.0:
         return _in_annuli(positions_m, centres_m, footprint)
     frame, norm = _unit_ball_frame(footprint)
     points, tree = positions_m @ frame, cKDTree(centres_m @ frame)
@@ -252,7 +251,7 @@ def exit_distance(footprint: Footprint, dx: np.ndarray, dy: np.ndarray, ux: floa
     sides, in its own frame; disk and annulus: the exit through the outer circle.
     Meaningless for points outside the footprint (callers mask them).
     """
-    if footprint.kind == "box":
+    if footprint.kind is FootprintKind.BOX:
         if footprint.yaw_rad != 0.0:
             c, s = np.cos(footprint.yaw_rad), np.sin(footprint.yaw_rad)
             dx, dy = c * dx + s * dy, -s * dx + c * dy
@@ -311,7 +310,7 @@ def push(
     moved = np.zeros(len(touched), dtype=bool)
     centres, steps = centres_m @ to_tool, directions @ to_tool
     shape = np.array([
-        FOOTPRINT_KINDS.index(footprint.kind), footprint.half_x_m, footprint.half_y_m,
+        _KERNEL_KINDS.index(footprint.kind), footprint.half_x_m, footprint.half_y_m,
         footprint.radius_m, footprint.inner_radius_m,
     ])
     surface = np.full(6, np.nan)  # collect: no surface

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from bootstrap.errors import BadInput, BootstrapError
-from bootstrap.sim.camera import PINK_SAND_RGB
 from bootstrap.dirt.field import VISIBLE_MASS
+from bootstrap.surfaces import DIRT_RGB
 from bootstrap.haptic.effects import exposure
 from bootstrap.sim.world import World
 from bootstrap.sensors.haptic import tool_footprint
@@ -143,7 +143,7 @@ class CameraDirtSensor:
         frame = self.capture(world)
         # Calibrate the colour on the rendered table away from the dirt: the robot knows
         # the dirt's colour (the paper specifies pink sand) but not how its table renders.
-        colour: DirtColour = derive_dirt_colour(table_colour(frame.rgb, frame.table_mask), PINK_SAND_RGB, VISIBLE_MASS)
+        colour: DirtColour = derive_dirt_colour(table_colour(frame.rgb, frame.table_mask), DIRT_RGB, VISIBLE_MASS)
         self.monitor = DirtLevelMonitor(
             colour, min_visible_fraction=self.settings.min_visible_fraction, rate_window_s=self.settings.rate_window_s
         )
@@ -171,7 +171,7 @@ class CameraDirtSensor:
         self._current_period = -1
         self._wipe_start_t = None
         self._next_approach_t = self._interval_s
-        self._tool = tool_footprint(world)
+        self._tool = tool_footprint(world.spec)
         self._contacts = []
         self._last_xy = None
         self._pixel_xy = None

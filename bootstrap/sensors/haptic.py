@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bootstrap.catalog import ObjectSpec
 from bootstrap.haptic import ContactModel, HapticEstimate, HapticRecord, ParticleSet, SampleLabel, Task, estimate_effect
 from bootstrap.haptic.calibration import absorb_calibration, contact_model_for
 from bootstrap.geometry import Footprint
@@ -34,24 +35,24 @@ SPHERE_INDENTATION_SHARE = 0.1
 only: the robot does not know the material); the calibration may set it per tool."""
 
 
-def tool_footprint(world: World, indentation_share: float | None = None) -> Footprint:
-    """The held tool's contact footprint (centre at the origin) from its geometry.
+def tool_footprint(spec: ObjectSpec, indentation_share: float | None = None) -> Footprint:
+    """The tool's contact footprint (centre at the origin) from its geometry alone, held level.
 
     Flat-bottomed tools touch with their bottom face; a sphere with the cap of a
     depth ``indentation_share`` (default `SPHERE_INDENTATION_SHARE`) of its radius.
     """
-    spec = world.spec
-    if spec.shape != "sphere":
-        return world.footprint(np.zeros(3), 0.0)
+    if not spec.shape.point_contact:
+        return spec.shape.footprint(spec.size_mm)
     share = SPHERE_INDENTATION_SHARE if indentation_share is None else indentation_share
-    return sphere_footprint(spec.radius_m, share)
+    return sphere_footprint(spec, share)
 
 
-def sphere_footprint(radius_m: float, indentation_share: float) -> Footprint:
-    """The contact disk of a sphere of ``radius_m`` pressed in by ``indentation_share`` of its radius."""
+def sphere_footprint(spec: ObjectSpec, indentation_share: float) -> Footprint:
+    """The contact disk of a sphere pressed in by ``indentation_share`` of its radius."""
+    radius_m = spec.radius_m
     depth = indentation_share * radius_m
     contact = math.sqrt(max(2.0 * radius_m * depth - depth * depth, 0.0))
-    return Footprint("disk", (0.0, 0.0), math.pi / 2, radius_m=contact)
+    return spec.shape.footprint(spec.size_mm, contact_radius_m=contact)
 
 
 @dataclass(frozen=True)
@@ -102,7 +103,7 @@ class HapticDirtSensor:
         if self.initial_particles is None:
             self.localize(world)
         share = absorb_calibration().sphere_indentation_share.get(world.spec.id)
-        self._tool = tool_footprint(world, share)
+        self._tool = tool_footprint(world.spec, share)
         self._samples = []
 
     def step(self, world: World, t_s: float, period: int) -> None:

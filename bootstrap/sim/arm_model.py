@@ -26,6 +26,8 @@ from typing import Protocol, Sequence
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from bootstrap.shapes import Shape
+
 ARM_JOINT_NAMES = (
     "shoulder_1",
     "shoulder_2",
@@ -69,8 +71,6 @@ HAND_LENGTH_M = 0.14
 HAND_WIDTH_M = 0.09
 PALM_THICKNESS_M = 0.04
 HAND_MASS_KG = 0.8
-TUBE_RING_SEGMENTS = 6
-CYLINDER_STAR_BOXES = 3
 # Where the held object's top face sits in the flange frame: below the palm, at the
 # middle of the hand's length.
 OBJECT_MOUNT_IN_FLANGE_M = np.array([PALM_THICKNESS_M / 2 + 0.005, 0.0, 0.075])
@@ -88,7 +88,7 @@ LEVEL_FLANGE_MATRIX = np.array(
 class ShapeSpec(Protocol):
     """What the URDF writer needs of a catalog object (see `bootstrap.catalog`)."""
 
-    shape: str
+    shape: Shape
     size_mm: Sequence[float]
     mass_kg: float
     height_m: float
@@ -178,72 +178,38 @@ def _segment_link(name: str, mass: float, end: np.ndarray | None, radius: float,
 
 
 def object_geometry_xml(spec: ShapeSpec, origin_in_object: np.ndarray) -> list[str]:
-    """URDF <geometry> bodies (visual and collision) of a held object.
+    """URDF <visual> and <collision> elements of a held object, from `Shape.collision_parts`.
 
     The object's frame has z up along its height, origin at its bottom face's centre.
-    A tube (toilet paper) is a ring of boxes: URDF has no hollow primitive, and a ring
-    keeps the annular footprint that decides where the tube wipes.
     """
-    size = np.asarray(spec.size_mm, dtype=float) / 1000.0
-    parts: list[tuple[np.ndarray, float, str] | tuple[np.ndarray, float, str, str]] = []
-    if spec.shape == "box":
-        x, y, h = size
-        parts.append((np.array([0, 0, h / 2]), 0.0, f'<box size="{x:.5f} {y:.5f} {h:.5f}"/>'))
-    elif spec.shape == "cylinder":
-        # Collision: a star of boxes.  Bullet's cylinder-box contact keeps 1-4 points
-        # that come and go while sliding, so its soft-contact force jumps by a factor
-        # of 2-4 (measured here); box-box contact keeps 4 points per box every step.
-        d, h = size
-        n = CYLINDER_STAR_BOXES
-        width = d * np.tan(np.pi / (2 * n))
-        for k in range(n):
-            geometry = f'<box size="{d:.5f} {width:.5f} {h:.5f}"/>'
-            parts.append((np.array([0, 0, h / 2]), np.pi * k / n, geometry, "collision"))
-        parts.append((np.array([0, 0, h / 2]), 0.0, f'<cylinder radius="{d / 2:.5f}" length="{h:.5f}"/>', "visual"))
-    elif spec.shape == "sphere":
-        (d,) = size
-        parts.append((np.array([0, 0, d / 2]), 0.0, f'<sphere radius="{d / 2:.5f}"/>'))
-    elif spec.shape == "tube":
-        outer, inner, h = size
-        n = TUBE_RING_SEGMENTS
-        r_mid = (outer + inner) / 4
-        wall = (outer - inner) / 2
-        chord = 2 * (outer / 2) * np.sin(np.pi / n)
-        for k in range(n):
-            angle = 2 * np.pi * k / n
-            centre = np.array([r_mid * np.cos(angle), r_mid * np.sin(angle), h / 2])
-            parts.append((centre, angle, f'<box size="{wall:.5f} {chord:.5f} {h:.5f}"/>'))
-    else:  # validated by the catalog; kept as a typed failure for programmatic callers
-        raise ValueError(f"unknown shape {spec.shape!r}")
     xml = []
-    for centre, yaw, geometry, *role in parts:
+    for part in spec.shape.collision_parts(spec.size_mm):
+        if part.primitive == "box":
+            geometry = '<box size="{:.5f} {:.5f} {:.5f}"/>'.format(*part.dims_m)
+        elif part.primitive == "cylinder":
+            geometry = '<cylinder radius="{:.5f}" length="{:.5f}"/>'.format(*part.dims_m)
+        else:
+            geometry = '<sphere radius="{:.5f}"/>'.format(*part.dims_m)
         frame = np.eye(4)
-        frame[:3, :3] = Rotation.from_euler("z", yaw).as_matrix()
-        frame[:3, 3] = centre + origin_in_object
-        if not role or role[0] == "visual":
+        frame[:3, :3] = Rotation.from_euler("z", part.yaw_rad).as_matrix()
+        frame[:3, 3] = np.asarray(part.centre_m) + origin_in_object
+        if part.role in ("both", "visual"):
             xml.append(f'<visual>{_origin(frame)}<geometry>{geometry}</geometry><material name="object"/></visual>')
-        if not role or role[0] == "collision":
+        if part.role in ("both", "collision"):
             xml.append(f"<collision>{_origin(frame)}<geometry>{geometry}</geometry></collision>")
     return xml
-
-
 
 
 def contact_points_per_body(spec: ShapeSpec) -> int:
     """How many contact points Bullet keeps for the object's bottom on a plane.
 
     Bullet keeps at most 4 points per manifold, one manifold per collision shape: a
-    flat face gives 4, a sphere 1, the cylinder's star and the tube's ring of boxes 4
-    per box.  Contact
-    stiffness acts per point, so the total stiffness is split by this count.
+    flat box face gives 4, a sphere 1, so the cylinder's star and the tube's ring of
+    boxes give 4 per box.  Contact stiffness acts per point, so the total stiffness is
+    split by this count.
     """
-    if spec.shape == "sphere":
-        return 1
-    if spec.shape == "tube":
-        return 4 * TUBE_RING_SEGMENTS
-    if spec.shape == "cylinder":
-        return 4 * CYLINDER_STAR_BOXES
-    return 4
+    parts = [p for p in spec.shape.collision_parts(spec.size_mm) if p.role in ("both", "collision")]
+    return sum(1 if part.primitive == "sphere" else 4 for part in parts)
 
 
 def tool_in_flange(height_m: float) -> np.ndarray:

@@ -9,11 +9,11 @@ mode and a ``loadTexture`` per frame leaks memory, so neither is used.)
 Frames: pixel (u, v) with u to the right and v down, origin at the top-left corner.
 The homography maps table-plane points (x, y, 1) in world metres to (u, v, 1) pixels.
 
-Surfaces: on the wooden table the sand is opaque (a full cell paints the pixel in the
-sand's colour).  On glass it lies as a thin translucent film, as water streaks or dust
-do: a full cell tints the pixel only `GLASS_FILM_OPACITY` of the way to the sand's
-colour, so the camera sees only the thickest film and loses it as soon as the tool
-thins it, long before the ground truth calls the cell clean (the haptic paper's case).
+Surfaces (`bootstrap.surfaces`): on the wooden table the sand is opaque (a full cell
+paints the pixel in the sand's colour).  On glass it lies as a thin translucent film, as
+water streaks or dust do: a full cell tints the pixel only `Surface.dirt_opacity` of the
+way to the sand's colour, so the camera sees only the thickest film and loses it as soon
+as the tool thins it, long before the ground truth calls the cell clean.
 """
 
 from __future__ import annotations
@@ -23,21 +23,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from bootstrap.sim.bullet import pybullet
 from bootstrap.dirt.field import DirtField
 from bootstrap.geometry import CELL_M
-
-PINK_SAND_RGB = (232, 116, 170)
-GLASS_FILM_OPACITY = 0.45
-"""Share of the way a full dirt cell tints a glass pixel toward the sand's colour.
-
-A dirt cell of mass m paints pixel + 0.45 m (sand - pixel) on glass: the film reaches
-the segmentation's threshold (a blend of 0.4, `bootstrap.dirt.field.VISIBLE_MASS`) only
-where m > 0.89, while the ground truth counts m > 0.4 as dirty; a fresh heap (mass
-0.75-1) shows about half of itself, and a cell the tool has touched at all vanishes.
-"""
-DIRT_OPACITY = {"wood": 1.0, "glass": GLASS_FILM_OPACITY}
-"""How opaque a full dirt cell looks on each table surface (`bootstrap.sim.world.SURFACES`)."""
+from bootstrap.sim.bullet import pybullet
+from bootstrap.surfaces import DIRT_RGB, SURFACES, Surface
 
 
 @dataclass(frozen=True)
@@ -126,13 +115,13 @@ def paint_dirt(
     table_mask: np.ndarray,
     mass: np.ndarray,
     image_from_grid: np.ndarray,
-    colour=PINK_SAND_RGB,
+    colour=DIRT_RGB,
     opacity: float = 1.0,
 ) -> np.ndarray:
     """Blend the dirt (mass in [0, 1] per cell, (ny, nx)) onto the table pixels of ``rgb``.
 
     pixel = (1 - a) * pixel + a * colour with a = ``opacity`` * m, where the warped mass
-    m > 0 and the pixel shows the table (opacity 1: opaque sand; `DIRT_OPACITY` for a
+    m > 0 and the pixel shows the table (opacity 1: opaque sand; `Surface.dirt_opacity` for a
     film on glass); returns a new (H, W, 3) uint8 image.
     """
     height, width = table_mask.shape
@@ -150,8 +139,8 @@ def paint_dirt(
 class HeadCamera:
     """The head camera of one world (thin holder of its matrices and the dirt overlay).
 
-    ``surface`` is the table's ("wood" or "glass"): it sets how opaque the dirt looks
-    (`DIRT_OPACITY`).
+    ``surface`` is the table's (`bootstrap.surfaces.Surface` or its name): it sets how
+    opaque the dirt looks (`Surface.dirt_opacity`).
     """
 
     def __init__(
@@ -161,13 +150,15 @@ class HeadCamera:
         table_z_m: float,
         dirt: DirtField,
         config: CameraConfig = CameraConfig(),
-        surface: str = "wood",
+        surface: Surface | str = "wood",
     ) -> None:
-        if surface not in DIRT_OPACITY:
-            raise ValueError(f"surface = {surface!r}: must be one of {', '.join(DIRT_OPACITY)}")
+        if isinstance(surface, str):
+            if surface not in SURFACES:
+                raise ValueError(f"surface = {surface!r}: must be one of {', '.join(SURFACES)}")
+            surface = SURFACES[surface]
         self.config = config
         self.surface = surface
-        self._opacity = DIRT_OPACITY[surface]
+        self._opacity = surface.dirt_opacity
         self._client = client
         self._table = table_body
         self._dirt = dirt

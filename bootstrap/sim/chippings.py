@@ -56,7 +56,7 @@ from typing import Sequence
 import numpy as np
 
 from bootstrap.sim.bullet import pybullet
-from bootstrap.geometry import Footprint, Region
+from bootstrap.geometry import Footprint, FootprintKind, Region
 
 GLASS_DENSITY_KG_M3 = 2500.0
 STATIC_GROUP = 0x02  # PyBullet's default group of static bodies (the table)
@@ -135,7 +135,7 @@ def _skin_outline(footprint: Footprint, spec: SkinSpec) -> list[tuple[np.ndarray
     per side, a disk or an annulus a regular polygon inscribed in the outer circle.
     """
     r = spec.capsule_radius_m
-    if footprint.kind == "box":
+    if footprint.kind is FootprintKind.BOX:
         hx, hy = footprint.half_x_m - r, footprint.half_y_m - r
         return [
             (np.array([hx, 0.0, r]), math.pi / 2, 2 * hy),

@@ -35,6 +35,8 @@ import math
 from dataclasses import dataclass
 from typing import Protocol, Sequence
 
+from bootstrap.shapes import Shape
+
 NOMINAL_FORCE_N = 25.0
 MAX_NOMINAL_STRAIN = 0.4
 
@@ -42,7 +44,7 @@ MAX_NOMINAL_STRAIN = 0.4
 class MaterialSpec(Protocol):
     """What this module needs of a catalog object (see `bootstrap.catalog.ObjectSpec`)."""
 
-    shape: str
+    shape: Shape
     size_mm: Sequence[float]
     youngs_modulus_pa: float
     poisson_ratio: float
@@ -63,7 +65,7 @@ class ContactCompliance:
 def object_stiffness(spec: MaterialSpec) -> float:
     """Stiffness (N/m) of the object alone, pressed along its height (see module docstring)."""
     youngs = spec.youngs_modulus_pa
-    if spec.shape == "sphere":
+    if spec.shape.point_contact:
         radius = spec.radius_m
         effective = youngs / (1.0 - spec.poisson_ratio**2)
         depth = (3.0 * NOMINAL_FORCE_N / (4.0 * effective * math.sqrt(radius))) ** (2.0 / 3.0)

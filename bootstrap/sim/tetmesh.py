@@ -44,6 +44,8 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
+from bootstrap.shapes import Shape
+
 MAX_NODES_PER_AXIS = 5
 """Default grid resolution: at most this many nodes along any axis (125 nodes at most)."""
 
@@ -67,7 +69,7 @@ def _kuhn_tetras() -> np.ndarray:
 class ShapeSpec(Protocol):
     """What this module needs of a catalog object (see `bootstrap.catalog.ObjectSpec`)."""
 
-    shape: str
+    shape: Shape
     size_mm: Sequence[float]
 
 
@@ -380,15 +382,14 @@ def mesh_for(
     if max_nodes_per_axis < 3:
         raise ValueError(f"max_nodes_per_axis = {max_nodes_per_axis}: must be >= 3")
     size = [value / 1000.0 for value in spec.size_mm]
-    if spec.shape == "box":
+    shape = Shape(spec.shape)
+    if shape is Shape.BOX:
         return box_mesh(size, max_nodes_per_axis, patch)
-    if spec.shape == "cylinder":
+    if shape is Shape.CYLINDER:
         return cylinder_mesh(size[0], size[1], max_nodes_per_axis, patch)
-    if spec.shape == "sphere":
+    if shape is Shape.SPHERE:
         return sphere_mesh(size[0], max_nodes_per_axis)
-    if spec.shape == "tube":
-        return tube_mesh(size[0], size[1], size[2], max_nodes_per_axis, patch=patch)
-    raise ValueError(f"shape {spec.shape!r}: must be one of box, cylinder, sphere, tube")
+    return tube_mesh(size[0], size[1], size[2], max_nodes_per_axis, patch=patch)
 
 
 def vtk_text(mesh: TetMesh, title: str = "tetrahedral mesh") -> str:

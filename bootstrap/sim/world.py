@@ -34,6 +34,7 @@ from bootstrap.sim.compliance import ContactCompliance, contact_compliance
 from bootstrap.dirt.field import DirtField
 from bootstrap.geometry import Footprint
 from bootstrap.sim.kinematics import KinematicModel
+from bootstrap.surfaces import get_surface
 
 ARM_JOINTS = list(range(7))
 FLANGE_LINK = 7  # the hand, child of the wrist force/torque sensor joint
@@ -41,9 +42,6 @@ FT_JOINT = 7
 OBJECT_LINK = 8
 JOINT_FORCE_NM = [150.0, 150.0, 100.0, 80.0, 40.0, 30.0, 30.0]
 
-SURFACE_FRICTION = {"wood": 0.5, "glass": 0.25}
-SURFACES = tuple(SURFACE_FRICTION)
-"""Table surfaces: the wooden kitchen table (default) and a glass pane (faint dirt, the haptic paper's case)."""
 
 
 @dataclass(frozen=True)
@@ -60,6 +58,7 @@ class WorldConfig:
     contact_damping_ratio: float = 0.7
     effective_tool_mass_kg: float = 3.0
     surface: str = "wood"
+    """Name of the table surface (`bootstrap.surfaces.SURFACES`)."""
     force_noise_n: float = 0.3
     solver_iterations: int = 20
     camera: CameraConfig = CameraConfig()
@@ -112,6 +111,7 @@ class World:
     ) -> None:
         self.spec = spec
         self.config = config
+        self.surface = get_surface(config.surface, "WorldConfig.surface")
         self.rng = rng
         self.physics_steps = 0
         self._client = connect(gui, (1.1, 200, -35, (0.1, 0.35, 0.85)))
@@ -163,7 +163,7 @@ class World:
             patch_centre_xy=config.wipe_centre_xy_m,
             patch_radii_m=config.patch_radii_m,
         )
-        self.camera = HeadCamera(cid, self.table, config.table_top_z_m, self.dirt, config.camera, surface=config.surface)
+        self.camera = HeadCamera(cid, self.table, config.table_top_z_m, self.dirt, config.camera, surface=self.surface)
         self.q_command = np.zeros(7)
         self._tare = np.zeros(3)
         self._last_wrist_force = np.zeros(3)
@@ -175,13 +175,13 @@ class World:
         top = self.config.table_top_z_m
         half = [0.6, 0.45, top / 2]
         shape = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half, physicsClientId=cid)
-        colour = [0.62, 0.45, 0.3, 1] if self.config.surface == "wood" else [0.75, 0.85, 0.9, 1]
+        colour = list(self.surface.rgba)
         visual = pybullet.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=colour, physicsClientId=cid)
         self.table = pybullet.createMultiBody(
             0, shape, visual, basePosition=[0.1, 0.55, top / 2], physicsClientId=cid
         )
         pybullet.changeDynamics(
-            self.table, -1, lateralFriction=SURFACE_FRICTION[self.config.surface], physicsClientId=cid
+            self.table, -1, lateralFriction=self.surface.friction, physicsClientId=cid
         )
 
     def close(self) -> None:
@@ -347,21 +347,14 @@ class World:
     def footprint(self, tcp: np.ndarray, penetration_m: float) -> Footprint:
         """Contact footprint of the held object with its bottom at ``tcp`` (3,)."""
         spec = self.spec
-        size = np.asarray(spec.size_mm, dtype=float) / 1000.0
-        # Object x axis = flange z = world +y for the level grasp.
-        yaw = math.pi / 2
         centre = (float(tcp[0]), float(tcp[1]))
-        if spec.shape == "box":
-            return Footprint("box", centre, yaw, half_x_m=size[0] / 2, half_y_m=size[1] / 2)
-        if spec.shape == "cylinder":
-            return Footprint("disk", centre, yaw, radius_m=size[0] / 2)
-        if spec.shape == "tube":
-            return Footprint("annulus", centre, yaw, radius_m=size[0] / 2, inner_radius_m=size[1] / 2)
-        radius = size[0] / 2
+        if not spec.shape.point_contact:
+            return spec.shape.footprint(spec.size_mm, centre)
+        radius = spec.radius_m
         depth = min(penetration_m * self._object_compression_share, radius)
         # Spherical cap on the plane, quantised to half a dirt cell (1 mm) for the stencil cache.
         contact_radius = math.sqrt(max(2 * radius * depth - depth * depth, 0.0))
-        return Footprint("disk", centre, yaw, radius_m=round(contact_radius * 1000.0) / 1000.0)
+        return spec.shape.footprint(spec.size_mm, centre, round(contact_radius * 1000.0) / 1000.0)
 
     def _wipe_dirt(self) -> None:
         force, depth = self.table_contact()
