@@ -179,6 +179,15 @@ def wipe_command(
 RUN_HELP = "Run directory (created if needed); an existing one is resumed."
 
 
+def _experiment(sensor: str, surface: str):
+    """The run's `ExperimentConfig` from the options; BadInput for an unknown sensor or surface."""
+    from bootstrap.cycle.config import SENSORS, ExperimentConfig
+
+    if sensor not in SENSORS:
+        raise BadInput(f"--sensor {sensor}: must be one of {', '.join(SENSORS)}")
+    return ExperimentConfig(sensor=sensor).with_surface(_surface(surface))
+
+
 def _object_list(text: Optional[str], catalog) -> list[str]:
     from bootstrap.catalog import get_object
     from bootstrap.cycle.engine import DEFAULT_CAMPAIGN
@@ -216,10 +225,10 @@ def cycle_command(
 
     if seed < 0:
         raise BadInput(f"--seed = {seed}: must be an integer >= 0")
-    _surface(surface)
+    config = _experiment(sensor, surface)
     objects = _catalog(catalog)
     spec = get_object(objects, object_id)
-    row = run_objects(run, objects, [spec.id], seed, sensor, surface=surface)[0]
+    row = run_objects(run, objects, [spec.id], seed, config)[0]
     print(json.dumps(row) if as_json else format_table([row], TABLE_COLUMNS, "markdown"))
 
 
@@ -244,11 +253,11 @@ def campaign_command(
 
     if seed < 0:
         raise BadInput(f"--seed = {seed}: must be an integer >= 0")
-    _surface(surface)
+    config = _experiment(sensor, surface)
     objects = _catalog(catalog)
     ids = _object_list(objects_text, objects)
     started = time.perf_counter()
-    with open_cycle(run, objects, seed, sensor, surface=surface) as cycle:
+    with open_cycle(run, objects, seed, config) as cycle:
         with campaign_progress(len(ids), enabled=not as_json) as progress:
             cycle.ctx.progress = progress
             rows = [cycle.run_object(object_id) for object_id in ids]

@@ -22,8 +22,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import pandas as pd  # noqa: E402
 
-from bootstrap.cycle.engine import LearningCycle  # noqa: E402
-from bootstrap.cycle.stages import CycleContext, ExecutionStage, ExperimentStage, ModelStage  # noqa: E402
+from bootstrap.cycle.engine import object_results  # noqa: E402
+from bootstrap.cycle.records import SOFT_SOFTNESS_M  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 
 # learn-to-wipe Table I: a_hat, a, d_hat, d.
@@ -42,37 +42,36 @@ def main() -> None:
     parser.add_argument("--run", type=Path, required=True)
     args = parser.parse_args()
     log = RunLog.read(args.run)
-    cycle = LearningCycle(CycleContext(log, {}))
+    try:
+        results = object_results(log)
+    finally:
+        log.close()
     rows, predicted_err, reestimated_err, learning_curve = [], [], [], []
     adaptive_steps = []
-    for obj in cycle.done():
-        iteration = cycle.iteration_of(obj)
-        exp = log.get_stage(obj, iteration, ExperimentStage.name)
-        model = log.get_stage(obj, iteration, ModelStage.name)
-        execution = log.get_stage(obj, iteration, ExecutionStage.name)
-        a, s = exp["main"]["amplitude"], exp["softness_m"]
+    for result in results:
+        obj, exp, model, execution = result.object, result.experiment, result.model, result.execution
+        a, s = exp.main.amplitude, exp.softness_m
         paper = TABLE_I.get(obj, (None,) * 4)
         rows.append({
-            "object": obj, "h_mm": round(exp["height_mm"]), "s": round(s, 4),
-            "a_hat": exp["amplitude_hat"], "a_re": model["amplitude_reestimate"], "a": a,
-            "d_hat": exp["dirt_level_hat"], "d_re": model["dirt_level_reestimate"], "d": exp["main"]["dirt_level"],
-            "d_truth": exp["main"]["dirt_truth"],
+            "object": obj, "h_mm": round(exp.height_mm), "s": round(s, 4),
+            "a_hat": exp.amplitude_hat, "a_re": model.amplitude_reestimate, "a": a,
+            "d_hat": exp.dirt_level_hat, "d_re": model.dirt_level_reestimate, "d": exp.main.dirt_level,
+            "d_truth": exp.main.dirt_truth,
             "paper a_hat": paper[0], "paper a": paper[1], "paper d_hat": paper[2], "paper d": paper[3],
         })
-        if s >= 0.02:
-            if exp["amplitude_hat"] is not None:
-                predicted_err.append(abs(exp["amplitude_hat"] - a) / a)
-            if model["amplitude_reestimate"] is not None:
-                reestimated_err.append(abs(model["amplitude_reestimate"] - a) / a)
+        if s >= SOFT_SOFTNESS_M:
+            if exp.amplitude_hat is not None:
+                predicted_err.append(abs(exp.amplitude_hat - a) / a)
+            if model.amplitude_reestimate is not None:
+                reestimated_err.append(abs(model.amplitude_reestimate - a) / a)
         learning_curve.append({
-            "object": obj, "a": a, "a_exec": execution["amplitude"], "a_exec from": execution["amplitude_source"],
-            "execution": execution["execution"]["steps_to_band"],
-            "execution in band": execution["execution"]["force_in_band"],
-            "adaptation from a0 = 1": execution["baseline"]["steps_to_band"],
+            "object": obj, "a": a, "a_exec": execution.amplitude, "a_exec from": execution.amplitude_source,
+            "execution": execution.execution.steps_to_band,
+            "execution in band": execution.execution.force_in_band,
+            "adaptation from a0 = 1": execution.baseline.steps_to_band,
         })
-        if exp["amplitude_hat"] is not None:
-            adaptive_steps.append((exp["main"]["steps_to_band"], execution["baseline"]["steps_to_band"]))
-    log.close()
+        if exp.amplitude_hat is not None:
+            adaptive_steps.append((exp.main.steps_to_band, execution.baseline.steps_to_band))
     frame = pd.DataFrame(rows)
     print(frame.astype(object).where(frame.notna(), "").to_markdown(index=False, floatfmt=".3g"))
 

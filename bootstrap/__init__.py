@@ -1,3 +1,3 @@
 """wipe-bootstrap: structural bootstrapping of robotic wiping in PyBullet simulation."""
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"

@@ -14,7 +14,9 @@ from pathlib import Path
 import pytest
 
 from bootstrap.catalog import load_catalog
+from bootstrap.cycle.config import ExperimentConfig
 from bootstrap.cycle.engine import TABLE_COLUMNS, run_objects, table_rows
+from bootstrap.cycle.records import ExecutionRecord, ExperimentRecord, GroundRecord, ModelRecord
 from bootstrap.runlog import RunLog
 
 pytestmark = pytest.mark.slow
@@ -55,21 +57,21 @@ def test_execution_uses_the_refit_models_amplitude_and_is_not_grounded(uninterru
     log = RunLog.read(run)
     try:
         for iteration, row in enumerate(rows, start=1):
-            model = log.get_stage(row["object"], iteration, "model")
-            execution = log.get_stage(row["object"], iteration, "execution")
-            samples = log.get_stage(row["object"], iteration, "ground")["samples"]
-            expected = model["amplitude_reestimate"]
+            model = ModelRecord.load(log, row["object"], iteration)
+            execution = ExecutionRecord.load(log, row["object"], iteration)
+            samples = GroundRecord.load(log, row["object"], iteration).samples
+            expected = model.amplitude_reestimate
             if expected is None:
-                assert execution["amplitude_source"] == "grounded" and execution["amplitude"] == row["a"]
+                assert execution.amplitude_source == "grounded" and execution.amplitude == row["a"]
             else:
-                assert execution["amplitude_source"] == "f_A" and execution["amplitude"] == expected
-            trial = execution["execution"]
-            assert trial["adapt"] is False
-            assert trial["amplitude"] == pytest.approx(execution["amplitude"], rel=1e-12)
-            assert trial["amplitude_start"] == pytest.approx(execution["amplitude"], rel=1e-12)
-            assert execution["baseline"]["amplitude_start"] == 1.0 and execution["baseline"]["adapt"] is True
-            assert {s["kind"] for s in samples} <= {"experiment", "exploration"}
-            assert len(samples) == 1 + len(log.get_stage(row["object"], iteration, "experiment")["exploration"])
+                assert execution.amplitude_source == "f_A" and execution.amplitude == expected
+            trial = execution.execution
+            assert trial.adapt is False
+            assert trial.amplitude == pytest.approx(execution.amplitude, rel=1e-12)
+            assert trial.amplitude_start == pytest.approx(execution.amplitude, rel=1e-12)
+            assert execution.baseline.amplitude_start == 1.0 and execution.baseline.adapt is True
+            assert {s.kind for s in samples} <= {"experiment", "exploration"}
+            assert len(samples) == 1 + len(ExperimentRecord.load(log, row["object"], iteration).exploration)
     finally:
         log.close()
     assert rows[0]["a_hat"] is None
@@ -205,18 +207,19 @@ def test_damaged_telemetry_gives_a_clear_error_and_deletes_nothing(uninterrupted
 def test_haptic_campaign_on_glass_learns_from_the_estimator(tmp_path):
     """--sensor haptic on glass completes; d is the estimator's reading; resuming on wood exits 2."""
     run = tmp_path / "glass"
-    rows = run_objects(run, CATALOG, ["sponge_s", "styrofoam_ball"], seed=0, sensor="haptic", surface="glass")
+    config = ExperimentConfig(sensor="haptic").with_surface("glass")
+    rows = run_objects(run, CATALOG, ["sponge_s", "styrofoam_ball"], seed=0, config=config)
     assert [row["object"] for row in rows] == ["sponge_s", "styrofoam_ball"]
     for row in rows:
         assert row["d"] is not None and 0.0 <= row["d"] <= 1.0 and row["a"] > 0
     log = RunLog.read(run)
     try:
-        experiment = log.get_stage("sponge_s", 1, "experiment")
+        experiment = ExperimentRecord.load(log, "sponge_s", 1)
     finally:
         log.close()
-    readings = [p.get("dirt_haptic") for p in experiment["main"]["per_period"]]
-    assert experiment["main"]["dirt_level"] == readings[-1]
-    assert all("dirt_camera" not in p for p in experiment["main"]["per_period"])
+    readings = [p.dirt_haptic for p in experiment.main.per_period]
+    assert experiment.main.dirt_level == readings[-1]
+    assert all(p.dirt_camera is None for p in experiment.main.per_period)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     resumed = subprocess.run(
         [sys.executable, str(ROOT / "cli.py"), "campaign", "--run", str(run), "--objects", "sponge_s",
@@ -224,5 +227,6 @@ def test_haptic_campaign_on_glass_learns_from_the_estimator(tmp_path):
         env=env, capture_output=True, text=True, timeout=120,
     )
     assert resumed.returncode == 2
-    assert "parameters.surface glass" in resumed.stderr and "parameters.surface wood" in resumed.stderr
+    assert "parameters.experiment.world.surface glass" in resumed.stderr
+    assert "parameters.experiment.world.surface wood" in resumed.stderr
     assert "new --run" in resumed.stderr and len(resumed.stderr.strip().splitlines()) == 1

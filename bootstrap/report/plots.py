@@ -17,17 +17,19 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from bootstrap.cycle.engine import LearningCycle, table_rows  # noqa: E402
 from bootstrap.catalog import REFERENCE_OBJECT  # noqa: E402
-from bootstrap.cycle.stages import CycleContext, ExecutionStage, ExperimentStage, GroundActionStage  # noqa: E402
+from bootstrap.cycle.engine import experiment_config, object_results  # noqa: E402
+from bootstrap.cycle.records import ExecutionRecord, ExperimentRecord, GroundActionRecord, PeriodSummary  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 
-FORCE_TARGET_N = 25.0
 SENSOR_MARKERS = {"camera": "o-", "haptic": "s-"}
 """The effect sensors whose per-period readings the dirt panel draws (whichever a trial has)."""
 
 
-def _phase(ax_force, ax_dirt, arrays: dict[str, np.ndarray], prefix: str, label: str, t0: float, periods: list[dict] | None) -> float:
+def _phase(
+    ax_force, ax_dirt, arrays: dict[str, np.ndarray], prefix: str, label: str, t0: float,
+    periods: tuple[PeriodSummary, ...] | None,
+) -> float:
     t = arrays[f"{prefix}_t_s"] + t0
     force = np.linalg.norm(arrays[f"{prefix}_force_n"], axis=1)
     ax_force.plot(t, force, lw=0.8, label=label)
@@ -35,11 +37,11 @@ def _phase(ax_force, ax_dirt, arrays: dict[str, np.ndarray], prefix: str, label:
         period = arrays[f"{prefix}_period"]
         ends = [t[np.flatnonzero(period == i)[-1]] for i in range(len(periods)) if np.any(period == i)]
         for sensor, marker in SENSOR_MARKERS.items():
-            readings = [p.get(f"dirt_{sensor}") for p in periods][: len(ends)]
+            readings = [p.reading(sensor) for p in periods][: len(ends)]
             if any(r is not None for r in readings):
                 values = [np.nan if r is None else r for r in readings]
                 ax_dirt.plot(ends, values, marker, label=f"{label} ({sensor})")
-        truth = [p["dirt_truth"] for p in periods][: len(ends)]
+        truth = [p.dirt_truth for p in periods][: len(ends)]
         ax_dirt.plot(ends, truth, "x--", color="grey", lw=0.8, label=f"{label} (truth)")
     return float(t[-1]) + 1.0
 
@@ -51,19 +53,14 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
     try:
         # Read (and verify) everything before writing anything: a damaged file stops
         # the command with nothing written.
-        rows = table_rows(log)
-        cycle = LearningCycle(CycleContext(log, {}))
-        learning = log.load_telemetry(REFERENCE_OBJECT, 1, GroundActionStage.name) or {}
+        force_target_n = experiment_config(log).wipe.force_target_n
+        results = object_results(log)
+        learning = log.load_telemetry(REFERENCE_OBJECT, 1, GroundActionRecord.STAGE) or {}
         data = []
-        for row in rows:
-            iteration = cycle.iteration_of(row["object"])
-            arrays = log.load_telemetry(row["object"], iteration, ExperimentStage.name) or {}
-            arrays.update(log.load_telemetry(row["object"], iteration, ExecutionStage.name) or {})
-            data.append((
-                row["object"], arrays,
-                log.get_stage(row["object"], iteration, ExperimentStage.name),
-                log.get_stage(row["object"], iteration, ExecutionStage.name),
-            ))
+        for result in results:
+            arrays = log.load_telemetry(result.object, result.iteration, ExperimentRecord.STAGE) or {}
+            arrays.update(log.load_telemetry(result.object, result.iteration, ExecutionRecord.STAGE) or {})
+            data.append((result.object, arrays, result.experiment, result.execution))
     finally:
         log.close()
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -72,9 +69,9 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
         t0 = 0.0
         if learning:
             t0 = _phase(ax_force, ax_dirt, learning, "learning", "learning", t0, None)
-        t0 = _phase(ax_force, ax_dirt, arrays, "main", "adaptation", t0, experiment["main"]["per_period"])
-        _phase(ax_force, ax_dirt, arrays, "execution", "execution", t0, execution["execution"]["per_period"])
-        ax_force.axhline(FORCE_TARGET_N, color="k", lw=0.6, ls=":")
+        t0 = _phase(ax_force, ax_dirt, arrays, "main", "adaptation", t0, experiment.main.per_period)
+        _phase(ax_force, ax_dirt, arrays, "execution", "execution", t0, execution.execution.per_period)
+        ax_force.axhline(force_target_n, color="k", lw=0.6, ls=":")
         ax_force.set(xlabel="time (s)", ylabel="|f| (N)", title=f"{obj}: force")
         ax_dirt.set(xlabel="time (s)", ylabel="dirt level", title=f"{obj}: dirt level per period", ylim=(0, 1))
         ax_force.legend(fontsize=7)
@@ -95,8 +92,12 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
             plt.close(fig)
             written.append(path)
     fig, (ax_a, ax_d) = plt.subplots(1, 2, figsize=(10, 4.2))
-    for ax, hat, actual, name in ((ax_a, "a_hat", "a", "amplitude"), (ax_d, "d_hat", "d", "dirt level")):
-        points = [(r[hat], r[actual], r["object"]) for r in rows if r[hat] is not None and r[actual] is not None]
+    amplitudes = [(e.amplitude_hat, e.main.amplitude, obj) for obj, _, e, _ in data]
+    dirt = [(e.dirt_level_hat, e.main.dirt_level, obj) for obj, _, e, _ in data]
+    for ax, pairs, hat, actual, name in (
+        (ax_a, amplitudes, "a_hat", "a", "amplitude"), (ax_d, dirt, "d_hat", "d", "dirt level")
+    ):
+        points = [(x, y, label) for x, y, label in pairs if x is not None and y is not None]
         for x, y, label in points:
             ax.scatter(x, y)
             ax.annotate(label, (x, y), fontsize=7)

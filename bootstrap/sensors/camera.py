@@ -34,6 +34,7 @@ from bootstrap.surfaces import DIRT_RGB
 from bootstrap.haptic.effects import exposure
 from bootstrap.sim.world import World
 from bootstrap.sensors.haptic import tool_footprint
+from bootstrap.sensors.stopping import StopRule
 from bootstrap.skills.wiping import WipeParameters
 from bootstrap.perception.dirt_level import (
     REMOVAL_RATE_WINDOW_S,
@@ -52,26 +53,21 @@ class CameraSensorSettings:
     the start of the approach; the last ``reading_frames`` of each period are the
     readings whose maximum is d_max,i (eq. 21).  A frame whose box is less than
     ``min_visible_fraction`` inside the image is skipped.  ``rate_window_s`` is how far
-    back (s) the removal rate of hidden pixels is fitted when ``tool_work`` is off.  ``d_eps`` is eq. (1)'s
-    threshold, checked from ``min_periods`` on (early periods of slow cleaners can look
-    unchanged to the camera).  ``frame_px`` is the resolution the sensor renders its
+    back (s) the removal rate of hidden pixels is fitted when ``tool_work`` is off.  ``frame_px`` is the resolution the sensor renders its
     frames at (the head camera's default is 320 x 240, for frames and videos): 160 x 120
     costs a quarter and measured the same (bench/camera_accuracy.py, with the earlier
     time-based fade: worst period error 0.09 at 160 x 120, 0.10 at 320 x 240), which keeps
     the 12 frames a period affordable.  With ``tool_work`` hidden pixels age by the
-    tool's sliding over them (contact: wrist force above ``contact_force_n``); without
-    it, by the time since they were last seen.
+    tool's sliding over them (contact: wrist force above the wiping skill's contact
+    threshold); without it, by the time since they were last seen.
     """
 
     frames_per_period: int = 12
     frame_px: tuple[int, int] = (160, 120)
     reading_frames: int = 1
-    d_eps: float = 0.01
-    min_periods: int = 3
     min_visible_fraction: float = 0.25
     rate_window_s: float = REMOVAL_RATE_WINDOW_S
     tool_work: bool = True
-    contact_force_n: float = WipeParameters.contact_threshold_n
 
     def __post_init__(self) -> None:
         if not 1 <= self.reading_frames <= self.frames_per_period:
@@ -114,12 +110,24 @@ def table_colour(frame_rgb: np.ndarray, table_mask: np.ndarray) -> tuple[int, in
 
 
 class CameraDirtSensor:
-    """Trial observer measuring the dirt level with the head camera (readings ``dirt_camera``)."""
+    """Trial observer measuring the dirt level with the head camera (readings ``dirt_camera``).
+
+    ``period_s`` is the wiping pattern's period; ``stop`` decides convergence (eq. 1);
+    a wrist force above ``contact_force_n`` (N) counts as the tool touching the table.
+    """
 
     name = "camera"
 
-    def __init__(self, period_s: float, settings: CameraSensorSettings = CameraSensorSettings()) -> None:
+    def __init__(
+        self,
+        period_s: float,
+        settings: CameraSensorSettings = CameraSensorSettings(),
+        stop: StopRule = StopRule(),
+        contact_force_n: float = WipeParameters.contact_threshold_n,
+    ) -> None:
         self.settings = settings
+        self.stop = stop
+        self.contact_force_n = contact_force_n
         self._period_s = period_s
         self._interval_s = period_s / settings.frames_per_period
         self.monitor: DirtLevelMonitor | None = None
@@ -181,7 +189,7 @@ class CameraDirtSensor:
         """Take a frame when one is due: at a steady rate during the approach and the periods."""
         if self.settings.tool_work:
             xy = world.tcp_position()[:2].copy()
-            if self._last_xy is not None and float(np.linalg.norm(world.last_wrist_force)) > self.settings.contact_force_n:
+            if self._last_xy is not None and float(np.linalg.norm(world.last_wrist_force)) > self.contact_force_n:
                 self._contacts.append((xy, float(np.linalg.norm(xy - self._last_xy))))
             self._last_xy = xy
         if period < 0:
@@ -233,8 +241,8 @@ class CameraDirtSensor:
         return (box.x_min, box.y_min, box.x_max, box.y_max)
 
     def converged(self) -> bool:
-        """Eq. (1) on the last two periods, once ``min_periods`` periods have passed."""
-        return len(self.monitor.period_values) >= self.settings.min_periods and self.monitor.converged(self.settings.d_eps)
+        """Eq. (1) (`StopRule`) on the camera's period values."""
+        return self.stop.converged(self.monitor.period_values)
 
     @property
     def frames_skipped(self) -> int:

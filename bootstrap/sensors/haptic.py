@@ -28,7 +28,7 @@ from bootstrap.haptic import ContactModel, HapticEstimate, HapticRecord, Particl
 from bootstrap.haptic.calibration import absorb_calibration, contact_model_for
 from bootstrap.geometry import Footprint
 from bootstrap.sim.world import World
-from bootstrap.perception.dirt_level import levels_converged
+from bootstrap.sensors.stopping import StopRule
 
 SPHERE_INDENTATION_SHARE = 0.1
 """Default share of its radius a sphere is taken to be pressed in, for its footprint (geometry
@@ -57,11 +57,9 @@ def sphere_footprint(spec: ObjectSpec, indentation_share: float) -> Footprint:
 
 @dataclass(frozen=True)
 class HapticSensorSettings:
-    """Particle count and the convergence rule, eq. (1), as for the camera."""
+    """How many particles model the medium (spread uniformly over the task's dirt area)."""
 
     particles: int = 10_000
-    d_eps: float = 0.01
-    min_periods: int = 3
 
 
 @dataclass
@@ -71,6 +69,7 @@ class HapticDirtSensor:
     rng: np.random.Generator
     surface: str = "wood"
     settings: HapticSensorSettings = HapticSensorSettings()
+    stop: StopRule = StopRule()
     name: str = field(default="haptic", init=False)
     model: ContactModel | None = field(default=None, init=False)
     initial_particles: ParticleSet | None = field(default=None, init=False)
@@ -142,10 +141,8 @@ class HapticDirtSensor:
         return (*positions.min(axis=0).tolist(), *positions.max(axis=0).tolist())
 
     def converged(self) -> bool:
-        """Eq. (1) on the last two periods, once ``min_periods`` periods have passed."""
-        return len(self.period_values) >= self.settings.min_periods and levels_converged(
-            self.period_values, self.settings.d_eps
-        )
+        """Eq. (1) (`StopRule`) on the sensor's period values."""
+        return self.stop.converged(self.period_values)
 
     def label_counts(self) -> dict[str, int]:
         """Samples per label over the trial so far."""

@@ -1,0 +1,89 @@
+"""The whole configuration of an experiment: written once into a run and compared on resume.
+
+`ExperimentConfig` holds every setting that decides a run's numbers: the world (physics,
+control, table surface, head camera pose), the wiping skill, both effect sensors, the
+stopping rule eq. (1), the learning cycle and the internal models.  The run log stores
+it in `RunConfig.parameters` (``experiment``); a resume under any other value refuses,
+naming the setting (e.g. ``parameters.experiment.world.grip_stiffness_n_m``), so that a
+changed default cannot resume an old run silently.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+from bootstrap.models import AMPLITUDE_MODEL, EFFECT_MODEL, SVRSettings
+from bootstrap.records import Record
+from bootstrap.sensors.camera import CameraSensorSettings
+from bootstrap.sensors.haptic import HapticSensorSettings
+from bootstrap.sensors.stopping import StopRule
+from bootstrap.sim.world import WorldConfig
+from bootstrap.skills.wiping import WipeParameters
+
+SENSORS: tuple[str, ...] = ("camera", "haptic")
+"""Effect sensors the cycle can learn from."""
+
+
+@dataclass(frozen=True)
+class CycleSettings(Record):
+    """Settings of the learning cycle (learn-to-wipe Sec. III).
+
+    Attributes
+    ----------
+    max_periods : most wiping periods of an experiment trial (eq. 1 may end it sooner).
+    effect_tolerance : |d - d_hat| beyond which parameter exploration runs extra trials.
+    exploration_factors : the extra trials' amplitudes, as factors of a_hat.
+    execution_periods : periods of each learning-curve trial of the execution stage.
+    """
+
+    max_periods: int = 8
+    effect_tolerance: float = 0.05
+    exploration_factors: tuple[float, ...] = (0.85, 1.15)
+    execution_periods: int = 3
+
+
+@dataclass(frozen=True)
+class ModelSettings(Record):
+    """The epsilon-SVR settings of f_A (s, h) -> a and f_E (s, h, a) -> d (learn-to-wipe Sec. III-D)."""
+
+    amplitude: SVRSettings = AMPLITUDE_MODEL
+    effect: SVRSettings = EFFECT_MODEL
+
+
+@dataclass(frozen=True)
+class ExperimentConfig(Record):
+    """Every setting of a run of the learning cycle (see the module docstring)."""
+
+    sensor: str = "camera"
+    world: WorldConfig = WorldConfig()
+    wipe: WipeParameters = WipeParameters()
+    camera: CameraSensorSettings = CameraSensorSettings()
+    haptic: HapticSensorSettings = HapticSensorSettings()
+    stop: StopRule = StopRule()
+    cycle: CycleSettings = CycleSettings()
+    models: ModelSettings = ModelSettings()
+
+    def __post_init__(self) -> None:
+        if self.sensor not in SENSORS:
+            raise ValueError(f"sensor = {self.sensor!r}: must be one of {', '.join(SENSORS)}")
+
+    @property
+    def surface(self) -> str:
+        """The table surface's name (`WorldConfig.surface`)."""
+        return self.world.surface
+
+    def with_surface(self, surface: str) -> ExperimentConfig:
+        """The same configuration on another table surface."""
+        return replace(self, world=replace(self.world, surface=surface))
+
+    def parameters(self) -> dict[str, Any]:
+        """The settings as stored in a run's `RunConfig.parameters` (the sensor is the config's own field)."""
+        data = self.to_dict()
+        del data["sensor"]
+        return data
+
+    @classmethod
+    def from_parameters(cls, sensor: str, parameters: dict[str, Any], where: str = "run config") -> ExperimentConfig:
+        """Inverse of `parameters`."""
+        return cls.from_dict({**parameters, "sensor": sensor}, where)

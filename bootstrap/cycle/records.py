@@ -1,0 +1,257 @@
+"""What each stage of the learning cycle logs, as typed records (learn-to-wipe Sec. III).
+
+One frozen record per stage (`STAGE` is its name in the run log), plus the summary of a
+wiping trial that several stages keep and `ObjectResult`, everything the log holds on
+one object.  Units: softness s in m (the difference of fingertip distances, as Table I),
+height h in mm, amplitude a dimensionless (the reference sponge's is 1), dirt levels d in
+[0, 1] (the dirty share of the dirt's bounding box), forces in N, times in s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+
+from bootstrap.records import Record, RecordError
+from bootstrap.runlog import RunLog
+from bootstrap.skills.force_adaptation import steps_to_band
+from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial
+
+BAND_HOLD_S = 0.5
+"""The force counts as having reached its band once it stays there this long (learning curve, Fig. 5)."""
+
+SOFT_SOFTNESS_M = 0.02
+"""Objects with s at least this are "soft" in the summaries (Table I's sponges, towel, bottle, roll, foam)."""
+
+R = TypeVar("R", bound="StageRecord")
+
+
+@dataclass(frozen=True)
+class PeriodSummary(Record):
+    """One wiping period: mean amplitude, contact force figures, the truth's and each sensor's dirt level."""
+
+    amplitude: float
+    force_mean_n: float
+    force_in_band: float
+    dirt_truth: float
+    dirt_camera: float | None = None
+    dirt_haptic: float | None = None
+
+    def reading(self, sensor: str) -> float | None:
+        """The dirt level ``sensor`` ("camera" or "haptic") read at the period's end (None: not read)."""
+        return {"camera": self.dirt_camera, "haptic": self.dirt_haptic}[sensor]
+
+
+@dataclass(frozen=True)
+class TrialSummary(Record):
+    """One wiping trial as the cycle keeps it.
+
+    ``dirt_level`` is what the learning sensor perceived at the end (None when it read
+    nothing); ``steps_to_band`` the control steps from first contact until the force
+    stayed in f0 +- rho for `BAND_HOLD_S` (None: never).
+    """
+
+    steps_to_band: int | None
+    amplitude_start: float
+    amplitude: float
+    adapt: bool
+    periods: int
+    dirt_level: float | None
+    dirt_truth: float
+    dirt_truth_start: float
+    force_in_band: float
+    per_period: tuple[PeriodSummary, ...]
+    sim_s: float
+    physics_steps: int
+
+    @classmethod
+    def of(cls, trial: WipeTrial, perceived: float | None, params: WipeParameters, control_hz: int) -> TrialSummary:
+        """The summary of ``trial``, whose learning sensor perceived ``perceived`` at its end."""
+        arrays = trial.telemetry.arrays()
+        force = np.linalg.norm(arrays["force_n"], axis=1)
+        hold = int(round(BAND_HOLD_S * control_hz))
+        to_band = steps_to_band(force, force > params.contact_threshold_n, params.force_target_n, params.force_band_n, hold)
+        return cls(
+            steps_to_band=to_band,
+            amplitude_start=trial.amplitude_start,
+            amplitude=trial.amplitude,
+            adapt=trial.adapt,
+            periods=len(trial.periods),
+            dirt_level=perceived,
+            dirt_truth=trial.dirt_truth,
+            dirt_truth_start=trial.dirt_truth_start,
+            force_in_band=trial.periods[-1].force_in_band,
+            per_period=tuple(
+                PeriodSummary(
+                    p.amplitude, p.force_mean_n, p.force_in_band, p.dirt_truth,
+                    dirt_camera=p.readings.get("dirt_camera"), dirt_haptic=p.readings.get("dirt_haptic"),
+                )
+                for p in trial.periods
+            ),
+            sim_s=trial.sim_s,
+            physics_steps=trial.physics_steps,
+        )
+
+
+class StageRecord(Record):
+    """A stage's payload in the run log; `STAGE` is the stage's name."""
+
+    STAGE: ClassVar[str]
+
+    @classmethod
+    def load(cls: type[R], log: RunLog, object_id: str, iteration: int) -> R | None:
+        """The record of this stage for (object, iteration), or None if the stage is not logged.
+
+        Raises `RecordError` naming the stage and the field when the payload does not fit.
+        """
+        payload = log.get_stage(object_id, iteration, cls.STAGE)
+        if payload is None:
+            return None
+        return cls.from_dict(payload, f"stage {cls.STAGE} of {object_id} (iteration {iteration})")
+
+
+@dataclass(frozen=True)
+class GroundActionRecord(StageRecord):
+    """Iteration 1: the wiping DMP learnt from the demonstration and adapted to the table."""
+
+    STAGE: ClassVar[str] = "ground_action"
+
+    action: GroundedAction
+    physics_steps: int
+    haptic_calibration: dict[str, Any]
+    """The haptic contact models the run estimates with (their digest is in the run's config)."""
+
+
+@dataclass(frozen=True)
+class ExploreRecord(StageRecord):
+    """Exploration: the probe's softness and height, and where the learning sensor localised the dirt."""
+
+    STAGE: ClassVar[str] = "explore"
+
+    softness_m: float
+    height_mm: float
+    probe_wall_s: float
+    dirt_box_m: tuple[float, float, float, float]
+    """(x_min, y_min, x_max, y_max), world frame (m)."""
+    dirt_level_start: float
+
+
+@dataclass(frozen=True)
+class ExperimentRecord(StageRecord):
+    """The prediction (a_hat = f_A(s, h), d_hat = f_E(s, h, a_hat)) and the trials of the experiment."""
+
+    STAGE: ClassVar[str] = "experiment"
+
+    softness_m: float
+    height_mm: float
+    amplitude_hat: float | None
+    dirt_level_hat: float | None
+    main: TrialSummary
+    exploration: tuple[TrialSummary, ...]
+
+
+@dataclass(frozen=True)
+class GroundSample(Record):
+    """One (P, A, E) = ((s, h), a, d) sample, eq. (6); ``kind`` is "experiment" or "exploration"."""
+
+    kind: str
+    softness_m: float
+    height_mm: float
+    amplitude: float
+    dirt_level: float
+
+
+@dataclass(frozen=True)
+class GroundRecord(StageRecord):
+    """Grounding: the samples the models learn from."""
+
+    STAGE: ClassVar[str] = "ground"
+
+    samples: tuple[GroundSample, ...]
+
+
+@dataclass(frozen=True)
+class ModelRecord(StageRecord):
+    """The refit models' sample counts and their in-sample re-estimates for the object."""
+
+    STAGE: ClassVar[str] = "model"
+
+    samples_f_A: int
+    samples_f_E: int
+    amplitude_reestimate: float | None
+    dirt_level_reestimate: float | None
+
+
+@dataclass(frozen=True)
+class ExecutionRecord(StageRecord):
+    """The learning curve: an execution trial with the learned amplitude, and adaptation from a0 = 1."""
+
+    STAGE: ClassVar[str] = "execution"
+
+    amplitude: float
+    amplitude_source: str
+    """"f_A" (the refit model's re-estimate) or "grounded" (the first object's own amplitude)."""
+    execution: TrialSummary
+    baseline: TrialSummary
+
+
+@dataclass(frozen=True)
+class ObjectResult:
+    """Everything a run logged on one object, in the order of the cycle's stages."""
+
+    object: str
+    iteration: int
+    explore: ExploreRecord | None
+    experiment: ExperimentRecord | None
+    model: ModelRecord | None
+    execution: ExecutionRecord | None
+
+    @classmethod
+    def load(cls, log: RunLog, object_id: str, iteration: int) -> ObjectResult:
+        """Read the object's stages from ``log`` (each None if not logged)."""
+        return cls(
+            object_id,
+            iteration,
+            ExploreRecord.load(log, object_id, iteration),
+            ExperimentRecord.load(log, object_id, iteration),
+            ModelRecord.load(log, object_id, iteration),
+            ExecutionRecord.load(log, object_id, iteration),
+        )
+
+    def table_row(self) -> dict[str, Any]:
+        """The results table's row (Table I and more): ``object, h_mm, s, a_hat, a, d_hat, d, d_truth, periods, trials``."""
+        experiment = self.experiment
+        main = None if experiment is None else experiment.main
+        return {
+            "object": self.object,
+            "h_mm": None if experiment is None else experiment.height_mm,
+            "s": None if experiment is None else experiment.softness_m,
+            "a_hat": None if experiment is None else experiment.amplitude_hat,
+            "a": None if main is None else main.amplitude,
+            "d_hat": None if experiment is None else experiment.dirt_level_hat,
+            "d": None if main is None else main.dirt_level,
+            "d_truth": None if main is None else main.dirt_truth,
+            "periods": None if main is None else main.periods,
+            # The main trial and the explorations, and the execution stage's execution and adaptation from a0 = 1.
+            "trials": None if experiment is None else 1 + len(experiment.exploration) + 2,
+        }
+
+
+__all__ = [
+    "BAND_HOLD_S",
+    "ExecutionRecord",
+    "ExperimentRecord",
+    "ExploreRecord",
+    "GroundActionRecord",
+    "GroundRecord",
+    "GroundSample",
+    "ModelRecord",
+    "ObjectResult",
+    "PeriodSummary",
+    "RecordError",
+    "SOFT_SOFTNESS_M",
+    "StageRecord",
+    "TrialSummary",
+]

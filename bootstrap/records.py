@@ -1,0 +1,166 @@
+"""Typed records stored as JSON: frozen dataclasses with `to_dict` and a checked `from_dict`.
+
+A record's fields carry type hints, and `Record.from_dict` checks a decoded JSON
+object against them, naming the first field that is wrong
+(``experiment.main.per_period[2].amplitude: expected a number, got "x"``), so that a
+damaged or foreign payload is refused where it is read instead of failing later as an
+AttributeError.  Supported field types: bool, int, float, str, None, `enum.Enum`
+subclasses, ``X | None``, ``tuple[X, ...]``, ``tuple[X, Y]``, ``list[X]``,
+``dict[str, X]`` and nested dataclasses (records or plain frozen dataclasses such as
+`WorldConfig`).  Missing keys take the field's default where it has one, so a record
+that gained a field still reads older logs; unknown keys are refused.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import types
+import typing
+from functools import cache
+from typing import Any, TypeVar, Union
+
+from bootstrap.errors import BootstrapError
+
+T = TypeVar("T")
+
+
+class RecordError(ValueError):
+    """A JSON value does not match a record's fields; the message names the field."""
+
+
+def to_jsonable(value: Any) -> Any:
+    """``value`` as JSON types: dataclasses as dicts in field order, tuples as lists, enums as their values.
+
+    A non-record class with its own ``to_dict`` (e.g. `GroundedAction`) is stored by it.
+    """
+    if hasattr(value, "to_dict") and not isinstance(value, (Record, type)):
+        return value.to_dict()
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: to_jsonable(getattr(value, f.name)) for f in dataclasses.fields(value) if f.init}
+    if isinstance(value, enum.Enum):
+        return value.value
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(item) for item in value]
+    if isinstance(value, dict):
+        return {str(key): to_jsonable(item) for key, item in value.items()}
+    return value
+
+
+def from_jsonable(cls: type[T], data: Any, where: str | None = None) -> T:
+    """Build the dataclass ``cls`` from decoded JSON, checking every field (`RecordError`)."""
+    return _convert(cls, data, where or cls.__name__)
+
+
+class Record:
+    """Mixin of a frozen dataclass that is stored as JSON (stage payloads, results, configs)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict, keys in field order."""
+        return to_jsonable(self)
+
+    @classmethod
+    def from_dict(cls: type[T], data: Any, where: str | None = None) -> T:
+        """Inverse of `to_dict`; `RecordError` naming the field when ``data`` does not fit."""
+        return from_jsonable(cls, data, where)
+
+
+@cache
+def _hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _describe(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _convert(kind: Any, data: Any, where: str) -> Any:
+    origin = typing.get_origin(kind)
+    if kind is Any:
+        return data
+    if kind is type(None):
+        if data is not None:
+            raise RecordError(f"{where}: expected null, got {_describe(data)}")
+        return None
+    if origin in (Union, types.UnionType):
+        options = typing.get_args(kind)
+        if data is None and type(None) in options:
+            return None
+        errors = []
+        for option in (o for o in options if o is not type(None)):
+            try:
+                return _convert(option, data, where)
+            except RecordError as error:
+                errors.append(str(error))
+        raise RecordError(errors[0] if len(errors) == 1 else f"{where}: {_describe(data)} fits none of {kind}")
+    if kind is bool:
+        if not isinstance(data, bool):
+            raise RecordError(f"{where}: expected true or false, got {_describe(data)}")
+        return data
+    if kind is int:
+        if isinstance(data, bool) or not isinstance(data, int):
+            raise RecordError(f"{where}: expected an integer, got {_describe(data)}")
+        return data
+    if kind is float:
+        if isinstance(data, bool) or not isinstance(data, (int, float)):
+            raise RecordError(f"{where}: expected a number, got {_describe(data)}")
+        return float(data)
+    if kind is str:
+        if not isinstance(data, str):
+            raise RecordError(f"{where}: expected a string, got {_describe(data)}")
+        return data
+    if isinstance(kind, type) and issubclass(kind, enum.Enum):
+        try:
+            return kind(data)
+        except ValueError:
+            allowed = ", ".join(str(member.value) for member in kind)
+            raise RecordError(f"{where}: {_describe(data)} is not one of {allowed}") from None
+    if origin is tuple:
+        args = typing.get_args(kind)
+        if not isinstance(data, (list, tuple)):
+            raise RecordError(f"{where}: expected an array, got {_describe(data)}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(args[0], item, f"{where}[{i}]") for i, item in enumerate(data))
+        if len(data) != len(args):
+            raise RecordError(f"{where}: expected {len(args)} values, got {len(data)}")
+        return tuple(_convert(arg, item, f"{where}[{i}]") for i, (arg, item) in enumerate(zip(args, data)))
+    if origin is list:
+        (arg,) = typing.get_args(kind)
+        if not isinstance(data, list):
+            raise RecordError(f"{where}: expected an array, got {_describe(data)}")
+        return [_convert(arg, item, f"{where}[{i}]") for i, item in enumerate(data)]
+    if origin is dict:
+        key_kind, value_kind = typing.get_args(kind)
+        if not isinstance(data, dict):
+            raise RecordError(f"{where}: expected an object, got {_describe(data)}")
+        return {
+            _convert(key_kind, key, f"{where} key"): _convert(value_kind, value, f"{where}.{key}")
+            for key, value in data.items()
+        }
+    if isinstance(kind, type) and hasattr(kind, "from_dict") and not issubclass(kind, Record):
+        if not isinstance(data, dict):
+            raise RecordError(f"{where}: expected an object, got {_describe(data)}")
+        try:
+            return kind.from_dict(data)
+        except (TypeError, ValueError, KeyError, BootstrapError) as error:
+            raise RecordError(f"{where}: {error}") from None
+    if dataclasses.is_dataclass(kind):
+        if not isinstance(data, dict):
+            raise RecordError(f"{where}: expected an object, got {_describe(data)}")
+        fields = {f.name: f for f in dataclasses.fields(kind) if f.init}
+        unknown = sorted(set(data) - set(fields))
+        if unknown:
+            raise RecordError(f"{where}: unknown key {unknown[0]!r} (expected {', '.join(fields)})")
+        hints = _hints(kind)
+        values = {}
+        for name, f in fields.items():
+            if name in data:
+                values[name] = _convert(hints[name], data[name], f"{where}.{name}")
+            elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                raise RecordError(f"{where}: missing key {name!r}")
+        try:
+            return kind(**values)
+        except (TypeError, ValueError, BootstrapError) as error:
+            raise RecordError(f"{where}: {error}") from None
+    raise TypeError(f"{where}: records do not support fields of type {kind!r}")
