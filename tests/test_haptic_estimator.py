@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bootstrap.errors import BadInput
 from bootstrap.haptic import (
     PAPER_SPONGE,
     ContactModel,
@@ -128,17 +127,17 @@ def test_normalized_force_saturates_eq3():
 
 
 def test_contact_model_round_trips_and_rejects_bad_values():
-    """to_dict/from_dict round-trip; bad or unknown parameters raise BadInput naming them."""
+    """to_dict/from_dict round-trip; bad or unknown parameters raise ValueError naming them."""
     assert ContactModel.from_dict(PAPER_SPONGE.to_dict()) == PAPER_SPONGE
-    with pytest.raises(BadInput, match="sigma"):
+    with pytest.raises(ValueError, match="sigma"):
         ContactModel(mu=1.0, sigma=0.0, f_max_n=25.0, f_norm_n=25.0)
-    with pytest.raises(BadInput, match="f_max_n"):
+    with pytest.raises(ValueError, match="f_max_n"):
         ContactModel(mu=1.0, sigma=0.5, f_max_n=10.0, f_norm_n=25.0)
-    with pytest.raises(BadInput, match="mu"):
+    with pytest.raises(ValueError, match="mu"):
         ContactModel(mu=float("nan"), sigma=0.5, f_max_n=25.0, f_norm_n=25.0)
-    with pytest.raises(BadInput, match="colour"):
+    with pytest.raises(ValueError, match="colour"):
         ContactModel.from_dict({**PAPER_SPONGE.to_dict(), "colour": 1})
-    with pytest.raises(BadInput, match="missing"):
+    with pytest.raises(ValueError, match="missing"):
         ContactModel.from_dict({"mu": 1.0})
 
 
@@ -288,14 +287,14 @@ def test_nan_inf_and_missing_samples_are_rejected_and_counted():
 
 
 def test_record_from_telemetry_dict_and_its_errors():
-    """from_arrays reads t_s/tcp_m/force_n and ignores extras; a missing key or bad shape raises BadInput."""
+    """from_arrays reads t_s/tcp_m/force_n and ignores extras; a missing key or bad shape raises ValueError."""
     arrays = {"t_s": np.arange(3.0), "tcp_m": np.zeros((3, 3)), "force_n": np.zeros((3, 3)), "period": np.zeros(3, int)}
     record = HapticRecord.from_arrays(arrays)
     assert len(record) == 3 and record.valid.all()
     assert not record.tcp_m.flags.writeable
-    with pytest.raises(BadInput, match="force_n"):
+    with pytest.raises(ValueError, match="force_n"):
         HapticRecord.from_arrays({"t_s": np.arange(3.0), "tcp_m": np.zeros((3, 3))})
-    with pytest.raises(BadInput, match=r"tcp_m has shape \(3, 2\)"):
+    with pytest.raises(ValueError, match=r"tcp_m has shape \(3, 2\)"):
         HapticRecord(np.arange(3.0), np.zeros((3, 2)), np.zeros((3, 3)))
     empty = estimate_effect(HapticRecord([], [], []), _particles(), BOX, Task.ABSORB, SURE, np.random.default_rng(0))
     assert empty.labels.shape == (0,) and empty.plane is None and empty.remaining_fraction == 1.0

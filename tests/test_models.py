@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bootstrap.errors import BadInput
 from bootstrap.models import AMPLITUDE_MODEL, EFFECT_MODEL, SVRSettings, amplitude_model, effect_model
 
 # (s, h) of Table I's first objects and their amplitudes.
@@ -58,7 +57,7 @@ def test_fits_within_epsilon_tube_on_training_data():
 
 def test_bad_settings_and_data_are_rejected():
     """Non-positive hyper-parameters and non-finite training data are refused with a clear message."""
-    with pytest.raises(BadInput, match="C = 0"):
+    with pytest.raises(ValueError, match="C = 0"):
         SVRSettings(C=0, gamma=0.5)
     with pytest.raises(ValueError, match="non-finite"):
         amplitude_model().fit(np.array([[np.nan, 1.0], [0.1, 2.0]]), np.array([1.0, 2.0]))

@@ -13,7 +13,6 @@ import pytest
 from scipy.stats import spearmanr
 
 from bootstrap.catalog import TABLE_I_ORDER, load_catalog
-from bootstrap.errors import BadInput
 from bootstrap.sim.softbody_probe import ProbeSetup, SoftBodyProbeScene, lame_parameters
 from bootstrap.sim.tetmesh import boundary_faces, mesh_for, snap_levels, vtk_text
 from bootstrap.skills.probe import GRIP_FORCES_N, TABLE_I_SOFTNESS_M, ProbeResult, probe_object
@@ -118,14 +117,14 @@ def test_lame_parameters_from_youngs_modulus_and_poisson_ratio():
     mu, lam = lame_parameters(1.3e4, 0.3)
     assert mu == pytest.approx(1.3e4 / 2.6)
     assert lam == pytest.approx(1.3e4 * 0.3 / (1.3 * 0.4))
-    with pytest.raises(BadInput, match="poisson_ratio"):
+    with pytest.raises(ValueError, match="poisson_ratio"):
         lame_parameters(1.3e4, 0.5)
 
 
 @pytest.mark.parametrize("forces", [(25.0, 3.0), (0.0, 10.0), (3.0, math.inf), (3.0, 60.0), ("a", 3.0)])
 def test_bad_grip_forces_are_bad_input(forces):
     """Grip forces outside 0 < low < high <= 50 N are refused before any simulation."""
-    with pytest.raises(BadInput, match="grip_forces_n"):
+    with pytest.raises(ValueError, match="grip_forces_n"):
         probe_object(CATALOG["sponge_s"], grip_forces_n=forces)
 
 

@@ -65,7 +65,6 @@ from typing import Any, Mapping
 import numpy as np
 from scipy.stats import lognorm
 
-from bootstrap.errors import BadInput
 
 HIGH_CONFIDENCE_BAND = (0.9, 1.0)
 """Eq. (4): normalized forces within 10 % below the desired contact force."""
@@ -100,18 +99,18 @@ class ContactModel:
         for item in fields(self):
             value = getattr(self, item.name)
             if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
-                raise BadInput(f"contact model: {item.name} = {value!r}: must be a finite number")
+                raise ValueError(f"contact model: {item.name} = {value!r}: must be a finite number")
             object.__setattr__(self, item.name, float(value))
         for name in ("sigma", "f_norm_n", "f_max_n", "plane_eps_m"):
             if getattr(self, name) <= 0.0:
-                raise BadInput(f"contact model: {name} = {getattr(self, name)}: must be > 0")
+                raise ValueError(f"contact model: {name} = {getattr(self, name)}: must be > 0")
         if not 0.0 <= self.f_contact_n <= HIGH_CONFIDENCE_BAND[0] * self.f_norm_n:
-            raise BadInput(
+            raise ValueError(
                 f"contact model: f_contact_n = {self.f_contact_n}: must be >= 0 and <= "
                 f"{HIGH_CONFIDENCE_BAND[0]} * f_norm_n = {HIGH_CONFIDENCE_BAND[0] * self.f_norm_n}"
             )
         if self.f_max_n < HIGH_CONFIDENCE_BAND[0] * self.f_norm_n:
-            raise BadInput(
+            raise ValueError(
                 f"contact model: f_max_n = {self.f_max_n}: must be >= {HIGH_CONFIDENCE_BAND[0]} * f_norm_n "
                 f"= {HIGH_CONFIDENCE_BAND[0] * self.f_norm_n} so that eq. (4) can select samples"
             )
@@ -138,15 +137,15 @@ class ContactModel:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> ContactModel:
-        """Inverse of `to_dict`; raises `BadInput` for unknown or missing keys."""
+        """Inverse of `to_dict`; raises ValueError for unknown or missing keys."""
         names = [item.name for item in fields(cls)]
         unknown = sorted(set(data) - set(names))
         if unknown:
-            raise BadInput(f"contact model: unknown key(s) {', '.join(unknown)}: allowed are {', '.join(names)}")
+            raise ValueError(f"contact model: unknown key(s) {', '.join(unknown)}: allowed are {', '.join(names)}")
         required = [item.name for item in fields(cls) if item.default is MISSING]
         missing = [name for name in required if name not in data]
         if missing:
-            raise BadInput(f"contact model: missing key(s) {', '.join(missing)}")
+            raise ValueError(f"contact model: missing key(s) {', '.join(missing)}")
         return cls(**data)
 
 

@@ -21,7 +21,6 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from bootstrap.errors import BadInput
 
 REQUIRED_KEYS = ("t_s", "tcp_m", "force_n")
 
@@ -30,7 +29,7 @@ def _as_float(value: Any, name: str) -> np.ndarray:
     try:
         return np.array(value, dtype=float)
     except (TypeError, ValueError) as error:
-        raise BadInput(f"haptic record: {name} is not a numeric array ({error}): expected numbers") from None
+        raise ValueError(f"haptic record: {name} is not a numeric array ({error}): expected numbers") from None
 
 
 def _rows3(value: Any, name: str) -> np.ndarray:
@@ -39,7 +38,7 @@ def _rows3(value: Any, name: str) -> np.ndarray:
     if array.size == 0:
         return np.empty((0, 3))
     if array.ndim != 2 or array.shape[1] != 3:
-        raise BadInput(f"haptic record: {name} has shape {array.shape}: expected (T, 3)")
+        raise ValueError(f"haptic record: {name} has shape {array.shape}: expected (T, 3)")
     return array
 
 
@@ -62,7 +61,7 @@ class HapticRecord:
 
     The constructor copies its inputs into read-only float arrays and pads arrays that
     are shorter than the longest with NaN rows (missing samples, later counted as
-    invalid).  Raises `BadInput` for non-numeric data or a position/force array whose
+    invalid).  Raises ValueError for non-numeric data or a position/force array whose
     rows do not have 3 columns.
     """
 
@@ -84,11 +83,11 @@ class HapticRecord:
         """Build from a telemetry dict such as `bootstrap.skills.wiping.Telemetry.arrays`.
 
         Reads the keys ``t_s``, ``tcp_m`` and ``force_n`` and ignores the others.
-        Raises `BadInput` naming a missing key.
+        Raises ValueError naming a missing key.
         """
         missing = [key for key in REQUIRED_KEYS if key not in arrays]
         if missing:
-            raise BadInput(f"haptic record: telemetry lacks {', '.join(missing)}: it needs {', '.join(REQUIRED_KEYS)}")
+            raise ValueError(f"haptic record: telemetry lacks {', '.join(missing)}: it needs {', '.join(REQUIRED_KEYS)}")
         return cls(arrays["t_s"], arrays["tcp_m"], arrays["force_n"])
 
     def __len__(self) -> int:

@@ -28,7 +28,6 @@ from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVR
 
-from bootstrap.errors import BadInput
 
 MIN_SAMPLES = 2
 
@@ -45,9 +44,9 @@ class SVRSettings:
         for name in ("C", "gamma"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise BadInput(f"{name} = {value!r}: must be a finite number > 0")
+                raise ValueError(f"{name} = {value!r}: must be a finite number > 0")
         if not (math.isfinite(self.epsilon) and self.epsilon >= 0):
-            raise BadInput(f"epsilon = {self.epsilon!r}: must be a finite number >= 0")
+            raise ValueError(f"epsilon = {self.epsilon!r}: must be a finite number >= 0")
 
 
 AMPLITUDE_MODEL = SVRSettings(C=50.0, gamma=0.5)

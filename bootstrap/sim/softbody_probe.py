@@ -68,7 +68,7 @@ from typing import Iterator, Protocol
 
 import numpy as np
 
-from bootstrap.errors import BadInput, ControlError
+from bootstrap.errors import ControlError
 from bootstrap.sim.bullet import connect, pybullet
 from bootstrap.sim.tetmesh import GripPatch, ShapeSpec, TetMesh, boundary_nodes, mesh_for, write_vtk
 
@@ -174,13 +174,13 @@ def lame_parameters(youngs_modulus_pa: float, poisson_ratio: float) -> tuple[flo
 
     Raises
     ------
-    BadInput
+    ValueError
         E not > 0 or nu outside [0, 0.5).
     """
     if not youngs_modulus_pa > 0:
-        raise BadInput(f"youngs_modulus_pa = {youngs_modulus_pa}: must be > 0")
+        raise ValueError(f"youngs_modulus_pa = {youngs_modulus_pa}: must be > 0")
     if not 0.0 <= poisson_ratio < 0.5:
-        raise BadInput(f"poisson_ratio = {poisson_ratio}: must be in [0, 0.5)")
+        raise ValueError(f"poisson_ratio = {poisson_ratio}: must be in [0, 0.5)")
     mu = youngs_modulus_pa / (2.0 * (1.0 + poisson_ratio))
     lam = youngs_modulus_pa * poisson_ratio / ((1.0 + poisson_ratio) * (1.0 - 2.0 * poisson_ratio))
     return mu, lam

@@ -24,7 +24,6 @@ import time
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from bootstrap.errors import BadInput
 from bootstrap.sim.softbody_probe import MaterialSpec, ProbeSetup, SoftBodyProbeScene
 
 GRIP_FORCES_N: tuple[float, float] = (3.0, 25.0)
@@ -88,15 +87,15 @@ def check_grip_forces(grip_forces_n: tuple[float, float]) -> tuple[float, float]
 
     Raises
     ------
-    BadInput
+    ValueError
         Unless ``0 < low < high <= MAX_GRIP_FORCE_N``, both finite.
     """
     try:
         low, high = (float(force) for force in grip_forces_n)
     except (TypeError, ValueError):
-        raise BadInput(f"grip_forces_n = {grip_forces_n!r}: must be two numbers (low, high) in N") from None
+        raise ValueError(f"grip_forces_n = {grip_forces_n!r}: must be two numbers (low, high) in N") from None
     if not (math.isfinite(low) and math.isfinite(high) and 0.0 < low < high <= MAX_GRIP_FORCE_N):
-        raise BadInput(
+        raise ValueError(
             f"grip_forces_n = ({low:g}, {high:g}): must satisfy 0 < low < high <= {MAX_GRIP_FORCE_N:g} N"
         )
     return low, high
@@ -132,7 +131,7 @@ def probe_object(
 
     Raises
     ------
-    BadInput
+    ValueError
         Invalid grip forces or material.
     ControlError
         The palm finds no top, or the pads do not come to rest.
