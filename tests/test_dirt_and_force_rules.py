@@ -65,12 +65,19 @@ def test_wipe_only_touches_cells_under_the_footprint():
 
 
 def test_wipe_at_the_field_edge_clips_the_footprint():
-    """A footprint hanging over the field's edge wipes the cells inside and raises nothing."""
+    """A footprint hanging over the field's corner wipes exactly the cells of it inside the field; one off the field wipes nothing."""
     field = _field()
-    fp = Footprint("box", (0.001, 0.199), 0.3, half_x_m=0.045, half_y_m=0.03)
+    field.mass[:] = 1.0
+    fp = Footprint("box", (0.001, 0.199), 0.3, half_x_m=0.045, half_y_m=0.03)  # centred on the corner cell
     field.wipe(fp, 25.0, 0.2, 0.05, 0.9)
+    inside = footprint_mask(fp, field.cell_x, field.cell_y)
+    assert 0 < inside.sum() < footprint_mask(fp, np.arange(-60, 60) * 0.002 + 0.001, np.arange(-60, 60) * 0.002 + 0.199).sum()
+    assert np.all(field.mass[inside] < 1.0)
+    assert np.all(field.mass[~inside] == 1.0)
+    before = field.mass.copy()
     far = Footprint("box", (5.0, 5.0), 0.0, half_x_m=0.045, half_y_m=0.03)
     field.wipe(far, 25.0, 0.2, 0.05, 0.9)
+    assert np.array_equal(field.mass, before)
 
 
 def test_dirt_level_is_share_of_visible_cells_in_the_box():

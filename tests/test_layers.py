@@ -143,8 +143,8 @@ def test_every_room_has_a_layer() -> None:
     """Each folder and plain module of bootstrap/ is placed in a layer (a new room must be placed)."""
     rooms = {p.name for p in (ROOT / "bootstrap").iterdir() if p.is_dir() and (p / "__init__.py").exists()}
     rooms |= {p.stem for p in (ROOT / "bootstrap").glob("*.py")}
-    for room in sorted(rooms):
-        layer_of(room)
+    placed = set().union(*LAYERS)
+    assert sorted(rooms - placed) == []
 
 
 def _tree(tmp_path: Path, files: dict[str, str]) -> Path:
