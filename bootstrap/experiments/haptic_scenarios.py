@@ -153,15 +153,8 @@ def build_scenario(
       has passed the board's edge.
     * absorb: the task's dirt ellipse (`WorldConfig.patch_radii_m`): a serpentine of lanes
       along the tool's longer side (y for the sponge: 9 cm under each point per pass),
-      1 cm beyond the ellipse (`_absorb_serpentine`), then the same path back as a
-      second stroke.  Measured here: one pass leaves 0.54 of the sand's mass (the dirt
-      field's removal grows with the TCP speed it reads at the end of each control
-      period, about half the commanded 8 cm/s), so the thick sand stays visible; two
-      passes clear it (0.29), while the estimator's absorb already leaves 6 % of its
-      particles after one.  Wiped twice, with neighbouring lanes overlapping by 2 cm, a
-      push leaves only small patches wiped once (measured: estimate within 0.04 of the
-      truth over 5 seeds); lanes along the 6 cm side, as first tried, leave 0.66 per
-      pass and disagreed by up to 0.12.
+      1 cm beyond the ellipse (`_absorb_serpentine`), with neighbouring lanes overlapping
+      by 2 cm, then the same path back as a second stroke, so every point is wiped twice.
       ``reachable(x, y)`` (the arm's reach with the tool pressed level) shortens lanes the
       arm cannot finish (the +y ends).
     """

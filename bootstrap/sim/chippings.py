@@ -6,44 +6,20 @@ small rigid spheres in the world's PyBullet client, pushed by the simulated cont
 their positions are the ground truth the haptic estimator is judged on (the robot
 never reads them).  Everything takes the world's client id explicitly.
 
-Modelling choices, each measured here (PyBullet 3.2.7, 240 Hz, 20 solver iterations):
+Modelling (the reasons and their figures are in docs/decisions.md, "Simulation"):
 
-* **Chippings**: spheres with the diameters drawn uniformly in the paper's 2-6 mm,
-  quantised to 0.5 mm so that one collision shape serves many bodies
-  (``createMultiBody(batchPositions=...)`` creates them all in about 0.1 s), glass
-  density.  Real chippings are angular and slide rather than roll: an angular damping
-  of 1 stops every rotation within a step (Bullet scales the angular velocity by
-  ``(1 - damping) ** dt``), which also saves the rolling-friction rows that cost twice
-  the solver time.  They may sleep once at rest.
-* **No chipping-chipping contact**: Bullet's DBVT broadphase pads every box by 5 cm, so
-  a few hundred mm-size bodies within 15 cm make nearly every pair a candidate:
-  mutually colliding chippings at the same density cost 0.9, 3.6, 7-12 and 42 ms per
-  physics step for 75, 150, 300 and 600 of them (quadratic), without mutual contact
-  300 cost about 1.5 ms (linear; measured on this 2-core machine under load).  Resting chippings fall asleep after 2 s and then cost about 0.6 ms per
-  step in all; a collect run averages 3-4 ms per step.  The chippings lie as a sparse
-  single layer (about 8 mm apart), so they interact only once pushed together at the
-  tool's front; they then overlap instead of piling, which changes where a heap sits by
-  a few millimetres, not which region it is in.
-* **The tool's compressed skin**: the held object is a rigid body with soft contact that
-  sinks about 3 cm into the surface at the nominal 25 N (its compression, see
-  `bootstrap.sim.compliance`).  A body sunk five times deeper than the chippings are
-  tall cannot push them (Bullet ejects a sphere through the nearest face of the box it
-  is inside, sideways and fast).  So the chippings collide not with the held object
-  but with its *compressed shape*: a frame of capsules along the footprint's outline
-  whose bottom follows the tool's bottom face but stays on the board while the tool is
-  pressed into it, i.e. the sponge's lower face squashed flat on the board.  It follows
-  the held object's pose every physics step (position, yaw, velocity), so it pushes
-  what lies ahead of the tool and drags what lies under it, and lifts with the tool
-  when a push lifts the tool off the board.  It collides with chippings only.  Capsules
-  (2.5 mm) rather than thin boxes, so that a wall landing on a chipping meets it along
-  an inclined normal and pushes it aside; with either, a landing on 300 chippings and a
-  14 cm stroke left none below the board top or thrown away.
-* **Collision filtering**: chippings collide with the board, the table (skimmed ones
-  fall on it) and the skin; the skin with chippings only.  PyBullet's broadphase filter
-  is an OR (a pair collides if either body's mask has the other's group; verified
-  here), and the arm's mask is all groups, so group masks alone cannot keep the skin
-  off the held object -- it did collide, and shook the arm into a 30 Hz force
-  oscillation.  Pairs with the arm's links are disabled one by one
+* **Chippings**: spheres with diameters drawn uniformly in the paper's 2-6 mm, quantised
+  to 0.5 mm so that one collision shape serves many bodies, glass density; an angular
+  damping of 1 makes them slide rather than roll, as angular chippings do.
+* **No chipping-chipping contact**: they lie as a sparse single layer and interact only
+  once pushed together at the tool's front, where they overlap instead of piling.
+* **The tool's compressed skin**: the chippings collide not with the held object, which
+  sinks about 3 cm into the board at 25 N, but with its compressed shape: a frame of
+  2.5 mm capsules along the footprint's outline whose bottom follows the tool's bottom
+  face but stays on the board while the tool is pressed into it.  It follows the held
+  object's pose every physics step and collides with chippings only.
+* **Collision filtering**: chippings collide with the board, the table and the skin;
+  the skin's pairs with the arm's links are disabled one by one
   (``setCollisionFilterPair``).
 """
 

@@ -10,42 +10,27 @@ touches the object: its height), `SoftBodyProbeScene.grasp` (the pads close on t
 object's sides at a given height) and `SoftBodyProbeScene.squeeze` (both pads push with
 a grip force until they stop: the distance between them).
 
-Modelling choices, measured here on PyBullet 3.2.7 with the 125-node sponge mesh:
+Modelling (the reasons and their figures are in docs/decisions.md, "Simulation"):
 
 * **Material**: Lame parameters from the catalog's Young's modulus E and Poisson ratio
   nu, ``mu = E / (2 (1 + nu))`` and ``lambda = E nu / ((1 + nu)(1 - 2 nu))``.
 * **Fingertips are no-slip contact patches**: where a pad closes on the object, the
   surface nodes under it (within ``grip_depth_mm`` of the pad's plane: a fingertip
-  conforms to a round object) are attached to the pad with ``createSoftBodyAnchor``.
-  The mesher puts node rows on the pad's edges, so every object is held by whole rows
-  (9 or 15 nodes per pad).  Pads with collision shapes pushing by contact were tried:
-  2-8 ms per step instead of 1-2, a 25 N pad pushes through a sponge, and with the
-  default-like numerics (``NeoHookeanDamping`` 0.05, true mass) the contact chatters
-  (+-50 mm/s at rest) and two opposite equal pad forces drive the object sideways.
+  conforms to a round object) are attached to the pad with ``createSoftBodyAnchor``;
+  the mesher puts node rows on the pad's edges, so every object is held by whole rows.
 * **Standing on the table**: the nodes within ``support_depth_mm`` of the object's
-  bottom are fixed in the world (a standing object does not slip; a ball rests on the
-  patch it flattens).  Resting contact on a table shape costs 1.4 ms per step against
-  0.3 ms with fixed nodes, and its collision margin lifts the object off the table.
-  The table is drawn but has no collision shape.
-* **No gravity**: the soft body is lightly damped (below), so its own weight would make
-  it ring for seconds; statically the weight would shorten the objects by at most
-  1.5 mm (rolled towel, 0.2 kg) and matters little next to 3-25 N grip forces.
-* **Numerics**: ``NeoHookeanDamping`` 0.001 (0 blows up stiff bodies; 0.05 makes a
-  squeeze step 3-8 times dearer, because the damping term dominates the implicit
-  solve, and adds a creep that takes a second to settle); the soft body's mass is
-  scaled by ``inertia_scale`` (quasi-static mass scaling: the Krylov solve meets its
-  absolute tolerance in fewer iterations, a probe is 2-4 times faster, and s moves by
-  at most 0.1 % against the true mass); 1 ms steps (at 1/240 s stiff bodies blow up).
+  bottom are fixed in the world; the table is drawn but has no collision shape.
+* **No gravity**: the soft body is lightly damped, so its weight would make it ring.
+* **Numerics**: ``NeoHookeanDamping`` (`ProbeSetup.neo_hookean_damping`), the soft body's mass scaled
+  by ``inertia_scale`` (quasi-static mass scaling), 1 ms steps.
 * **Force control**: the pads run under ``TORQUE_CONTROL`` with a viscous term,
-  ``f = f_grip - c v``, the grip force ramped over ``grip_ramp_s`` (force-capped
-  ``POSITION_CONTROL`` pushes with ~0 N on soft bodies); the pads count as stopped when
-  the mean of their distance over a window moves less than a tolerance, and that mean
-  is the reading (it averages the soft body's lightly damped ringing of +-0.05 mm).
-  The palm, which only has to touch, runs under ``VELOCITY_CONTROL``.
+  ``f = f_grip - c v``, the grip force ramped over ``grip_ramp_s``; the pads count as
+  stopped when the mean of their distance over a window moves less than a tolerance,
+  and that mean is the reading.  The palm, which only has to touch, runs under
+  ``VELOCITY_CONTROL``.
 * **Touch**: ``getContactPoints`` reports the palm's contact once a node is within the
-  soft body's collision margin plus the rigid shape's margin (1 mm, PyBullet's
-  default) of the palm, two steps after it happened; the reported height is corrected
-  for both (exact to 0.001 mm on the catalog's flat and round tops).
+  soft body's collision margin plus the rigid shape's margin of the palm,
+  `TOUCH_LATENCY_STEPS` steps late; the reported height is corrected for both.
 * ``loadSoftBody`` prints the mesh statistics with C ``printf`` on file descriptor 1;
   it is silenced here so that ``--json`` output stays one JSON object.
 
