@@ -22,7 +22,9 @@ from bootstrap.catalog import REFERENCE_OBJECT, TABLE_I_ORDER, ObjectSpec, catal
 from bootstrap.cycle.config import ExperimentConfig
 from bootstrap.cycle.records import ExecutionRecord, ExperimentRecord, GroundActionRecord, ObjectResult
 from bootstrap.cycle.stages import OBJECT_STAGES, CycleContext, ExploreStage, GroundActionStage
+from bootstrap.errors import BadInput
 from bootstrap.haptic.calibration import absorb_calibration
+from bootstrap.records import RecordError
 from bootstrap.runlog import RunConfig, RunLog
 
 TABLE_COLUMNS = ("object", "h_mm", "s", "a_hat", "a", "d_hat", "d", "d_truth", "periods", "trials")
@@ -42,9 +44,21 @@ def run_config(catalog: Mapping[str, ObjectSpec], seed: int, config: ExperimentC
 
 
 def experiment_config(log: RunLog) -> ExperimentConfig:
-    """The `ExperimentConfig` a run was started with (from its log)."""
+    """The `ExperimentConfig` a run was started with (from its log).
+
+    Raises `BadInput` for a run of a version before 0.3.0, which did not record it.
+    """
     stored = log.config
-    return ExperimentConfig.from_parameters(stored.sensor, stored.parameters.get("experiment"), f"{log.run_dir}: run config")
+    parameters = stored.parameters.get("experiment")
+    if parameters is None:
+        raise BadInput(
+            f"--run {log.run_dir}: made by wipe-bootstrap {stored.package_version}, which did not record its whole "
+            f"configuration; `table` reads it, other commands need a run of version {__version__}"
+        )
+    try:
+        return ExperimentConfig.from_parameters(stored.sensor, parameters, f"{log.run_dir}: run config")
+    except RecordError as error:
+        raise BadInput(f"--run {log.run_dir}: damaged run config: {error}") from None
 
 
 @dataclass
