@@ -114,8 +114,8 @@ def test_arm_held_over_the_patch_lowers_the_frame_value_not_the_period_value(wor
     world.place_tcp(np.array([cx, cy, world.config.table_top_z_m + 0.005]))
     try:
         frame = camera.capture(world)
-        for t_s in (0.5, 1.0):
-            reading = camera.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask, t_s=t_s)
+        for _ in range(2):
+            reading = camera.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask)
             assert reading.visible_share < 0.8
             assert reading.raw_level < start - 0.1
             assert reading.dirt_level == pytest.approx(start, abs=1e-9)

@@ -31,12 +31,11 @@ from bootstrap.perception.dirt_level import (
     WorldBox,
     alpha_transition,
     blend_path,
-    box_to_world,
     derive_dirt_colour,
     dirt_level,
     dirt_pixels_in_quad,
-    fit_removal_rate,
     largest_blob_box,
+    outline_to_world,
     segment_dirt,
     world_box_to_image,
 )
@@ -103,7 +102,7 @@ def test_rectangle_with_hole_gives_exact_ratio():
     image = paint(alpha)
     box = largest_blob_box(segment_dirt(image))
     assert box == PixelBox(130, 100, 190, 140)
-    quad = world_box_to_image(box_to_world(box, TOP_DOWN), TOP_DOWN)
+    quad = world_box_to_image(outline_to_world(box.outline(), TOP_DOWN), TOP_DOWN)
     assert dirt_level(segment_dirt(image), quad) == pytest.approx(2200 / 2400, abs=1e-12)
 
 
@@ -265,7 +264,7 @@ def test_world_image_round_trip_recovers_corners():
 def test_box_world_image_round_trip_top_down():
     """Pixel box -> world -> image returns the box outline when the camera looks straight down."""
     box = PixelBox(110, 90, 211, 151)
-    world = box_to_world(box, TOP_DOWN)
+    world = outline_to_world(box.outline(), TOP_DOWN)
     assert (world.x_min, world.x_max) == pytest.approx((-0.0505, 0.0505))
     np.testing.assert_allclose(world_box_to_image(world, TOP_DOWN), box.outline(), atol=1e-9)
 
@@ -274,7 +273,7 @@ def test_oblique_world_box_contains_the_pixel_box():
     """Through an oblique camera, B_w projected back contains B_i's outline (axis-aligned bounds)."""
     h = oblique_homography()
     box = PixelBox(120, 80, 200, 150)
-    quad = world_box_to_image(box_to_world(box, h), h)
+    quad = world_box_to_image(outline_to_world(box.outline(), h), h)
     contour = quad.astype(np.float32).reshape(-1, 1, 2)
     for corner in box.outline():
         assert cv2.pointPolygonTest(contour, tuple(map(float, corner)), True) >= -1e-6
@@ -297,15 +296,8 @@ def test_blob_outline_gives_the_patch_world_box_under_a_rotated_camera():
     world = monitor.world_box
     assert (world.x_min, world.y_min, world.x_max, world.y_max) == pytest.approx(truth, abs=0.0015)
     assert monitor.observe(image, h).dirt_level == pytest.approx(1.0, abs=0.05)
-    literal = localized(image, h, world_box_from="image_box").world_box
+    literal = outline_to_world(monitor.pixel_box.outline(), h)  # the paper's four corners of B_i
     assert literal.size_m[0] * literal.size_m[1] > 1.5 * world.size_m[0] * world.size_m[1]
-    assert box_to_world(monitor.pixel_box, h) == literal
-
-
-def test_unknown_world_box_source_lists_the_valid_ones():
-    """An unknown world_box_from is bad input naming the allowed values."""
-    with pytest.raises(BadInput, match="blob, image_box"):
-        DirtLevelMonitor(world_box_from="hull")
 
 
 @pytest.mark.parametrize(
@@ -314,7 +306,7 @@ def test_unknown_world_box_source_lists_the_valid_ones():
 def test_malformed_homography_raises_bad_input(h):
     """A malformed H_image_from_table is a wiring error: BadInput naming it."""
     with pytest.raises(BadInput, match="H_image_from_table"):
-        box_to_world(PixelBox(0, 0, 10, 10), h)
+        outline_to_world(PixelBox(0, 0, 10, 10).outline(), h)
 
 
 # ---------------------------------------------------------------------------- monitor
@@ -383,58 +375,6 @@ def test_pixels_hidden_by_the_robot_keep_their_last_seen_state():
     assert monitor.observe(wiped, TOP_DOWN, np.ones(SHAPE, bool)).dirt_level < clear - 0.2
 
 
-def test_removal_rate_recovers_a_known_hazard():
-    """fit_removal_rate is the MLE of exp(-lambda t): it recovers lambda from sampled uncoverings."""
-    rng = np.random.default_rng(3)
-    hidden = rng.choice([0.1, 0.25, 0.5, 1.0, 2.0], size=20000)
-    dirty = rng.random(hidden.size) < np.exp(-0.8 * hidden)
-    assert fit_removal_rate(hidden, dirty) == pytest.approx(0.8, rel=0.05)
-    # One hidden time: the closed form -ln(survived share).
-    assert fit_removal_rate(np.full(8, 2.0), np.arange(8) < 2) == pytest.approx(np.log(4) / 2, rel=1e-6)
-
-
-def test_removal_rate_edge_cases():
-    """No vanished pixel: rate 0; every pixel vanished: the bound; mismatched arrays: BadInput."""
-    assert fit_removal_rate(np.array([]), np.array([], bool)) == 0.0
-    assert fit_removal_rate(np.array([0.5, 1.0]), np.array([True, True])) == 0.0
-    assert fit_removal_rate(np.array([0.5, 1.0]), np.array([False, False]), max_rate_per_s=7.0) == 7.0
-    with pytest.raises(BadInput, match="differ"):
-        fit_removal_rate(np.ones(3), np.ones(2, bool))
-
-
-def test_hidden_dirt_fades_at_the_rate_learnt_from_uncovered_pixels():
-    """Pixels uncovered after 1 s show half their dirt gone (lambda = ln 2); dirt hidden 2 s counts 1/4."""
-    alpha = np.zeros(SHAPE)
-    alpha[80:160, 100:220] = 1.0
-    image = paint(alpha)
-    monitor = localized(image, rate_window_s=10.0)
-    grey = (128, 128, 128)
-    left, right = (slice(80, 160), slice(100, 160)), (slice(80, 160), slice(160, 220))
-
-    def frame(hidden, wiped_left: bool) -> tuple[np.ndarray, np.ndarray]:
-        a = alpha.copy()
-        if wiped_left:
-            a[80:160, 100:160:2] = 0.0  # every other column of the left half wiped away
-        rgb = paint(a)
-        rgb[hidden] = grey
-        visible = np.ones(SHAPE, bool)
-        visible[hidden] = False
-        return rgb, visible
-
-    def observe(hidden, wiped_left: bool, t_s: float):
-        rgb, visible = frame(hidden, wiped_left)
-        return monitor.observe(rgb, TOP_DOWN, visible, t_s=t_s)
-
-    observe(left, False, 0.0)  # hand on the left, the right half seen dirty
-    second = observe(right, True, 1.0)  # the left half uncovered: half of it still dirty
-    assert second.removal_rate_per_s == pytest.approx(np.log(2), rel=1e-6)
-    third = observe(right, True, 2.0)  # the right half hidden since t = 0
-    half, full = 80 * 30, 80 * 60
-    assert third.dirt_px == pytest.approx(half + full * 0.25, rel=1e-6)
-    assert third.raw_level == pytest.approx(half / third.box_px)
-    assert third.visible_share == pytest.approx(0.5)
-
-
 def test_survival_curve_is_the_non_increasing_share_still_dirty():
     """SurvivalCurve fits the share still dirty per work bin, never rising with work, and is 1 without work or events."""
     curve = SurvivalCurve(bin_m=0.01)
@@ -464,7 +404,7 @@ def test_with_the_tools_work_only_worked_hidden_pixels_fade():
     hand, tool, forearm = (slice(80, 160), slice(100, 130)), (slice(80, 160), slice(130, 160)), (slice(80, 160), slice(190, 220))
     work = np.zeros(SHAPE)
 
-    def observe(hidden, wiped, t_s):
+    def observe(hidden, wiped):
         a = alpha.copy()
         for region in wiped:
             a[region] = 0.0
@@ -473,24 +413,23 @@ def test_with_the_tools_work_only_worked_hidden_pixels_fade():
         for region in hidden:
             rgb[region] = grey
             visible[region] = False
-        return monitor.observe(rgb, TOP_DOWN, visible, t_s=t_s, work_m=work.copy())
+        return monitor.observe(rgb, TOP_DOWN, visible, work_m=work.copy())
 
-    observe([forearm], [], 0.0)
+    observe([forearm], [])
     # The tool slides 0.05 m over columns 130-160 while the forearm hides its own strip:
     # when the hand moves on, a third of those columns is clean.
     work[80:160, 130:160] += 0.05
-    observe([tool, forearm], [], 0.5)
-    first = observe([forearm], [(slice(80, 160), slice(130, 140))], 1.0)
-    assert first.removal_rate_per_s is None
+    observe([tool, forearm], [])
+    observe([forearm], [(slice(80, 160), slice(130, 140))])
     # Now the hand hides columns 100-130 while the tool does the same work there.
     work[80:160, 100:130] += 0.05
-    third = observe([hand, forearm], [(slice(80, 160), slice(130, 140))], 1.5)
+    third = observe([hand, forearm], [(slice(80, 160), slice(130, 140))])
     seen_dirty = 80 * (190 - 140)  # in view and dirty
     forearm_px = 80 * 30  # hidden since the start, never worked: still dirty
     hand_px = 80 * 30 * (2.0 / 3.0)  # worked 0.05 m while hidden: the survival of the uncovered
     assert third.dirt_px == pytest.approx(seen_dirty + forearm_px + hand_px, rel=1e-6)
     with pytest.raises(BadInput, match="work_m"):
-        monitor.observe(image, TOP_DOWN, np.ones(SHAPE, bool), t_s=2.0, work_m=np.zeros((3, 3)))
+        monitor.observe(image, TOP_DOWN, np.ones(SHAPE, bool), work_m=np.zeros((3, 3)))
 
 
 def test_frames_that_are_not_readings_do_not_enter_the_period_value():
@@ -498,10 +437,10 @@ def test_frames_that_are_not_readings_do_not_enter_the_period_value():
     image = paint(ellipse_alpha())
     monitor = localized(image)
     visible = np.ones(SHAPE, bool)
-    monitor.observe(image, TOP_DOWN, visible, t_s=0.0, reading=False)
+    monitor.observe(image, TOP_DOWN, visible, reading=False)
     assert monitor.current_level is None
     wiped = paint(ellipse_alpha() * (np.indices(SHAPE)[1] < 160))
-    later = monitor.observe(wiped, TOP_DOWN, visible, t_s=1.0).dirt_level
+    later = monitor.observe(wiped, TOP_DOWN, visible).dirt_level
     assert monitor.end_period() == later < 0.6
 
 

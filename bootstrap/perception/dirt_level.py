@@ -8,9 +8,9 @@ Pipeline, as in the paper:
 
 1. `segment_dirt`: HSV colour segmentation of the pink sand (`DirtColour`).
 2. `largest_blob_box`: the largest connected blob and its bounding box B_i (`PixelBox`).
-3. `box_to_world`: B_i through the table plane to the world box B_w (`WorldBox`), once
-   (`outline_to_world` of the blob's outline by default, see `DirtLevelMonitor`);
-   `world_box_to_image`: B_w back into every later frame as a quadrilateral B_i^t.
+3. `outline_to_world`: the blob's outline (`largest_blob_outline`) through the table
+   plane to the world box B_w (`WorldBox`), once; `world_box_to_image`: B_w back into
+   every later frame as a quadrilateral B_i^t.
 4. `dirt_level`: eq. (20), dirt pixels inside B_i^t over its area in pixels.
 5. `DirtLevelMonitor`: per frame value d_i(t), the period value d_max,i of eq. (21)
    (the maximum over the period's readings, so a hand occluding the sand does not read
@@ -19,14 +19,12 @@ Pipeline, as in the paper:
 Self-occlusion.  During wiping the robot's own hand, held object and forearm hide about
 60 % of the box from the head camera at any instant, and the hidden part is exactly
 where the dirt is being removed.  Given the robot's visibility mask (its body model),
-the monitor keeps a surface memory of every box pixel (the state last seen and when).
+the monitor keeps a surface memory of every box pixel (the state last seen).
 Given also how far the robot's tool has slid over each pixel (its own motion, from the
 caller), a hidden pixel last seen dirty counts as still dirty with the probability that
 uncovered pixels with the same sliding while hidden were still dirty (`SurvivalCurve`,
 a non-increasing curve fitted to every pixel the hand has uncovered); a pixel hidden
-without sliding (the forearm above it) keeps its state.  Without the sliding, a hidden
-pixel counts exp(-lambda * hidden time) (`fit_removal_rate`), lambda learnt online by
-maximum likelihood from the recently uncovered pixels.  Only pixels and the robot's own
+without sliding (the forearm above it) keeps its state.  Only pixels and the robot's own
 body and motion enter the estimate; the dirt field is never read.
 
 Pixel coordinates are OpenCV's: u to the right, v down, and the centre of pixel
@@ -50,7 +48,6 @@ derive them once from the median colour of the table's pixels in a clean frame,
 
 from __future__ import annotations
 
-import collections
 import enum
 import math
 from dataclasses import dataclass, fields
@@ -85,10 +82,6 @@ ALPHA_TOLERANCE = 0.03
 MIN_HUE_SEPARATION = 8
 """Smallest table-to-dirt hue distance (of 256) a hue segmentation can resolve."""
 
-REMOVAL_RATE_WINDOW_S = 0.5
-"""Uncovering events of the last this many seconds (wiping clock) fit the removal rate."""
-MAX_REMOVAL_RATE_PER_S = 50.0
-"""Bound of the fitted removal rate (1/s): every uncovered pixel clean means "gone at once"."""
 SURVIVAL_BIN_M = 0.001
 """Bin width (m of the tool's sliding) of `SurvivalCurve`."""
 
@@ -513,19 +506,6 @@ def outline_to_world(outline_px: np.ndarray, H_image_from_table: np.ndarray) -> 
     return WorldBox(float(low[0]), float(low[1]), float(high[0]), float(high[1]))
 
 
-def box_to_world(box: PixelBox, H_image_from_table: np.ndarray) -> WorldBox:
-    """B_i to B_w as the paper states it: the box outline's 4 corners through the table plane.
-
-    ``H_image_from_table`` (3, 3) maps table-plane (x, y, 1) in metres to pixels (u, v, 1).
-    Returns the axis-aligned world box (metres) bounding the preimage of the box's outline,
-    so it contains every table point the box's pixels show.  Where the image axes are
-    rotated against the table's, this box is much larger than the dirt patch (a box
-    around a rotated box): `DirtLevelMonitor` therefore bounds the blob's own outline
-    (`largest_blob_outline`, `outline_to_world`) by default.
-    """
-    return outline_to_world(box.outline(), H_image_from_table)
-
-
 def world_box_to_image(world_box: WorldBox, H_image_from_table: np.ndarray) -> np.ndarray:
     """B_w to B_i^t: the world box's corners projected into the current frame.
 
@@ -700,63 +680,6 @@ def _describe(value: object) -> str:
 # ---------------------------------------------------------------------------- hidden pixels
 
 
-def fit_removal_rate(
-    hidden_s: np.ndarray, still_dirty: np.ndarray, max_rate_per_s: float = MAX_REMOVAL_RATE_PER_S
-) -> float:
-    """Rate lambda (1/s) at which dirt vanishes under the robot, from uncovered pixels.
-
-    Each event is a box pixel that was dirty when last seen, then hidden by the robot
-    for ``hidden_s`` seconds, and is seen again now: ``still_dirty`` or not.  The model
-    is a constant removal hazard, P(still dirty | hidden t) = exp(-lambda t), fitted by
-    maximum likelihood.  The log-likelihood
-
-        L(lambda) = -lambda sum_{dirty} t_k + sum_{clean} log(1 - exp(-lambda t_k))
-
-    is concave, so its root of dL/dlambda is found by bisection (on log lambda).
-
-    Parameters
-    ----------
-    hidden_s : (N,) float, seconds each pixel was hidden (> 0).
-    still_dirty : (N,) bool, whether it shows dirt again.
-    max_rate_per_s : upper bound of the result (all pixels clean has no finite optimum).
-
-    Returns
-    -------
-    lambda >= 0; 0 without events or when every uncovered pixel is still dirty.
-    """
-    hidden = np.asarray(hidden_s, dtype=float).ravel()
-    dirty = np.asarray(still_dirty, dtype=bool).ravel()
-    if hidden.shape != dirty.shape:
-        raise BadInput(f"fit_removal_rate: hidden_s {hidden.shape} and still_dirty {dirty.shape} differ")
-    keep = hidden > 0.0
-    hidden, dirty = hidden[keep], dirty[keep]
-    gone = hidden[~dirty]
-    if gone.size == 0:
-        return 0.0
-    survived_s = float(hidden[dirty].sum())
-    if survived_s == 0.0:
-        return float(max_rate_per_s)
-    # Events come in a few distinct hidden times (multiples of the frame interval).
-    times, counts = np.unique(gone, return_counts=True)
-
-    def slope(rate: float) -> float:
-        x = rate * times
-        return float(np.sum(counts * times / np.expm1(x))) - survived_s
-
-    low, high = 1e-6, float(max_rate_per_s)
-    if slope(high) >= 0.0:
-        return high
-    if slope(low) <= 0.0:
-        return 0.0
-    for _ in range(40):  # relative precision 2^-40 on the log scale
-        mid = math.sqrt(low * high)
-        if slope(mid) > 0.0:
-            low = mid
-        else:
-            high = mid
-    return math.sqrt(low * high)
-
-
 class SurvivalCurve:
     """P(still dirty | the tool's work on a pixel while it was hidden), from uncovered pixels.
 
@@ -914,8 +837,6 @@ class FrameReading:
     """Plain eq. (20) on this frame alone: pixels hidden by the arm count as clean."""
     visible_share: float | None = None
     """Share of the box's pixels the robot does not hide in this frame (None without a mask)."""
-    removal_rate_per_s: float | None = None
-    """The fitted removal rate lambda used for the hidden pixels (None without a clock)."""
 
     @property
     def skipped(self) -> bool:
@@ -940,35 +861,17 @@ class DirtLevelMonitor:
     min_blob_area_px : smallest blob that `localize` accepts as the dirt patch.
     min_visible_fraction : a frame showing less than this share of the projected box
         (the rest outside the image) is skipped as BOX_NOT_IN_VIEW.
-    world_box_from : how `localize` turns the blob into B_w.  "blob" (default): the
-        world bounds of the blob's own outline, i.e. the world-aligned box of the dirt
-        patch O, the box the ground truth uses.  "image_box": the paper's literal
-        transfer of B_i's four corners (`box_to_world`); with the head camera looking at
-        the table at ~40 degrees to its axes that box has about twice the patch box's
-        area and halves d's range.
-    rate_window_s : uncovering events of the last this many seconds of the caller's
-        clock fit the removal rate of hidden pixels (`fit_removal_rate`).
     """
-
-    WORLD_BOX_SOURCES = ("blob", "image_box")
 
     def __init__(
         self,
         colour: DirtColour = DirtColour(),
         min_blob_area_px: int = MIN_BLOB_AREA_PX,
         min_visible_fraction: float = 0.5,
-        world_box_from: str = "blob",
-        rate_window_s: float = REMOVAL_RATE_WINDOW_S,
     ) -> None:
-        if world_box_from not in self.WORLD_BOX_SOURCES:
-            raise BadInput(f"world_box_from = {world_box_from!r}: must be one of {', '.join(self.WORLD_BOX_SOURCES)}")
-        if not (rate_window_s > 0.0 and math.isfinite(rate_window_s)):
-            raise BadInput(f"rate_window_s = {rate_window_s}: must be a finite number > 0")
-        self.world_box_from = world_box_from
         self.colour = colour
         self.min_blob_area_px = int(min_blob_area_px)
         self.min_visible_fraction = float(min_visible_fraction)
-        self.rate_window_s = float(rate_window_s)
         self.world_box: WorldBox | None = None
         self.pixel_box: PixelBox | None = None
         self._buffers = FrameBuffers()
@@ -981,14 +884,16 @@ class DirtLevelMonitor:
 
     # -- localisation
     def localize(self, image_rgb: np.ndarray, H_image_from_table: np.ndarray) -> WorldBox | NoDirtFound:
-        """Find B_w from a clean frame: largest blob, its box B_i, B_w through the table plane.
+        """Find B_w from a clean frame: the largest blob, its box B_i, B_w from its outline.
 
-        Returns the `WorldBox` (also kept as ``world_box``; periods restart), or a
-        `NoDirtFound` whose ``str`` is a one-line message for the user when the frame
-        shows no dirt patch (a frame of one colour, e.g. a bare table, included).
-        Raises nothing for "no dirt"; a frame that is no image (None, wrong shape or
-        dtype, NaN) or a malformed homography raises `BadInput`, because localisation
-        needs one good frame.
+        B_w is the world bounds of the blob's outline through the table plane
+        (`outline_to_world`): the world-aligned box of the dirt patch O, the box the
+        ground truth uses.  Returns the `WorldBox` (also kept as ``world_box``; periods
+        restart), or a `NoDirtFound` whose ``str`` is a one-line message for the user
+        when the frame shows no dirt patch (a frame of one colour, e.g. a bare table,
+        included).  Raises nothing for "no dirt"; a frame that is no image (None, wrong
+        shape or dtype, NaN) or a malformed homography raises `BadInput`, because
+        localisation needs one good frame.
         """
         h = _check_homography(H_image_from_table)
         problem = frame_problem(image_rgb)
@@ -1004,20 +909,16 @@ class DirtLevelMonitor:
                 return NoDirtFound("no pixel has the dirt colour")
             return NoDirtFound(f"{dirt_px} dirt-coloured pixels, but no blob reaches {self.min_blob_area_px} px")
         self.pixel_box = box
-        if self.world_box_from == "blob":
-            self.world_box = outline_to_world(largest_blob_outline(mask, self.min_blob_area_px), h)
-        else:
-            self.world_box = box_to_world(box, h)
+        self.world_box = outline_to_world(largest_blob_outline(mask, self.min_blob_area_px), h)
         self._period_values = []
         self._period_max = None
-        # The localisation frame is the first view of the whole box: remember it (seen at
-        # time 0 of the caller's clock).
+        # The localisation frame is the first view of the whole box: remember it.
         quad = _transform(self.world_box.corners(), h, "the dirt box")
         window = _raster_window(_inset_polygon(quad, 0.5), mask.shape[1], mask.shape[0])
         self._memory = None
         if window is not None:
             x0, y0, x1, y1 = window
-            self._memory = _SurfaceMemory(window, mask[y0:y1, x0:x1].astype(np.uint8), self.rate_window_s)
+            self._memory = _SurfaceMemory(window, mask[y0:y1, x0:x1].astype(np.uint8))
         return self.world_box
 
     # -- per frame
@@ -1026,7 +927,6 @@ class DirtLevelMonitor:
         image_rgb: np.ndarray,
         H_image_from_table: np.ndarray,
         visible: np.ndarray | None = None,
-        t_s: float | None = None,
         reading: bool = True,
         work_m: np.ndarray | None = None,
     ) -> FrameReading:
@@ -1035,16 +935,12 @@ class DirtLevelMonitor:
         Only the bounding rectangle of the projected box is segmented.  ``visible``
         (H, W) bool marks the pixels where the surface is seen; where the robot's own arm
         and tool cover it (the robot knows where from its body model) the pixels count
-        from the surface memory instead: the state last seen there, and with a clock
-        ``t_s`` (seconds, non-decreasing; the time the dirt can change, e.g. since wiping
-        began) a pixel last seen dirty and hidden for t counts exp(-lambda t) of a dirt
-        pixel, lambda fitted from the pixels the robot uncovers (`fit_removal_rate`).
-        Without ``t_s`` hidden pixels keep their last seen state.  With ``work_m`` (H, W),
-        how far the robot's tool has slid over each pixel's surface so far (m, never
-        decreasing), a hidden pixel instead counts the `SurvivalCurve` of the uncovered
-        pixels at the sliding it got while hidden: one the tool did not touch keeps its
-        state.  A frame showing less
-        than ``min_visible_fraction`` of the box inside the image is skipped.  With
+        from the surface memory instead, and without ``work_m`` a hidden pixel keeps its
+        last seen state.  With ``work_m`` (H, W), how far the robot's tool has slid over
+        each pixel's surface so far (m, never decreasing), a hidden pixel last seen dirty
+        counts the `SurvivalCurve` of the uncovered pixels at the sliding it got while
+        hidden: one the tool did not touch keeps its state.  A frame showing less than
+        ``min_visible_fraction`` of the box inside the image is skipped.  With
         ``reading`` False the frame only refreshes the memory: it is not one of the
         period's readings of eq. (21).
         """
@@ -1073,16 +969,14 @@ class DirtLevelMonitor:
         if box_px == 0 or box_px < self.min_visible_fraction * _polygon_area(quad):
             return self._skip(FrameProblem.BOX_NOT_IN_VIEW, f"only {box_px} px of the box are in the image")
         raw = dirt_px / box_px
-        level, visible_share, rate = raw, None, None
+        level, visible_share = raw, None
         if visible is not None:
             visible_arr = np.asarray(visible, dtype=bool)
             if visible_arr.shape != rgb.shape[:2]:
                 raise BadInput(f"observe: visible mask {visible_arr.shape}: must match the frame {rgb.shape[:2]}")
-            if t_s is not None and not math.isfinite(t_s):
-                raise BadInput(f"observe: t_s = {t_s}: must be a finite time in seconds")
             if self._memory is None or self._memory.window != window:
                 # The camera moved (or localisation saw no box): nothing seen dirty yet.
-                self._memory = _SurfaceMemory(window, np.zeros((y1 - y0, x1 - x0), np.uint8), self.rate_window_s)
+                self._memory = _SurfaceMemory(window, np.zeros((y1 - y0, x1 - x0), np.uint8))
             region = _polygon_mask(inset - (x0, y0), local, self._buffers).view(bool)
             seen = visible_arr[y0:y1, x0:x1]
             work = None
@@ -1091,12 +985,12 @@ class DirtLevelMonitor:
                 if work_array.shape != rgb.shape[:2]:
                     raise BadInput(f"observe: work_m {work_array.shape}: must match the frame {rgb.shape[:2]}")
                 work = work_array[y0:y1, x0:x1]
-            dirt_px, rate = self._memory.update(mask, seen, region, t_s, work)
+            dirt_px = self._memory.update(mask, seen, region, work)
             level = dirt_px / box_px
             visible_share = float(np.count_nonzero(seen & region)) / box_px
         if reading:
             self._period_max = level if self._period_max is None else max(self._period_max, level)
-        return FrameReading(level, dirt_px, box_px, raw_level=raw, visible_share=visible_share, removal_rate_per_s=rate)
+        return FrameReading(level, dirt_px, box_px, raw_level=raw, visible_share=visible_share)
 
     def _skip(self, problem: FrameProblem, detail: str) -> FrameReading:
         self.frames_skipped += 1
@@ -1136,65 +1030,34 @@ class DirtLevelMonitor:
 
 
 class _SurfaceMemory:
-    """The last seen state of every pixel of the box's window, when it was seen, and the
-    uncovering events that fit the removal rate of hidden pixels (`fit_removal_rate`).
+    """The last seen state of every pixel of the box's window and the tool's work on it then.
 
     ``window`` (x0, y0, x1, y1) is where the box's pixels lie in the image (the head
-    camera is static); ``dirty`` (h, w) uint8 the state seen at time 0.
+    camera is static); ``dirty`` (h, w) uint8 the state seen at localisation.
     """
 
-    def __init__(self, window: tuple[int, int, int, int], dirty: np.ndarray, rate_window_s: float) -> None:
+    def __init__(self, window: tuple[int, int, int, int], dirty: np.ndarray) -> None:
         self.window = window
         self.dirty = dirty.astype(bool)
-        self.seen_s = np.zeros(dirty.shape, dtype=float)
         self.hidden = np.zeros(dirty.shape, dtype=bool)
-        self.rate_window_s = rate_window_s
-        self.events: collections.deque[tuple[float, np.ndarray, np.ndarray]] = collections.deque()
-        self.clock_s = 0.0
         self.seen_work = np.zeros(dirty.shape, dtype=float)
         self.survival = SurvivalCurve()
 
-    def update(
-        self, dirt: np.ndarray, seen: np.ndarray, region: np.ndarray, t_s: float | None, work_m: np.ndarray | None = None
-    ) -> tuple[float, float | None]:
+    def update(self, dirt: np.ndarray, seen: np.ndarray, region: np.ndarray, work_m: np.ndarray | None = None) -> float:
         """Take one frame's dirt mask and visibility (window-sized bool); return the box's
-        expected dirt pixels and the removal rate used (None without a clock or with work).
+        expected dirt pixels.
 
-        ``work_m`` (window-sized, non-decreasing per pixel): how far the robot's tool has
-        slid over each pixel's surface so far (m); hidden pixels then age by the work they
-        got while hidden, through the `SurvivalCurve` of the uncovered ones, instead of by
-        the time (a pixel the forearm hides without wiping it keeps its state).
+        Without ``work_m`` hidden pixels keep their last seen state.  ``work_m``
+        (window-sized, non-decreasing per pixel): how far the robot's tool has slid over
+        each pixel's surface so far (m); hidden pixels then age by the work they got
+        while hidden, through the `SurvivalCurve` of the uncovered ones (a pixel the
+        forearm hides without wiping it keeps its state).
         """
-        uncovered = seen & self.hidden & self.dirty & region
-        if work_m is not None:
-            return self._update_by_work(dirt, seen, region, uncovered, np.maximum(work_m, self.seen_work))
-        if t_s is None:
+        if work_m is None:
             self.dirty[seen] = dirt[seen]
-            return float(np.count_nonzero(self.dirty & region)), None
-        t = max(float(t_s), self.clock_s)
-        self.clock_s = t
-        if np.any(uncovered):
-            self.events.append((t, t - self.seen_s[uncovered], dirt[uncovered].copy()))
-        while self.events and self.events[0][0] <= t - self.rate_window_s:
-            self.events.popleft()
-        self.dirty[seen] = dirt[seen]
-        self.seen_s[seen] = t
-        self.hidden = ~seen
-        if self.events:
-            rate = fit_removal_rate(
-                np.concatenate([e[1] for e in self.events]), np.concatenate([e[2] for e in self.events])
-            )
-        else:
-            rate = 0.0
-        in_view = seen & region
-        hidden_dirty = ~seen & region & self.dirty
-        expected = np.count_nonzero(self.dirty & in_view) + np.exp(-rate * (t - self.seen_s[hidden_dirty])).sum()
-        return float(expected), rate
-
-    def _update_by_work(
-        self, dirt: np.ndarray, seen: np.ndarray, region: np.ndarray, uncovered: np.ndarray, work: np.ndarray
-    ) -> tuple[float, None]:
-        """`update` with the tool's work as each pixel's clock and the `SurvivalCurve` of the events."""
+            return float(np.count_nonzero(self.dirty & region))
+        work = np.maximum(work_m, self.seen_work)
+        uncovered = seen & self.hidden & self.dirty & region
         if np.any(uncovered):
             self.survival.add(work[uncovered] - self.seen_work[uncovered], dirt[uncovered])
         self.dirty[seen] = dirt[seen]
@@ -1202,7 +1065,7 @@ class _SurfaceMemory:
         self.hidden = ~seen
         hidden_dirty = ~seen & region & self.dirty
         survived = self.survival(work[hidden_dirty] - self.seen_work[hidden_dirty])
-        return float(np.count_nonzero(self.dirty & seen & region) + survived.sum()), None
+        return float(np.count_nonzero(self.dirty & seen & region) + survived.sum())
 
 
 def _polygon_mask(inset: np.ndarray, window: tuple[int, int, int, int], buffers: FrameBuffers) -> np.ndarray:

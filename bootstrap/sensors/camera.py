@@ -37,7 +37,6 @@ from bootstrap.sensors.haptic import tool_footprint
 from bootstrap.sensors.stopping import StopRule
 from bootstrap.skills.wiping import WipeParameters
 from bootstrap.perception.dirt_level import (
-    REMOVAL_RATE_WINDOW_S,
     DirtColour,
     DirtLevelMonitor,
     NoDirtFound,
@@ -52,22 +51,18 @@ class CameraSensorSettings:
     ``frames_per_period`` frames are taken per wiping period, at the same interval from
     the start of the approach; the last ``reading_frames`` of each period are the
     readings whose maximum is d_max,i (eq. 21).  A frame whose box is less than
-    ``min_visible_fraction`` inside the image is skipped.  ``rate_window_s`` is how far
-    back (s) the removal rate of hidden pixels is fitted when ``tool_work`` is off.  ``frame_px`` is the resolution the sensor renders its
+    ``min_visible_fraction`` inside the image is skipped.  ``frame_px`` is the resolution the sensor renders its
     frames at (the head camera's default is 320 x 240, for frames and videos): 160 x 120
     costs a quarter and measured the same (bench/camera_accuracy.py, with the earlier
     time-based fade: worst period error 0.09 at 160 x 120, 0.10 at 320 x 240), which keeps
-    the 12 frames a period affordable.  With ``tool_work`` hidden pixels age by the
-    tool's sliding over them (contact: wrist force above the wiping skill's contact
-    threshold); without it, by the time since they were last seen.
+    the 12 frames a period affordable.  Hidden pixels age by the tool's sliding over
+    them (contact: wrist force above the wiping skill's contact threshold).
     """
 
     frames_per_period: int = 12
     frame_px: tuple[int, int] = (160, 120)
     reading_frames: int = 1
     min_visible_fraction: float = 0.25
-    rate_window_s: float = REMOVAL_RATE_WINDOW_S
-    tool_work: bool = True
 
     def __post_init__(self) -> None:
         if not 1 <= self.reading_frames <= self.frames_per_period:
@@ -135,7 +130,6 @@ class CameraDirtSensor:
         self._current_period = -1
         self._offsets_s: list[float] = []
         self._period_start_t = 0.0
-        self._wipe_start_t: float | None = None
         self._next_approach_t = self._interval_s
         self._frame_index = 0
         self._localized = False
@@ -152,9 +146,7 @@ class CameraDirtSensor:
         # Calibrate the colour on the rendered table away from the dirt: the robot knows
         # the dirt's colour (the paper specifies pink sand) but not how its table renders.
         colour: DirtColour = derive_dirt_colour(table_colour(frame.rgb, frame.table_mask), DIRT_RGB, VISIBLE_MASS)
-        self.monitor = DirtLevelMonitor(
-            colour, min_visible_fraction=self.settings.min_visible_fraction, rate_window_s=self.settings.rate_window_s
-        )
+        self.monitor = DirtLevelMonitor(colour, min_visible_fraction=self.settings.min_visible_fraction)
         found = self.monitor.localize(frame.rgb, frame.image_from_table)
         if isinstance(found, NoDirtFound):
             raise BootstrapError(f"head camera: {found}")
@@ -177,7 +169,6 @@ class CameraDirtSensor:
         usable = self._period_s - 2.0 * world.config.control_dt_s
         self._offsets_s = [(k + 1) * usable / n for k in range(n)]
         self._current_period = -1
-        self._wipe_start_t = None
         self._next_approach_t = self._interval_s
         self._tool = tool_footprint(world.spec)
         self._contacts = []
@@ -187,44 +178,36 @@ class CameraDirtSensor:
 
     def step(self, world: World, t_s: float, period: int) -> None:
         """Take a frame when one is due: at a steady rate during the approach and the periods."""
-        if self.settings.tool_work:
-            xy = world.tcp_position()[:2].copy()
-            if self._last_xy is not None and float(np.linalg.norm(world.last_wrist_force)) > self.contact_force_n:
-                self._contacts.append((xy, float(np.linalg.norm(xy - self._last_xy))))
-            self._last_xy = xy
+        xy = world.tcp_position()[:2].copy()
+        if self._last_xy is not None and float(np.linalg.norm(world.last_wrist_force)) > self.contact_force_n:
+            self._contacts.append((xy, float(np.linalg.norm(xy - self._last_xy))))
+        self._last_xy = xy
         if period < 0:
             if t_s + 1e-9 >= self._next_approach_t:
-                self._observe(world, 0.0, reading=False)
+                self._observe(world, reading=False)
                 self._next_approach_t += self._interval_s
             return
         if period != self._current_period:
             self._current_period, self._period_start_t, self._frame_index = period, t_s, 0
-            if self._wipe_start_t is None:
-                self._wipe_start_t = t_s
         offsets = self._offsets_s
         if self._frame_index < len(offsets) and t_s - self._period_start_t + 1e-9 >= offsets[self._frame_index]:
             self._frame_index += 1
             reading = self._frame_index > len(offsets) - self.settings.reading_frames
-            self._observe(world, t_s - self._wipe_start_t, reading)
+            self._observe(world, reading)
 
-    def _observe(self, world: World, wiping_s: float, reading: bool) -> None:
-        # The clock of the hidden-pixel model is the wiping time: during the approach the
-        # hand hides the sand without touching it.
+    def _observe(self, world: World, reading: bool) -> None:
         frame = self.capture(world)
-        work = None
-        if self.settings.tool_work:
-            if self._pixel_xy is None:
-                self._pixel_xy = pixel_table_points(frame.image_from_table, frame.rgb.shape[:2])
-                self._work_m = np.zeros(frame.rgb.shape[:2])
-            if self._contacts:
-                centres = np.asarray([c for c, _ in self._contacts])
-                slid = np.asarray([d for _, d in self._contacts])
-                slid_over = exposure(self._pixel_xy, centres, slid, self._tool).reshape(self._work_m.shape)
-                slid_over[slid_over < MIN_SLIDING_M] = 0.0  # the FFT's rounding off the path, not sliding
-                self._work_m += slid_over
-                self._contacts = []
-            work = self._work_m
-        self.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask, t_s=wiping_s, reading=reading, work_m=work)
+        if self._pixel_xy is None:
+            self._pixel_xy = pixel_table_points(frame.image_from_table, frame.rgb.shape[:2])
+            self._work_m = np.zeros(frame.rgb.shape[:2])
+        if self._contacts:
+            centres = np.asarray([c for c, _ in self._contacts])
+            slid = np.asarray([d for _, d in self._contacts])
+            slid_over = exposure(self._pixel_xy, centres, slid, self._tool).reshape(self._work_m.shape)
+            slid_over[slid_over < MIN_SLIDING_M] = 0.0  # the FFT's rounding off the path, not sliding
+            self._work_m += slid_over
+            self._contacts = []
+        self.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask, reading=reading, work_m=self._work_m)
 
     def capture(self, world: World):
         """A head-camera frame at the sensor's resolution (`CameraSensorSettings.frame_px`)."""
