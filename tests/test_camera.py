@@ -7,13 +7,11 @@ import numpy as np
 import pytest
 
 from bootstrap.catalog import load_catalog
-from bootstrap.errors import BadInput
 from bootstrap.sim.bullet import pybullet
 from bootstrap.sim.camera import HeadCamera, paint_dirt
 from bootstrap.surfaces import DIRT_RGB, GLASS_FILM_OPACITY
 from bootstrap.dirt.field import VISIBLE_MASS
 from bootstrap.sim.world import World, WorldConfig
-from bootstrap.errors import BootstrapError
 from bootstrap.sensors.camera import FAR_AWAY_M, CameraDirtSensor, CameraSensorSettings, pixel_table_points, table_colour
 from bootstrap.perception.dirt_level import DirtLevelMonitor, derive_dirt_colour
 
@@ -170,15 +168,15 @@ def test_sensor_refuses_a_trial_without_localizing_again(world):
     camera = CameraDirtSensor(2.0)
     camera.localize(world)
     camera.start(world)
-    with pytest.raises(BootstrapError, match="localize"):
+    with pytest.raises(RuntimeError, match="localize"):
         camera.start(world)
 
 
 def test_sensor_settings_reject_more_readings_than_frames():
     """reading_frames must lie in [1, frames_per_period]."""
-    with pytest.raises(BadInput, match="reading_frames"):
+    with pytest.raises(ValueError, match="reading_frames"):
         CameraSensorSettings(frames_per_period=4, reading_frames=5)
-    with pytest.raises(BadInput, match="reading_frames"):
+    with pytest.raises(ValueError, match="reading_frames"):
         CameraSensorSettings(reading_frames=0)
 
 

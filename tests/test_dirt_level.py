@@ -15,7 +15,6 @@ import cv2
 import numpy as np
 import pytest
 
-from bootstrap.errors import BadInput, BootstrapError
 from bootstrap.perception.dirt_level import (
     SurvivalCurve,
     ALPHA_THRESHOLD,
@@ -146,7 +145,7 @@ def test_quad_partly_outside_counts_visible_pixels_only():
     mask[:, :10] = True
     quad = np.array([[-20.5, -0.5], [19.5, -0.5], [19.5, 9.5], [-20.5, 9.5]])
     assert dirt_level(mask, quad) == pytest.approx(100 / 200)
-    with pytest.raises(BadInput, match="covers no pixel"):
+    with pytest.raises(ValueError, match="covers no pixel"):
         dirt_level(mask, quad - (100.0, 0.0))
 
 
@@ -233,18 +232,20 @@ def test_grey_and_black_are_never_dirt():
 
 
 def test_derivation_rejects_inseparable_colours():
-    """A table of the dirt's own hue cannot be segmented by hue: BadInput says why."""
-    with pytest.raises(BadInput, match="hue segmentation cannot separate"):
+    """A table of the dirt's own hue cannot be segmented by hue: ValueError says why."""
+    with pytest.raises(ValueError, match="hue segmentation cannot separate"):
         derive_dirt_colour((115, 60, 85), PINK_SAND_RGB, 0.4)
-    with pytest.raises(BadInput, match="alpha_threshold"):
+    with pytest.raises(ValueError, match="alpha_threshold"):
         derive_dirt_colour(WOOD_TABLE_RGB, PINK_SAND_RGB, 1.2)
 
 
 def test_dirt_colour_validates_its_bounds():
     """DirtColour rejects bounds outside [0, 255] and malformed colours at construction."""
-    with pytest.raises(BadInput, match="saturation_min"):
+    with pytest.raises(ValueError, match="saturation_min"):
         DirtColour(saturation_min=300)
-    with pytest.raises(BadInput, match="dirt_rgb"):
+    with pytest.raises(TypeError, match="hue_from"):
+        DirtColour(hue_from=225.0)
+    with pytest.raises(ValueError, match="dirt_rgb"):
         DirtColour(dirt_rgb=(230, 120))
 
 
@@ -301,11 +302,13 @@ def test_blob_outline_gives_the_patch_world_box_under_a_rotated_camera():
 
 
 @pytest.mark.parametrize(
-    "h", [np.zeros((3, 3)), np.eye(2), np.full((3, 3), np.nan), None], ids=["singular", "shape", "nan", "none"]
+    ("h", "error"),
+    [(np.zeros((3, 3)), ValueError), (np.eye(2), ValueError), (np.full((3, 3), np.nan), ValueError), (None, TypeError)],
+    ids=["singular", "shape", "nan", "none"],
 )
-def test_malformed_homography_raises_bad_input(h):
-    """A malformed H_image_from_table is a wiring error: BadInput naming it."""
-    with pytest.raises(BadInput, match="H_image_from_table"):
+def test_malformed_homography_is_a_contract_violation(h, error):
+    """A malformed H_image_from_table is a wiring error: ValueError (TypeError for None) naming it."""
+    with pytest.raises(error, match="H_image_from_table"):
         outline_to_world(PixelBox(0, 0, 10, 10).outline(), h)
 
 
@@ -390,7 +393,7 @@ def test_survival_curve_is_the_non_increasing_share_still_dirty():
     assert curve(np.array([0.03]))[0] == pytest.approx(0.95, abs=0.02)
     assert curve(np.array([0.15, 0.5]))[0] == pytest.approx(0.05, abs=0.02)  # held beyond the events
     assert curve(np.zeros(0)).shape == (0,)  # no hidden pixel to count
-    with pytest.raises(BadInput, match="bin_m"):
+    with pytest.raises(ValueError, match="bin_m"):
         SurvivalCurve(bin_m=0.0)
 
 
@@ -428,7 +431,7 @@ def test_with_the_tools_work_only_worked_hidden_pixels_fade():
     forearm_px = 80 * 30  # hidden since the start, never worked: still dirty
     hand_px = 80 * 30 * (2.0 / 3.0)  # worked 0.05 m while hidden: the survival of the uncovered
     assert third.dirt_px == pytest.approx(seen_dirty + forearm_px + hand_px, rel=1e-6)
-    with pytest.raises(BadInput, match="work_m"):
+    with pytest.raises(ValueError, match="work_m"):
         monitor.observe(image, TOP_DOWN, np.ones(SHAPE, bool), work_m=np.zeros((3, 3)))
 
 
@@ -445,10 +448,10 @@ def test_frames_that_are_not_readings_do_not_enter_the_period_value():
 
 
 def test_visibility_mask_must_match_the_frame():
-    """A visibility mask of another shape is a wiring error (BadInput), not a silent miscount."""
+    """A visibility mask of another shape is a wiring error (ValueError), not a silent miscount."""
     image = paint(ellipse_alpha())
     monitor = localized(image)
-    with pytest.raises(BadInput, match="visible mask"):
+    with pytest.raises(ValueError, match="visible mask"):
         monitor.observe(image, TOP_DOWN, np.ones((10, 10), bool))
 
 
@@ -526,18 +529,18 @@ def test_period_of_only_skipped_frames_has_no_value():
 
 
 def test_observe_before_localize_raises():
-    """observe() without a localized box is a usage error, not a skipped frame."""
-    with pytest.raises(BootstrapError, match="localize"):
+    """observe() without a localized box is a usage error (RuntimeError), not a skipped frame."""
+    with pytest.raises(RuntimeError, match="localize"):
         DirtLevelMonitor().observe(paint(ellipse_alpha()), TOP_DOWN)
 
 
 def test_localize_rejects_an_unusable_frame():
-    """localize() needs one good frame: None, a wrong shape or NaN raises BadInput with the reason."""
-    with pytest.raises(BadInput, match="no image"):
+    """localize() needs one good frame: None, a wrong shape or NaN raises ValueError with the reason."""
+    with pytest.raises(ValueError, match="no image"):
         DirtLevelMonitor().localize(None, TOP_DOWN)
-    with pytest.raises(BadInput, match="shape"):
+    with pytest.raises(ValueError, match="shape"):
         DirtLevelMonitor().localize(np.zeros(SHAPE, np.uint8), TOP_DOWN)
-    with pytest.raises(BadInput, match="NaN"):
+    with pytest.raises(ValueError, match="NaN"):
         DirtLevelMonitor().localize(_nan_frame(), TOP_DOWN)
 
 
@@ -578,8 +581,8 @@ def test_convergence_rule_eq1(values, d_eps, expected):
 
 
 def test_convergence_rejects_negative_epsilon():
-    """A negative or NaN d_eps is bad input."""
-    with pytest.raises(BadInput, match="d_eps"):
+    """A negative or NaN d_eps is a contract violation (ValueError)."""
+    with pytest.raises(ValueError, match="d_eps"):
         DirtLevelMonitor().converged(-0.1)
-    with pytest.raises(BadInput, match="d_eps"):
+    with pytest.raises(ValueError, match="d_eps"):
         DirtLevelMonitor().converged(float("nan"))

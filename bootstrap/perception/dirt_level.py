@@ -58,7 +58,6 @@ import cv2
 from sklearn.isotonic import IsotonicRegression
 import numpy as np
 
-from bootstrap.errors import BadInput, BootstrapError
 
 PINK_SAND_RGB = (230, 120, 170)
 """Colour of the pink sand at full mass (alpha = 1)."""
@@ -128,8 +127,10 @@ class DirtColour:
         object.__setattr__(self, "dirt_rgb", _check_rgb("DirtColour.dirt_rgb", self.dirt_rgb))
         for item in fields(self)[1:]:
             value = getattr(self, item.name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= value <= 255:
-                raise BadInput(f"DirtColour.{item.name} = {value!r}: must be an integer in [0, 255]")
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise TypeError(f"DirtColour.{item.name} = {value!r}: must be an integer in [0, 255]")
+            if not 0 <= value <= 255:
+                raise ValueError(f"DirtColour.{item.name} = {value!r}: must be an integer in [0, 255]")
 
     @cached_property
     def hsv_ranges(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
@@ -151,7 +152,7 @@ def _check_rgb(name: str, rgb: Sequence[int]) -> tuple[int, int, int]:
     except (TypeError, ValueError):
         ok = False
     if not ok:
-        raise BadInput(f"{name} = {rgb!r}: must be three integers in [0, 255] (R, G, B)")
+        raise ValueError(f"{name} = {rgb!r}: must be three integers in [0, 255] (R, G, B)")
     return values  # type: ignore[return-value]
 
 
@@ -199,7 +200,7 @@ def alpha_transition(table_rgb: Sequence[int], colour: DirtColour, shade: float 
 
     Segments the blend path from ``table_rgb`` (alpha = 0) to ``colour.dirt_rgb``
     (alpha = 1), both darkened by ``shade`` (1 = as given), in 0.001 steps.  Raises
-    `BadInput` when either end is misclassified (bare table as dirt, or pure dirt as clean).
+    ValueError when either end is misclassified (bare table as dirt, or pure dirt as clean).
     """
     alphas, path = blend_path(table_rgb, colour.dirt_rgb)
     if shade != 1.0:
@@ -207,7 +208,7 @@ def alpha_transition(table_rgb: Sequence[int], colour: DirtColour, shade: float 
     dirt = segment_dirt(path, colour)[0]
     if dirt[0] or not dirt[-1]:
         end = "the bare table (alpha 0) is dirt" if dirt[0] else "pure dirt (alpha 1) is not dirt"
-        raise BadInput(f"DirtColour {colour} on table {tuple(table_rgb)} (shade {shade}): {end}")
+        raise ValueError(f"DirtColour {colour} on table {tuple(table_rgb)} (shade {shade}): {end}")
     return AlphaTransition(float(alphas[dirt].min()), float(alphas[~dirt].max()))
 
 
@@ -248,20 +249,20 @@ def derive_dirt_colour(
 
     Raises
     ------
-    BadInput
+    ValueError
         When the hues are too close to separate, the path's hue is not monotonic, or no
         hue bound meets ``tolerance`` (a dark table, where the hue moves slowly).
     """
     table = _check_rgb("table_rgb", table_rgb)
     dirt_rgb = _check_rgb("dirt_rgb", dirt_rgb)
     if not 0.0 < alpha_threshold < 1.0:
-        raise BadInput(f"alpha_threshold = {alpha_threshold}: must be in (0, 1)")
+        raise ValueError(f"alpha_threshold = {alpha_threshold}: must be in (0, 1)")
     alphas, path = blend_path(table, dirt_rgb)
     hsv = cv2.cvtColor(path, _HSV)[0].astype(int)
     hue_table = int(hsv[0, 0])
     delta = (int(hsv[-1, 0]) - hue_table + 128) % 256 - 128
     if abs(delta) < MIN_HUE_SEPARATION:
-        raise BadInput(
+        raise ValueError(
             f"table {table} and dirt {dirt_rgb}: hues {hue_table} and {int(hsv[-1, 0])} (of 256) differ by "
             f"{abs(delta)} < {MIN_HUE_SEPARATION}: hue segmentation cannot separate them"
         )
@@ -269,7 +270,7 @@ def derive_dirt_colour(
     # Signed progress of the hue from the table's toward the dirt's, in hue units.
     progress = ((hsv[:, 0] - hue_table) * sign + 128) % 256 - 128
     if np.any(np.diff(progress) < -1):
-        raise BadInput(f"table {table} and dirt {dirt_rgb}: the blend's hue is not monotonic in alpha")
+        raise ValueError(f"table {table} and dirt {dirt_rgb}: the blend's hue is not monotonic in alpha")
     is_dirt = alphas > alpha_threshold
     saturation_min = int(math.floor(saturation_fraction * hsv[is_dirt, 1].min()))
     value_min = int(math.floor(darkest_shade * hsv[is_dirt, 2].min()))
@@ -286,13 +287,13 @@ def derive_dirt_colour(
         colour = DirtColour(dirt_rgb, hue_from, hue_to, saturation_min, value_min)
         try:
             error = alpha_transition(table, colour).error(alpha_threshold)
-        except BadInput:
+        except ValueError:
             continue
         if best is None or error < best[0]:
             best = (error, colour)
     if best is None or best[0] > tolerance:
         missed = "no hue bound keeps the table clean" if best is None else f"the best bound is off by {best[0]:.3f}"
-        raise BadInput(
+        raise ValueError(
             f"table {table} and dirt {dirt_rgb}: cannot place alpha_threshold = {alpha_threshold} "
             f"within +-{tolerance} by hue ({missed}); the hue moves too little with alpha near the threshold"
         )
@@ -340,14 +341,10 @@ def segment_dirt(
     -------
     (H, W) bool, True where the pixel shows dirt.
     """
-    if (
-        not isinstance(image_rgb, np.ndarray)
-        or image_rgb.dtype != np.uint8
-        or image_rgb.ndim != 3
-        or image_rgb.shape[2] != 3
-        or image_rgb.size == 0
-    ):
-        raise BadInput(f"image_rgb: {_describe(image_rgb)}: expected an (H, W, 3) uint8 RGB array")
+    if not isinstance(image_rgb, np.ndarray) or image_rgb.dtype != np.uint8:
+        raise TypeError(f"image_rgb: {_describe(image_rgb)}: expected an (H, W, 3) uint8 RGB array")
+    if image_rgb.ndim != 3 or image_rgb.shape[2] != 3 or image_rgb.size == 0:
+        raise ValueError(f"image_rgb: {_describe(image_rgb)}: expected an (H, W, 3) uint8 RGB array")
     buffers = buffers or FrameBuffers()
     height, width = image_rgb.shape[:2]
     hsv = cv2.cvtColor(image_rgb, _HSV, dst=buffers.get("hsv", (height, width, 3)))
@@ -381,7 +378,7 @@ class PixelBox:
 
     def __post_init__(self) -> None:
         if not (self.x_min < self.x_max and self.y_min < self.y_max):
-            raise BadInput(f"PixelBox {self}: needs x_min < x_max and y_min < y_max")
+            raise ValueError(f"PixelBox {self}: needs x_min < x_max and y_min < y_max")
 
     @property
     def width_px(self) -> int:
@@ -413,7 +410,7 @@ class WorldBox:
     def __post_init__(self) -> None:
         values = (self.x_min, self.y_min, self.x_max, self.y_max)
         if not all(math.isfinite(v) for v in values) or not (self.x_min < self.x_max and self.y_min < self.y_max):
-            raise BadInput(f"WorldBox {self}: needs finite values with x_min < x_max and y_min < y_max")
+            raise ValueError(f"WorldBox {self}: needs finite values with x_min < x_max and y_min < y_max")
 
     @property
     def size_m(self) -> tuple[float, float]:
@@ -472,20 +469,30 @@ def largest_blob_outline(mask: np.ndarray, min_area_px: int = MIN_BLOB_AREA_PX) 
 
 
 def _check_homography(h_image_from_table: np.ndarray) -> np.ndarray:
-    h = np.asarray(h_image_from_table, dtype=float) if h_image_from_table is not None else None
-    if h is None or h.shape != (3, 3) or not np.all(np.isfinite(h)):
-        raise BadInput(f"H_image_from_table: {_describe(h_image_from_table)}: expected a finite (3, 3) homography")
+    if h_image_from_table is None:
+        raise TypeError("H_image_from_table: None: expected a finite (3, 3) homography")
+    h = np.asarray(h_image_from_table, dtype=float)
+    if h.shape != (3, 3) or not np.all(np.isfinite(h)):
+        raise ValueError(f"H_image_from_table: {_describe(h_image_from_table)}: expected a finite (3, 3) homography")
     scale = np.abs(h).max()
     if scale == 0.0 or abs(np.linalg.det(h / scale)) < 1e-12:
-        raise BadInput("H_image_from_table: singular matrix: the table plane does not map onto the image")
+        raise ValueError("H_image_from_table: singular matrix: the table plane does not map onto the image")
     return h
 
 
-def _transform(points: np.ndarray, h: np.ndarray, what: str) -> np.ndarray:
-    """Points (N, 2) through homography h; BadInput if they straddle the horizon (w changes sign)."""
+HORIZON_PROBLEM = "the corners lie on both sides of the camera's horizon"
+
+
+def _straddles_horizon(points: np.ndarray, h: np.ndarray) -> bool:
+    """Whether points (N, 2) lie on both sides of the camera's horizon (w of h @ (x, y, 1) changes sign)."""
     w = points @ h[2, :2] + h[2, 2]
-    if not (np.all(w > 0) or np.all(w < 0)):
-        raise BadInput(f"{what}: the corners lie on both sides of the camera's horizon")
+    return not (np.all(w > 0) or np.all(w < 0))
+
+
+def _transform(points: np.ndarray, h: np.ndarray, what: str) -> np.ndarray:
+    """Points (N, 2) through homography h; ValueError if they straddle the horizon (`_straddles_horizon`)."""
+    if _straddles_horizon(points, h):
+        raise ValueError(f"{what}: {HORIZON_PROBLEM}")
     return cv2.perspectiveTransform(points.reshape(-1, 1, 2), h).reshape(-1, 2)
 
 
@@ -500,7 +507,7 @@ def outline_to_world(outline_px: np.ndarray, H_image_from_table: np.ndarray) -> 
     h = _check_homography(H_image_from_table)
     points = np.asarray(outline_px, dtype=float)
     if points.ndim != 2 or points.shape[1] != 2 or len(points) < 3 or not np.all(np.isfinite(points)):
-        raise BadInput(f"outline_px: {_describe(outline_px)}: expected a finite (N >= 3, 2) array")
+        raise ValueError(f"outline_px: {_describe(outline_px)}: expected a finite (N >= 3, 2) array")
     world = _transform(points, np.linalg.inv(h), "outline_to_world")
     low, high = world.min(axis=0), world.max(axis=0)
     return WorldBox(float(low[0]), float(low[1]), float(high[0]), float(high[1]))
@@ -510,7 +517,7 @@ def world_box_to_image(world_box: WorldBox, H_image_from_table: np.ndarray) -> n
     """B_w to B_i^t: the world box's corners projected into the current frame.
 
     Returns the quadrilateral (4, 2) float in pixel coordinates, corners in the order of
-    `WorldBox.corners`.  Raises `BadInput` when the box straddles the camera's horizon.
+    `WorldBox.corners`.  Raises ValueError when the box straddles the camera's horizon.
     """
     h = _check_homography(H_image_from_table)
     return _transform(world_box.corners(), h, f"world_box_to_image({world_box})")
@@ -538,7 +545,7 @@ def _inset_polygon(quad: np.ndarray, distance_px: float) -> np.ndarray:
     edges = [(points[(i + 1) % n][0] - points[i][0], points[(i + 1) % n][1] - points[i][1]) for i in range(n)]
     cross = [edges[i][0] * edges[(i + 1) % n][1] - edges[i][1] * edges[(i + 1) % n][0] for i in range(n)]
     if not (all(c >= 0 for c in cross) or all(c <= 0 for c in cross)) or not any(cross):
-        raise BadInput(f"quad_polygon_px {np.asarray(quad).tolist()}: not a convex quadrilateral")
+        raise ValueError(f"quad_polygon_px {np.asarray(quad).tolist()}: not a convex quadrilateral")
     orientation = 1.0 if sum(cross) > 0 else -1.0
     # Inward unit normal and offset of each edge's shifted line: n . p = offset.
     lines = []
@@ -607,7 +614,7 @@ def dirt_pixels_in_quad(
     mask_u8 = _mask_u8(mask, "mask")
     quad = np.asarray(quad_polygon_px, dtype=float)
     if quad.shape != (4, 2) or not np.all(np.isfinite(quad)):
-        raise BadInput(f"quad_polygon_px: {_describe(quad_polygon_px)}: expected a finite (4, 2) array")
+        raise ValueError(f"quad_polygon_px: {_describe(quad_polygon_px)}: expected a finite (4, 2) array")
     height, width = mask_u8.shape
     inset = _inset_polygon(quad, 0.5)
     window = _raster_window(inset, width, height)
@@ -655,19 +662,21 @@ def dirt_level(mask: np.ndarray, quad_polygon_px: np.ndarray, buffers: FrameBuff
 
     Raises
     ------
-    BadInput
+    ValueError
         When the quad covers no pixel of the image.
     """
     dirt_px, box_px = dirt_pixels_in_quad(mask, quad_polygon_px, buffers)
     if box_px == 0:
         corners = np.asarray(quad_polygon_px).tolist()
-        raise BadInput(f"quad_polygon_px {corners}: covers no pixel of the {np.shape(mask)} image")
+        raise ValueError(f"quad_polygon_px {corners}: covers no pixel of the {np.shape(mask)} image")
     return dirt_px / box_px
 
 
 def _mask_u8(mask: np.ndarray, name: str) -> np.ndarray:
-    if not isinstance(mask, np.ndarray) or mask.ndim != 2 or mask.dtype not in (np.bool_, np.uint8):
-        raise BadInput(f"{name}: {_describe(mask)}: expected an (H, W) bool array")
+    if not isinstance(mask, np.ndarray) or mask.dtype not in (np.bool_, np.uint8):
+        raise TypeError(f"{name}: {_describe(mask)}: expected an (H, W) bool array")
+    if mask.ndim != 2:
+        raise ValueError(f"{name}: {_describe(mask)}: expected an (H, W) bool array")
     return mask.view(np.uint8)
 
 
@@ -695,7 +704,7 @@ class SurvivalCurve:
 
     def __init__(self, bin_m: float = SURVIVAL_BIN_M) -> None:
         if not (bin_m > 0.0 and math.isfinite(bin_m)):
-            raise BadInput(f"SurvivalCurve: bin_m = {bin_m}: must be a finite number > 0")
+            raise ValueError(f"SurvivalCurve: bin_m = {bin_m}: must be a finite number > 0")
         self.bin_m = float(bin_m)
         self._dirty = np.zeros(0)
         self._total = np.zeros(0)
@@ -756,7 +765,7 @@ def levels_converged(period_values: Sequence[float | None], d_eps: float) -> boo
     per-period levels (camera, haptic) go through this one rule.
     """
     if not (d_eps >= 0.0 and math.isfinite(d_eps)):
-        raise BadInput(f"d_eps = {d_eps}: must be a finite number >= 0")
+        raise ValueError(f"d_eps = {d_eps}: must be a finite number >= 0")
     if len(period_values) < 2:
         return False
     previous, last = period_values[-2], period_values[-1]
@@ -853,7 +862,7 @@ class DirtLevelMonitor:
     ``reading=False`` refresh the surface memory but are not readings of the period.
 
     Frames that cannot be read (`FrameProblem`) are skipped and counted, never raised.
-    A malformed homography is a wiring error and raises `BadInput`.
+    A malformed homography is a wiring error and raises ValueError.
 
     Parameters
     ----------
@@ -892,7 +901,7 @@ class DirtLevelMonitor:
         restart), or a `NoDirtFound` whose ``str`` is a one-line message for the user
         when the frame shows no dirt patch (a frame of one colour, e.g. a bare table,
         included).  Raises nothing for "no dirt"; a frame that is no image (None, wrong
-        shape or dtype, NaN) or a malformed homography raises `BadInput`, because
+        shape or dtype, NaN) or a malformed homography raises ValueError, because
         localisation needs one good frame.
         """
         h = _check_homography(H_image_from_table)
@@ -900,7 +909,7 @@ class DirtLevelMonitor:
         if problem is not None and problem[0] is FrameProblem.UNIFORM:
             return NoDirtFound(problem[1])
         if problem is not None:
-            raise BadInput(f"localize: frame unusable: {problem[1]}")
+            raise ValueError(f"localize: frame unusable: {problem[1]}")
         mask = segment_dirt(_as_rgb_u8(image_rgb), self.colour, self._buffers)
         dirt_px = int(np.count_nonzero(mask))
         box = largest_blob_box(mask, self.min_blob_area_px)
@@ -945,17 +954,17 @@ class DirtLevelMonitor:
         period's readings of eq. (21).
         """
         if self.world_box is None:
-            raise BootstrapError("DirtLevelMonitor.observe: call localize() on a clean frame first")
+            raise RuntimeError("DirtLevelMonitor.observe: call localize() on a clean frame first")
         h = _check_homography(H_image_from_table)
         self.frames_observed += 1
         problem = frame_problem(image_rgb)
         if problem is not None:
             return self._skip(*problem)
         rgb = _as_rgb_u8(image_rgb)
-        try:
-            quad = _transform(self.world_box.corners(), h, "the dirt box")
-        except BadInput as error:
-            return self._skip(FrameProblem.BOX_NOT_IN_VIEW, str(error))
+        corners = self.world_box.corners()
+        if _straddles_horizon(corners, h):
+            return self._skip(FrameProblem.BOX_NOT_IN_VIEW, f"the dirt box: {HORIZON_PROBLEM}")
+        quad = _transform(corners, h, "the dirt box")
         inset = _inset_polygon(quad, 0.5)
         window = _raster_window(inset, rgb.shape[1], rgb.shape[0])
         if window is None:
@@ -973,7 +982,7 @@ class DirtLevelMonitor:
         if visible is not None:
             visible_arr = np.asarray(visible, dtype=bool)
             if visible_arr.shape != rgb.shape[:2]:
-                raise BadInput(f"observe: visible mask {visible_arr.shape}: must match the frame {rgb.shape[:2]}")
+                raise ValueError(f"observe: visible mask {visible_arr.shape}: must match the frame {rgb.shape[:2]}")
             if self._memory is None or self._memory.window != window:
                 # The camera moved (or localisation saw no box): nothing seen dirty yet.
                 self._memory = _SurfaceMemory(window, np.zeros((y1 - y0, x1 - x0), np.uint8))
@@ -983,7 +992,7 @@ class DirtLevelMonitor:
             if work_m is not None:
                 work_array = np.asarray(work_m, dtype=float)
                 if work_array.shape != rgb.shape[:2]:
-                    raise BadInput(f"observe: work_m {work_array.shape}: must match the frame {rgb.shape[:2]}")
+                    raise ValueError(f"observe: work_m {work_array.shape}: must match the frame {rgb.shape[:2]}")
                 work = work_array[y0:y1, x0:x1]
             dirt_px = self._memory.update(mask, seen, region, work)
             level = dirt_px / box_px

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bootstrap.errors import BadInput, BootstrapError
+from bootstrap.errors import BootstrapError
 from bootstrap.dirt.field import VISIBLE_MASS
 from bootstrap.surfaces import DIRT_RGB
 from bootstrap.haptic.effects import exposure
@@ -66,7 +66,7 @@ class CameraSensorSettings:
 
     def __post_init__(self) -> None:
         if not 1 <= self.reading_frames <= self.frames_per_period:
-            raise BadInput(
+            raise ValueError(
                 f"CameraSensorSettings: reading_frames = {self.reading_frames}: "
                 f"must be in [1, frames_per_period = {self.frames_per_period}]"
             )
@@ -160,7 +160,7 @@ class CameraDirtSensor:
     def start(self, world: World) -> None:
         """Called at the start pose: schedule the frames."""
         if self.monitor is None or not self._localized:
-            raise BootstrapError("CameraDirtSensor: localize() before each trial")
+            raise RuntimeError("CameraDirtSensor: localize() before each trial")
         self._localized = False  # the surface memory and its survival curve belong to this trial
         # The period's frames end at one of its last two control steps: the period's first
         # step lies up to dt after its start, so its last one lies more than P - 2 dt after
