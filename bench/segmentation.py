@@ -29,7 +29,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bootstrap.perception.dirt_level import (  # noqa: E402
+from bootstrap.perception import (  # noqa: E402
     PINK_SAND_RGB,
     DirtLevelMonitor,
     FrameBuffers,

@@ -13,7 +13,7 @@ from bootstrap.surfaces import DIRT_RGB, GLASS_FILM_OPACITY
 from bootstrap.dirt.field import VISIBLE_MASS
 from bootstrap.sim.world import World, WorldConfig
 from bootstrap.sensors.camera import FAR_AWAY_M, CameraDirtSensor, CameraSensorSettings, pixel_table_points, table_colour
-from bootstrap.perception.dirt_level import DirtLevelMonitor, derive_dirt_colour
+from bootstrap.perception import DirtLevelMonitor, derive_dirt_colour
 
 CATALOG = load_catalog()
 

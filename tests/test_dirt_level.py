@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 import pytest
 
-from bootstrap.perception.dirt_level import (
+from bootstrap.perception import (
     SurvivalCurve,
     ALPHA_THRESHOLD,
     GLASS_TABLE_RGB,

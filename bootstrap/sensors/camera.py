@@ -1,6 +1,6 @@
 """The camera effect sensor: the dirt-level skill on the head camera during a trial.
 
-Wires `bootstrap.perception.dirt_level` (pure image code) to the world's head camera:
+Wires `bootstrap.perception` (pure image code) to the world's head camera:
 localise the dirt box B_w once from a frame with the arm parked out of the way, then
 watch the table at a steady rate (`frames_per_period` frames per wiping period, from
 the start of the approach), and report each period's d_max,i (eq. 21) as the reading
@@ -36,12 +36,7 @@ from bootstrap.sim.world import World
 from bootstrap.sensors.haptic import tool_footprint
 from bootstrap.sensors.stopping import StopRule
 from bootstrap.skills.wiping import WipeParameters
-from bootstrap.perception.dirt_level import (
-    DirtColour,
-    DirtLevelMonitor,
-    NoDirtFound,
-    derive_dirt_colour,
-)
+from bootstrap.perception import DirtColour, DirtLevelMonitor, NoDirtFound, derive_dirt_colour
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Sequence
 
-from bootstrap.perception.dirt_level import levels_converged
+from bootstrap.perception import levels_converged
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,66 @@
+"""P(a hidden pixel is still dirty | the tool's sliding over it while hidden), from uncovered pixels."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from sklearn.isotonic import IsotonicRegression
+
+SURVIVAL_BIN_M = 0.001
+"""Bin width (m of the tool's sliding) of `SurvivalCurve`."""
+
+
+class SurvivalCurve:
+    """P(still dirty | the tool's work on a pixel while it was hidden), from uncovered pixels.
+
+    The work is how far the tool slid over the pixel (m, `CameraDirtSensor`).  Under the
+    tool a grain's mass falls as exp(-k w), and a pixel shows dirt while its mass is
+    above the visibility threshold, so the survival is close to a step, not the
+    exponential of a constant hazard; it is fitted without a shape: the events
+    (`add`) are binned in work (``bin_m``) and a non-increasing function of the work is
+    fitted to the share still dirty per bin, weighted by the bin's events (scikit-learn's
+    `IsotonicRegression`).  Beyond the events' range it is held at the nearest fitted
+    value; with no event it is 1 (nothing known to have gone).
+    """
+
+    def __init__(self, bin_m: float = SURVIVAL_BIN_M) -> None:
+        if not (bin_m > 0.0 and math.isfinite(bin_m)):
+            raise ValueError(f"SurvivalCurve: bin_m = {bin_m}: must be a finite number > 0")
+        self.bin_m = float(bin_m)
+        self._dirty = np.zeros(0)
+        self._total = np.zeros(0)
+        self._fit: IsotonicRegression | None = None
+
+    @property
+    def events(self) -> int:
+        """Uncovered pixels with work > 0 seen so far."""
+        return int(self._total.sum())
+
+    def add(self, work_m: np.ndarray, still_dirty: np.ndarray) -> None:
+        """Events: pixels seen dirty, hidden while the tool did ``work_m`` on them, now seen again."""
+        work = np.asarray(work_m, dtype=float).ravel()
+        dirty = np.asarray(still_dirty, dtype=bool).ravel()
+        keep = work > 0.0
+        if not keep.any():
+            return
+        bins = np.floor(work[keep] / self.bin_m).astype(np.int64)
+        size = max(len(self._total), int(bins.max()) + 1)
+        self._total = np.pad(self._total, (0, size - len(self._total))) + np.bincount(bins, minlength=size)
+        self._dirty = np.pad(self._dirty, (0, size - len(self._dirty))) + np.bincount(
+            bins, weights=dirty[keep].astype(float), minlength=size
+        )
+        self._fit = None
+
+    def __call__(self, work_m: np.ndarray) -> np.ndarray:
+        """Survival (same shape as ``work_m``): 1 where no work was done."""
+        work = np.asarray(work_m, dtype=float)
+        occupied = np.flatnonzero(self._total)
+        if occupied.size == 0 or work.size == 0:
+            return np.ones_like(work)
+        if self._fit is None:
+            self._fit = IsotonicRegression(increasing=False, y_min=0.0, y_max=1.0, out_of_bounds="clip").fit(
+                (occupied + 0.5) * self.bin_m, self._dirty[occupied] / self._total[occupied], sample_weight=self._total[occupied]
+            )
+        survival = self._fit.predict(work.ravel()).reshape(work.shape)
+        return np.where(work > 0.0, survival, 1.0)
