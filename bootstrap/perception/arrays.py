@@ -8,7 +8,7 @@ import numpy as np
 
 
 class FrameBuffers:
-    """Reusable scratch memory for `segment_dirt` and `dirt_level`.
+    """Reusable uint8 scratch memory for the per-frame image work, by buffer name.
 
     Pass the same instance every frame to avoid allocating per frame.  Arrays returned
     through it (the mask) are views that the next call overwrites.
@@ -28,6 +28,7 @@ class FrameBuffers:
 
 
 def mask_u8(mask: np.ndarray, name: str) -> np.ndarray:
+    """A (H, W) bool or uint8 mask as a uint8 view; TypeError/ValueError naming ``name`` otherwise."""
     if not isinstance(mask, np.ndarray) or mask.dtype not in (np.bool_, np.uint8):
         raise TypeError(f"{name}: {describe(mask)}: expected an (H, W) bool array")
     if mask.ndim != 2:
@@ -36,6 +37,7 @@ def mask_u8(mask: np.ndarray, name: str) -> np.ndarray:
 
 
 def describe(value: object) -> str:
+    """An argument for an error message: an array's shape and dtype, else its type."""
     if isinstance(value, np.ndarray):
         return f"array of shape {value.shape}, dtype {value.dtype}"
     return f"{type(value).__name__}"

@@ -34,14 +34,17 @@ class PixelBox:
 
     @property
     def width_px(self) -> int:
+        """Columns covered."""
         return self.x_max - self.x_min
 
     @property
     def height_px(self) -> int:
+        """Rows covered."""
         return self.y_max - self.y_min
 
     @property
     def area_px(self) -> int:
+        """Pixels covered: the denominator of eq. (20) for B_i."""
         return self.width_px * self.height_px
 
     def outline(self) -> np.ndarray:
@@ -66,10 +69,12 @@ class WorldBox:
 
     @property
     def size_m(self) -> tuple[float, float]:
+        """(x extent, y extent) in metres."""
         return (self.x_max - self.x_min, self.y_max - self.y_min)
 
     @property
     def centre_m(self) -> tuple[float, float]:
+        """(x, y) of the centre in metres."""
         return (0.5 * (self.x_min + self.x_max), 0.5 * (self.y_min + self.y_max))
 
     def corners(self) -> np.ndarray:

@@ -25,31 +25,23 @@ GLASS_TABLE_RGB = (191, 217, 230)
 ALPHA_THRESHOLD = 0.4
 """A spot counts as dirt iff its dirt mass alpha exceeds this (= bootstrap.dirt.field.VISIBLE_MASS)."""
 HSV_CONVERSION = cv2.COLOR_RGB2HSV_FULL
+"""The RGB -> HSV conversion of frames and thresholds: OpenCV's 8-bit full range, hue 0-255 over the circle."""
 
 
 @dataclass(frozen=True)
 class DirtColour:
     """What the pink sand looks like: its colour and the HSV box that segments it.
 
-    HSV is OpenCV's 8-bit "full" range (`cv2.COLOR_RGB2HSV_FULL`): hue 0-255 over the
-    whole circle (1.41 degrees per unit), saturation and value 0-255.  The full range is
-    used rather than `COLOR_RGB2HSV`'s 0-179 because on the wood table the blend's hue
-    moves only 28 degrees between alpha = 0 and the red crossing at alpha = 0.43, so a
-    2-degree hue step is 0.028 in alpha, nearly the whole +-0.03 tolerance; 1.41 degrees
-    is 0.02.
+    HSV is `HSV_CONVERSION`'s: hue 0-255 over the whole circle (1.41 degrees per unit),
+    saturation and value 0-255.  A pixel is dirt iff its hue lies in the circular
+    interval [hue_from, hue_to] (through 255 -> 0 when hue_from > hue_to, as on wood,
+    where the blend from orange to magenta crosses red), saturation >= saturation_min
+    (rejects grey: the arm and hand, whose OpenCV hue is 0) and value >= value_min
+    (rejects near-black pixels, whose hue is noise).  Darkening table and sand alike
+    keeps hue and saturation, so the alpha boundary; lighting only the table moves it:
+    derive the box from the table as rendered (`derive_dirt_colour`).
 
-    A pixel is dirt iff its hue lies in the circular interval [hue_from, hue_to]
-    (through 255 -> 0 when hue_from > hue_to, as on wood, where the blend from orange to
-    magenta crosses red), saturation >= saturation_min and value >= value_min.  The
-    saturation bound rejects grey (the hand, the arm: OpenCV gives grey hue 0, which is
-    inside a red-crossing interval); the value bound rejects near-black pixels, whose hue
-    is noise.  Hue and saturation do not change when a colour is darkened, so shading
-    that darkens table and sand alike does not move the alpha boundary (measured: none
-    down to 0.45 of the brightness).  Shading only the table and painting the sand
-    unshaded does move it: derive the thresholds from the table as rendered.
-
-    The defaults are `derive_dirt_colour(WOOD_TABLE_RGB, PINK_SAND_RGB, 0.4)`; measured
-    (`alpha_transition`), alpha <= 0.403 segments as clean and alpha >= 0.404 as dirt.
+    The defaults are `derive_dirt_colour(WOOD_TABLE_RGB, PINK_SAND_RGB, ALPHA_THRESHOLD)`.
     """
 
     dirt_rgb: tuple[int, int, int] = PINK_SAND_RGB
@@ -81,6 +73,7 @@ class DirtColour:
 
 
 def check_rgb(name: str, rgb: Sequence[int]) -> tuple[int, int, int]:
+    """``rgb`` as three ints in [0, 255] (R, G, B); ValueError naming ``name`` otherwise."""
     try:
         values = tuple(int(v) for v in rgb)
         ok = len(values) == 3 and all(0 <= v <= 255 and v == c for v, c in zip(values, rgb))

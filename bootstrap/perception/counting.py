@@ -24,9 +24,9 @@ def inset_polygon(quad: np.ndarray, distance_px: float) -> np.ndarray:
     the pixels whose centres lie inside the quad: an outline [x0 - 0.5, x1 - 0.5] fills
     exactly the columns x0 .. x1 - 1.  Where an edge is shorter than the inset, the inset
     is the quad clipped by its edges' shifted half-planes (Sutherland-Hodgman), so the
-    edge drops out instead of turning the polygon inside out.  Plain floats: four points
-    are cheaper in Python than through numpy's per-call overhead.
+    edge drops out instead of turning the polygon inside out.
     """
+    # Plain floats: for four points numpy's per-call overhead costs more than the arithmetic.
     points = [(float(x), float(y)) for x, y in quad]
     points = [p for i, p in enumerate(points) if math.dist(p, points[i - 1]) > 1e-9] or points[:1]
     n = len(points)

@@ -17,6 +17,7 @@ from bootstrap.perception.boxes import WorldBox
 
 
 def check_homography(h_image_from_table: np.ndarray) -> np.ndarray:
+    """``H_image_from_table`` as a finite, non-singular (3, 3) float array; TypeError/ValueError otherwise."""
     if h_image_from_table is None:
         raise TypeError("H_image_from_table: None: expected a finite (3, 3) homography")
     h = np.asarray(h_image_from_table, dtype=float)
@@ -29,6 +30,7 @@ def check_homography(h_image_from_table: np.ndarray) -> np.ndarray:
 
 
 HORIZON_PROBLEM = "the corners lie on both sides of the camera's horizon"
+"""Why points that `straddles_horizon` have no image (their projection would wrap through infinity)."""
 
 
 def straddles_horizon(points: np.ndarray, h: np.ndarray) -> bool:

@@ -1,11 +1,4 @@
-"""The dirt-level skill over a wiping experiment: eq. (20) per frame, eq. (21) per period, eq. (1).
-
-`DirtLevelMonitor` strings the pure parts together: `localize` finds B_w once
-(`segment_dirt`, the largest blob, `outline_to_world`), every `observe` projects B_w
-into the frame (`world_box_to_image`) and counts eq. (20) (`dirt_level`), with pixels
-hidden by the robot from the `SurfaceMemory`; `end_period` closes eq. (21) and
-`converged` applies eq. (1).
-"""
+"""The dirt-level skill over a wiping experiment: eq. (20) per frame, eq. (21) per period, eq. (1)."""
 
 from __future__ import annotations
 
@@ -58,6 +51,7 @@ class FrameReading:
 
     @property
     def skipped(self) -> bool:
+        """Whether the frame gave no dirt level (``problem`` is set)."""
         return self.problem is not None
 
 
@@ -102,16 +96,13 @@ class DirtLevelMonitor:
 
     # -- localisation
     def localize(self, image_rgb: np.ndarray, H_image_from_table: np.ndarray) -> WorldBox | NoDirtFound:
-        """Find B_w from a clean frame: the largest blob, its box B_i, B_w from its outline.
+        """Find B_w from a clean frame: the world bounds of the largest blob's outline (`outline_to_world`).
 
-        B_w is the world bounds of the blob's outline through the table plane
-        (`outline_to_world`): the world-aligned box of the dirt patch O, the box the
-        ground truth uses.  Returns the `WorldBox` (also kept as ``world_box``; periods
-        restart), or a `NoDirtFound` whose ``str`` is a one-line message for the user
-        when the frame shows no dirt patch (a frame of one colour, e.g. a bare table,
-        included).  Raises nothing for "no dirt"; a frame that is no image (None, wrong
-        shape or dtype, NaN) or a malformed homography raises ValueError, because
-        localisation needs one good frame.
+        B_w is the world-aligned box of the dirt patch O, the box the ground truth uses.
+        Returns the `WorldBox` (also kept as ``world_box``, with B_i as ``pixel_box``;
+        periods restart), or a `NoDirtFound` when the frame shows no dirt patch (a frame
+        of one colour included).  A frame that is no image (None, wrong shape or dtype,
+        NaN) or a malformed homography raises ValueError: localisation needs one good frame.
         """
         h = check_homography(H_image_from_table)
         problem = frame_problem(image_rgb)
@@ -148,19 +139,17 @@ class DirtLevelMonitor:
         reading: bool = True,
         work_m: np.ndarray | None = None,
     ) -> FrameReading:
-        """d_i(t) of one frame, eq. (20), over B_w projected into it; skipped frames are counted.
+        """d_i(t) of one frame, eq. (20), over B_w projected into it; an unreadable frame is skipped and counted.
 
-        Only the bounding rectangle of the projected box is segmented.  ``visible``
-        (H, W) bool marks the pixels where the surface is seen; where the robot's own arm
-        and tool cover it (the robot knows where from its body model) the pixels count
-        from the surface memory instead, and without ``work_m`` a hidden pixel keeps its
-        last seen state.  With ``work_m`` (H, W), how far the robot's tool has slid over
-        each pixel's surface so far (m, never decreasing), a hidden pixel last seen dirty
-        counts the `SurvivalCurve` of the uncovered pixels at the sliding it got while
-        hidden: one the tool did not touch keeps its state.  A frame showing less than
-        ``min_visible_fraction`` of the box inside the image is skipped.  With
-        ``reading`` False the frame only refreshes the memory: it is not one of the
-        period's readings of eq. (21).
+        Parameters
+        ----------
+        image_rgb : (H, W, 3) or (H, W, 4) frame, uint8 or float in [0, 1] (`frame_problem`).
+        H_image_from_table : (3, 3) homography from table-plane metres to pixels.
+        visible : (H, W) bool, False where the robot's own body hides the surface; the
+            hidden box pixels then count from the `SurfaceMemory`.
+        reading : False: the frame only refreshes the memory and is no reading of eq. (21).
+        work_m : (H, W) float, how far the tool has slid over each pixel so far (m, never
+            decreasing); without it a hidden pixel keeps its last seen state.
         """
         if self.world_box is None:
             raise RuntimeError("DirtLevelMonitor.observe: call localize() on a clean frame first")

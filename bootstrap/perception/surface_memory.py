@@ -17,10 +17,11 @@ from bootstrap.perception.survival import SurvivalCurve
 
 
 class SurfaceMemory:
-    """The last seen state of every pixel of the box's window and the tool's work on it then.
+    """The last seen state of every pixel of the box's window, and the tool's work on it then.
 
-    ``window`` (x0, y0, x1, y1) is where the box's pixels lie in the image (the head
-    camera is static); ``dirty`` (h, w) uint8 the state seen at localisation.
+    ``window`` (x0, y0, x1, y1), ends exclusive, is where the box's pixels lie in the
+    image (the head camera is static); ``dirty`` (h, w) uint8 is the state seen at
+    localisation.
     """
 
     def __init__(self, window: tuple[int, int, int, int], dirty: np.ndarray) -> None:
@@ -31,14 +32,13 @@ class SurfaceMemory:
         self.survival = SurvivalCurve()
 
     def update(self, dirt: np.ndarray, seen: np.ndarray, region: np.ndarray, work_m: np.ndarray | None = None) -> float:
-        """Take one frame's dirt mask and visibility (window-sized bool); return the box's
-        expected dirt pixels.
+        """Take one frame; return the box's expected dirt pixels (the numerator of eq. 20).
 
-        Without ``work_m`` hidden pixels keep their last seen state.  ``work_m``
-        (window-sized, non-decreasing per pixel): how far the robot's tool has slid over
-        each pixel's surface so far (m); hidden pixels then age by the work they got
-        while hidden, through the `SurvivalCurve` of the uncovered ones (a pixel the
-        forearm hides without wiping it keeps its state).
+        ``dirt``, ``seen`` and ``region`` are window-sized bool: the frame's dirt mask,
+        the pixels not hidden by the robot, and the box's pixels.  ``work_m``
+        (window-sized, m, non-decreasing per pixel) is the tool's sliding over each pixel
+        so far; a hidden pixel last seen dirty counts the `SurvivalCurve` at the work it
+        got while hidden.  Without ``work_m`` hidden pixels keep their last seen state.
         """
         if work_m is None:
             self.dirty[seen] = dirt[seen]

@@ -14,14 +14,13 @@ SURVIVAL_BIN_M = 0.001
 class SurvivalCurve:
     """P(still dirty | the tool's work on a pixel while it was hidden), from uncovered pixels.
 
-    The work is how far the tool slid over the pixel (m, `CameraDirtSensor`).  Under the
-    tool a grain's mass falls as exp(-k w), and a pixel shows dirt while its mass is
-    above the visibility threshold, so the survival is close to a step, not the
-    exponential of a constant hazard; it is fitted without a shape: the events
-    (`add`) are binned in work (``bin_m``) and a non-increasing function of the work is
-    fitted to the share still dirty per bin, weighted by the bin's events (scikit-learn's
-    `IsotonicRegression`).  Beyond the events' range it is held at the nearest fitted
-    value; with no event it is 1 (nothing known to have gone).
+    The work w is how far the tool slid over the pixel (m).  Under the tool a grain's
+    mass falls as exp(-k w) and a pixel shows dirt while its mass is above the
+    visibility threshold, so the survival is close to a step; it is fitted without a
+    shape.  The events (`add`) are binned in work (``bin_m``) and a non-increasing
+    function of the work is fitted to the share still dirty per bin, weighted by the
+    bin's events (scikit-learn's `IsotonicRegression`).  Beyond the events' range it is
+    held at the nearest fitted value; with no event it is 1 (nothing known to have gone).
     """
 
     def __init__(self, bin_m: float = SURVIVAL_BIN_M) -> None:

@@ -9,8 +9,8 @@ colour of the table's pixels in a clean frame,
 from __future__ import annotations
 
 import math
-from typing import Sequence
 from dataclasses import dataclass
+from typing import Sequence
 
 import cv2
 import numpy as np
@@ -28,7 +28,7 @@ ALPHA_TOLERANCE = 0.03
 """Derived thresholds must classify every alpha outside threshold +- this correctly."""
 MIN_HUE_SEPARATION = 8
 """Smallest table-to-dirt hue distance (of 256) a hue segmentation can resolve."""
-_ALPHA_SAMPLES = 1001
+_ALPHA_SAMPLES = 1001  # alpha steps of 0.001 along the blend path
 
 
 def blend_path(
@@ -99,7 +99,7 @@ def derive_dirt_colour(
 ) -> DirtColour:
     """HSV thresholds under which a pixel is dirt iff its dirt mass exceeds ``alpha_threshold``.
 
-    Reasoning.  Between table (alpha = 0) and dirt (alpha = 1) the blended colour moves
+    Method.  Between table (alpha = 0) and dirt (alpha = 1) the blended colour moves
     along a path in HSV; the path is computed with the same `cv2.cvtColor` and 8-bit
     rounding as the frames, so the thresholds match OpenCV's quantisation exactly.
 

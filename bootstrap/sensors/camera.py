@@ -1,25 +1,18 @@
 """The camera effect sensor: the dirt-level skill on the head camera during a trial.
 
-Wires `bootstrap.perception` (pure image code) to the world's head camera:
-localise the dirt box B_w once from a frame with the arm parked out of the way, then
-watch the table at a steady rate (`frames_per_period` frames per wiping period, from
-the start of the approach), and report each period's d_max,i (eq. 21) as the reading
+Wires `bootstrap.perception` (pure image code) to the world's head camera: localise
+the dirt box B_w once from a frame with the arm parked out of the way, then watch the
+table at a steady rate (`frames_per_period` frames per wiping period, from the start
+of the approach), and report each period's d_max,i (eq. 21) as the reading
 ``dirt_camera``.  The stopping rule, eq. (1), asks this sensor.
 
-Why frames all through the period, but readings only at its end.  The hand, held
-object and forearm hide ~60 % of the box at any instant, and the hidden part is where
-the dirt goes.  Every frame refreshes the surface memory of the box (each pixel's
-state when last seen), and the pixels the hand uncovers teach how much of the dirt the
-tool's sliding removes, which counts the still-hidden ones (`DirtLevelMonitor.observe`
-with ``work_m``: the sensor keeps, per pixel, how far the tool has slid over it, from
-the robot's own TCP, wrist force and tool footprint, never from the dirt field); that
-needs a dense view of the whole period.  The period's value, though, is compared with the
-state at the period's end (and eq. (1) compares successive periods): while the sand
-goes fast (0.3 of the box in the first period) the maximum over every frame of the
-period is the level at its start.  So eq. (21)'s maximum runs over the period's
-readings, its last `reading_frames` frames; the others only feed the memory.
-Measured over the catalogue (bench/camera_accuracy.py, seed 0): with one reading the
-worst period error is 0.036.
+Every frame refreshes the monitor's surface memory of the box, with the robot's own
+body masked (``table_mask``).  The sensor keeps, per pixel, how far the tool has slid
+over it (``work_m`` of `DirtLevelMonitor.observe`), from the robot's own TCP, wrist
+force and tool footprint, never from the dirt field: the pixels the hand uncovers
+teach how much dirt that sliding removes, which counts the still-hidden ones.  Eq.
+(21)'s maximum runs over the period's readings, its last ``reading_frames`` frames;
+the others only feed the memory.
 """
 
 from __future__ import annotations
@@ -41,17 +34,14 @@ from bootstrap.perception import DirtColour, DirtLevelMonitor, NoDirtFound, deri
 
 @dataclass(frozen=True)
 class CameraSensorSettings:
-    """How often the camera looks, which frames are readings, and when the level has converged.
+    """How often the camera looks, at what resolution, and which frames are readings.
 
     ``frames_per_period`` frames are taken per wiping period, at the same interval from
     the start of the approach; the last ``reading_frames`` of each period are the
     readings whose maximum is d_max,i (eq. 21).  A frame whose box is less than
-    ``min_visible_fraction`` inside the image is skipped.  ``frame_px`` is the resolution the sensor renders its
-    frames at (the head camera's default is 320 x 240, for frames and videos): 160 x 120
-    costs a quarter and measured the same (bench/camera_accuracy.py, with the earlier
-    time-based fade: worst period error 0.09 at 160 x 120, 0.10 at 320 x 240), which keeps
-    the 12 frames a period affordable.  Hidden pixels age by the tool's sliding over
-    them (contact: wrist force above the wiping skill's contact threshold).
+    ``min_visible_fraction`` inside the image is skipped.  ``frame_px`` (width, height)
+    is the resolution the sensor renders its frames at (the head camera's own default,
+    for frames and videos, is 320 x 240).
     """
 
     frames_per_period: int = 12
