@@ -259,7 +259,9 @@ def test_world_image_round_trip_recovers_corners():
     quad = world_box_to_image(world, h)
     back = cv2.perspectiveTransform(quad.reshape(-1, 1, 2), np.linalg.inv(h)).reshape(-1, 2)
     np.testing.assert_allclose(back, world.corners(), atol=1e-9)
-    assert quad.shape == (4, 2) and not np.allclose(quad[0, 1], quad[1, 1] + 5)  # a trapezoid
+    # Seen obliquely the box is a trapezoid: its near edge (y_min) is longer than its far edge (y_max).
+    near, far = np.linalg.norm(quad[1] - quad[0]), np.linalg.norm(quad[2] - quad[3])
+    assert quad.shape == (4, 2) and near > far + 0.5
 
 
 def test_box_world_image_round_trip_top_down():
@@ -500,7 +502,7 @@ def test_corrupt_frames_are_skipped_and_counted(frame, problem):
 
 
 def test_box_out_of_view_is_skipped():
-    """A frame whose homography puts the box outside the image is skipped as BOX_NOT_IN_VIEW."""
+    """A box outside the image, mostly outside or across the horizon is skipped as BOX_NOT_IN_VIEW; partly outside reads its visible part."""
     image = paint(ellipse_alpha())
     monitor = localized(image)
     moved = TOP_DOWN.copy()
@@ -511,8 +513,15 @@ def test_box_out_of_view_is_skipped():
     mostly_out[0, 2] += 180.0  # the box's 101 columns start at u = 290: 30 of them in view
     assert monitor.observe(image, mostly_out).problem is FrameProblem.BOX_NOT_IN_VIEW
     partly_out = TOP_DOWN.copy()
-    partly_out[0, 2] += 150.0  # 60 of 101 columns in view: read over the visible part
-    assert not monitor.observe(image, partly_out).skipped
+    partly_out[0, 2] += 150.0  # 60 of 101 columns in view (u = 260 .. 319): read over the visible part
+    reading = monitor.observe(image, partly_out)
+    rows = monitor.pixel_box.height_px
+    assert not reading.skipped and reading.box_px == 60 * rows
+    assert reading.dirt_level == 0.0  # the sand stays at u = 110 .. 210 of the frame
+    beyond = TOP_DOWN.copy()
+    beyond[2, 1] = 40.0  # w = 40 y + 1 changes sign inside the box (y from -0.03 to 0.03 m)
+    reading = monitor.observe(image, beyond)
+    assert reading.problem is FrameProblem.BOX_NOT_IN_VIEW and "horizon" in reading.detail
 
 
 def test_period_of_only_skipped_frames_has_no_value():
