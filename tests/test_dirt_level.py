@@ -399,6 +399,27 @@ def test_survival_curve_is_the_non_increasing_share_still_dirty():
         SurvivalCurve(bin_m=0.0)
 
 
+@pytest.mark.parametrize("events", [1, 30, 20000])
+def test_survival_curve_equals_isotonic_predict_bit_for_bit(events):
+    """SurvivalCurve evaluates its fit exactly as IsotonicRegression.predict does (the oracle), inside and beyond the events."""
+    from sklearn.isotonic import IsotonicRegression
+
+    rng = np.random.default_rng(events)
+    curve = SurvivalCurve(bin_m=0.001)
+    work = rng.uniform(1e-6, 0.05, events)
+    dirty = rng.random(events) < np.exp(-40.0 * work)
+    curve.add(work, dirty)
+    bins = np.floor(work / 0.001).astype(int)
+    total, still = np.bincount(bins), np.bincount(bins, weights=dirty.astype(float))
+    occupied = np.flatnonzero(total)
+    centres = (occupied + 0.5) * 0.001
+    oracle = IsotonicRegression(increasing=False, y_min=0.0, y_max=1.0, out_of_bounds="clip").fit(
+        centres, still[occupied] / total[occupied], sample_weight=total[occupied]
+    )
+    probe = np.concatenate([rng.uniform(1e-6, 0.08, 5000), centres])  # and every bin centre
+    assert np.array_equal(curve(probe).view(np.int64), oracle.predict(probe).view(np.int64))
+
+
 def test_with_the_tools_work_only_worked_hidden_pixels_fade():
     """work_m: a pixel hidden without work (the forearm) keeps its state; hidden worked ones fade as the uncovered did."""
     alpha = np.zeros(SHAPE)

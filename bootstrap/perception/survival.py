@@ -29,7 +29,7 @@ class SurvivalCurve:
         self.bin_m = float(bin_m)
         self._dirty = np.zeros(0)
         self._total = np.zeros(0)
-        self._fit: IsotonicRegression | None = None
+        self._knots: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def events(self) -> int:
@@ -49,7 +49,7 @@ class SurvivalCurve:
         self._dirty = np.pad(self._dirty, (0, size - len(self._dirty))) + np.bincount(
             bins, weights=dirty[keep].astype(float), minlength=size
         )
-        self._fit = None
+        self._knots = None
 
     def __call__(self, work_m: np.ndarray) -> np.ndarray:
         """Survival (same shape as ``work_m``): 1 where no work was done."""
@@ -57,9 +57,13 @@ class SurvivalCurve:
         occupied = np.flatnonzero(self._total)
         if occupied.size == 0 or work.size == 0:
             return np.ones_like(work)
-        if self._fit is None:
-            self._fit = IsotonicRegression(increasing=False, y_min=0.0, y_max=1.0, out_of_bounds="clip").fit(
+        if self._knots is None:
+            fit = IsotonicRegression(increasing=False, y_min=0.0, y_max=1.0, out_of_bounds="clip").fit(
                 (occupied + 0.5) * self.bin_m, self._dirty[occupied] / self._total[occupied], sample_weight=self._total[occupied]
             )
-        survival = self._fit.predict(work.ravel()).reshape(work.shape)
+            self._knots = (fit.X_thresholds_, fit.y_thresholds_)
+        # The fitted curve is linear between its thresholds; `IsotonicRegression.predict`
+        # evaluates it with this np.interp (through scipy's interp1d) after validating its
+        # input, and np.interp's end values are its clip.
+        survival = np.interp(work, *self._knots)
         return np.where(work > 0.0, survival, 1.0)
