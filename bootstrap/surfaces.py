@@ -15,6 +15,13 @@ from bootstrap.errors import BadInput
 DIRT_RGB: tuple[int, int, int] = (232, 116, 170)
 """8-bit RGB of the pink sand at full mass, as the head camera paints it (the robot knows its colour)."""
 
+VISIBLE_MASS = 0.4
+"""A spot of dirt counts as visibly dirty while its mass (share of a full cell) exceeds this.
+
+The one visibility threshold: the ground-truth dirt level counts cells above it, and the
+camera's segmentation is derived so that a painted pixel counts as dirt exactly above it,
+so camera and truth measure the same quantity."""
+
 
 @dataclass(frozen=True)
 class Surface:

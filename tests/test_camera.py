@@ -9,8 +9,7 @@ import pytest
 from bootstrap.catalog import load_catalog
 from bootstrap.sim.bullet import pybullet
 from bootstrap.sim.camera import HeadCamera, paint_dirt
-from bootstrap.surfaces import DIRT_RGB, GLASS_FILM_OPACITY
-from bootstrap.dirt.field import VISIBLE_MASS
+from bootstrap.surfaces import DIRT_RGB, GLASS_FILM_OPACITY, VISIBLE_MASS
 from bootstrap.sim.world import World, WorldConfig
 from bootstrap.sensors.camera import FAR_AWAY_M, CameraDirtSensor, CameraSensorSettings, pixel_table_points, table_colour
 from bootstrap.perception import DirtLevelMonitor, derive_dirt_colour

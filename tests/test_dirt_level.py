@@ -202,7 +202,7 @@ def test_default_thresholds_on_an_image_patchwork():
 
 def test_defaults_are_the_wood_derivation():
     """DirtColour() equals derive_dirt_colour(wood, pink, 0.4), and its threshold is the truth's."""
-    from bootstrap.dirt.field import VISIBLE_MASS
+    from bootstrap.surfaces import VISIBLE_MASS
 
     assert DirtColour() == derive_dirt_colour(WOOD_TABLE_RGB, PINK_SAND_RGB, ALPHA_THRESHOLD)
     assert ALPHA_THRESHOLD == VISIBLE_MASS

@@ -24,9 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from bootstrap.geometry import CELL_M, Footprint, footprint_mask
+from bootstrap.surfaces import VISIBLE_MASS
 
-VISIBLE_MASS = 0.4
-"""A cell counts as visibly dirty while it holds more than this share of a full cell."""
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """The colours of the dirt and the table tops, and the HSV box that segments the dirt.
 
-The one place in perception that owns these colours.  Colour model (how the simulator
+The colours are the surfaces' (`bootstrap.surfaces`), named here for the image code.  Colour model (how the simulator
 paints the sand): a spot of dirt mass alpha in [0, 1] shows pixel = (1 - alpha) *
 table + alpha * pink, and it counts as dirt iff alpha > `ALPHA_THRESHOLD`, the
 visibility threshold of the ground-truth field, so camera and truth measure the same
@@ -16,14 +16,16 @@ from typing import Sequence
 import cv2
 import numpy as np
 
-PINK_SAND_RGB = (230, 120, 170)
-"""Colour of the pink sand at full mass (alpha = 1)."""
-WOOD_TABLE_RGB = (158, 115, 77)
-"""The wood table top, the world's rgba (0.62, 0.45, 0.30) in 8 bits."""
-GLASS_TABLE_RGB = (191, 217, 230)
-"""The glass table top, the world's rgba (0.75, 0.85, 0.90) in 8 bits."""
-ALPHA_THRESHOLD = 0.4
-"""A spot counts as dirt iff its dirt mass alpha exceeds this (= bootstrap.dirt.field.VISIBLE_MASS)."""
+from bootstrap.surfaces import DIRT_RGB, SURFACES, VISIBLE_MASS
+
+PINK_SAND_RGB = DIRT_RGB
+"""Colour of the pink sand at full mass (alpha = 1): `bootstrap.surfaces.DIRT_RGB`."""
+WOOD_TABLE_RGB = SURFACES["wood"].rgb8
+"""The wood table top in 8 bits (`bootstrap.surfaces.Surface.rgb8`), unlit."""
+GLASS_TABLE_RGB = SURFACES["glass"].rgb8
+"""The glass table top in 8 bits, unlit."""
+ALPHA_THRESHOLD = VISIBLE_MASS
+"""A spot counts as dirt iff its dirt mass alpha exceeds this (`bootstrap.surfaces.VISIBLE_MASS`)."""
 HSV_CONVERSION = cv2.COLOR_RGB2HSV_FULL
 """The RGB -> HSV conversion of frames and thresholds: OpenCV's 8-bit full range, hue 0-255 over the circle."""
 
@@ -45,10 +47,10 @@ class DirtColour:
     """
 
     dirt_rgb: tuple[int, int, int] = PINK_SAND_RGB
-    hue_from: int = 225
-    hue_to: int = 1
-    saturation_min: int = 48
-    value_min: int = 74
+    hue_from: int = 224
+    hue_to: int = 0
+    saturation_min: int = 49
+    value_min: int = 75
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "dirt_rgb", check_rgb("DirtColour.dirt_rgb", self.dirt_rgb))

@@ -22,8 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bootstrap.errors import BootstrapError
-from bootstrap.dirt.field import VISIBLE_MASS
-from bootstrap.surfaces import DIRT_RGB
+from bootstrap.surfaces import DIRT_RGB, VISIBLE_MASS
 from bootstrap.haptic.effects import exposure
 from bootstrap.sim.world import World
 from bootstrap.sensors.haptic import tool_footprint
