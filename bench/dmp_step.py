@@ -1,0 +1,55 @@
+"""Benchmark of the DMP integrator's step, what the wiping controller runs every control step.
+
+Prints the median wall time of one `DMPIntegrator.step` (microseconds) over ``--repeats``
+runs of the transient and six periods at the control rate (60 Hz, two internal substeps
+per step), for the x, y DMP of the shipped demonstration with a z system added as the
+surface adaptation does, split into the transient part (both basis families) and the
+periodic part (the periodic family alone).
+
+    python bench/dmp_step.py [--repeats 7]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from bootstrap.primitives import DMPIntegrator, fit_dimension, learn_from_demonstration, load_demonstration  # noqa: E402
+
+CONTROL_DT_S = 1.0 / 60.0
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=7)
+    args = parser.parse_args()
+    planar = learn_from_demonstration(load_demonstration())
+    params = planar.parameters
+    t = np.arange(1, int((params.transient_s + 6 * params.period_s) / CONTROL_DT_S) + 1) * CONTROL_DT_S
+    learned = fit_dimension(planar, t, 0.03 - 0.004 * (t > params.transient_s), anchor_m=0.03, name="z")
+    n_transient = int(np.ceil(params.transient_s / CONTROL_DT_S))
+    transient_us, periodic_us = [], []
+    for _ in range(args.repeats):
+        integrator = DMPIntegrator(learned)
+        stamps = np.empty(t.size + 1)
+        stamps[0] = time.perf_counter()
+        for k in range(t.size):
+            integrator.step(CONTROL_DT_S, 1.0)
+            stamps[k + 1] = time.perf_counter()
+        per_step = np.diff(stamps) * 1e6
+        transient_us.append(float(np.median(per_step[:n_transient])))
+        periodic_us.append(float(np.median(per_step[n_transient:])))
+    print(f"DMP step at {1 / CONTROL_DT_S:.0f} Hz, {learned.n_dims} dimensions, {args.repeats} repeats of {t.size} steps")
+    print(f"transient part  median {statistics.median(transient_us):6.1f} us per step")
+    print(f"periodic part   median {statistics.median(periodic_us):6.1f} us per step")
+
+
+if __name__ == "__main__":
+    main()
