@@ -10,6 +10,13 @@ Pure numpy; no PyBullet here.  Typical use::
     position_m, velocity_m_s = integrator.step(1 / 120, amplitude)
 """
 
+from bootstrap.primitives.basis import (
+    BasisLayout,
+    basis_activations,
+    basis_layout,
+    handover_gate,
+    transient_progress,
+)
 from bootstrap.primitives.canonical import (
     CanonicalSystem,
     canonical_step,
@@ -20,31 +27,24 @@ from bootstrap.primitives.canonical import (
 from bootstrap.primitives.demonstration import (
     DEMONSTRATION_SEED,
     Demonstration,
-    Segmentation,
     generate_demonstration,
-    learn_from_demonstration,
     load_demonstration,
     save_demonstration,
-    segment_demonstration,
     shipped_demonstration_path,
 )
-from bootstrap.primitives.dmp import (
-    BasisLayout,
-    DMPIntegrator,
-    DMPParameters,
-    LearnedDMP,
-    basis_activations,
-    basis_layout,
+from bootstrap.primitives.fitting import (
     fit_dimension,
     fit_dmp,
     fit_weights,
-    forcing_term,
-    handover_gate,
+    learn_from_demonstration,
     learn_periodic_dmp,
-    simulate,
-    target_forcing,
-    transient_progress,
 )
+from bootstrap.primitives.forcing import forcing_term
+from bootstrap.primitives.integrator import DMPIntegrator, simulate
+from bootstrap.primitives.learned import LearnedDMP
+from bootstrap.primitives.parameters import DMPParameters
+from bootstrap.primitives.segmentation import Segmentation, segment_demonstration
+from bootstrap.primitives.transformation import target_forcing
 
 __all__ = [
     "BasisLayout",

@@ -9,7 +9,7 @@ The state s = (phi, r) is read as polar coordinates on a phase plane:
 
 ``r = 0`` is a fixed point of (17b) for ``beta > 0``, so the radius must start > 0.
 Everything here is a pure function of plain floats / numpy arrays; the phase is never
-wrapped (the stateful integrator in `bootstrap.primitives.dmp` wraps it).
+wrapped (the stateful integrator in `bootstrap.primitives.integrator` wraps it).
 """
 
 from __future__ import annotations

@@ -14,11 +14,11 @@ from pathlib import Path
 
 from bootstrap.primitives.demonstration import (
     DEMONSTRATION_SEED,
-    shipped_demonstration_path,
     generate_demonstration,
     save_demonstration,
-    segment_demonstration,
+    shipped_demonstration_path,
 )
+from bootstrap.primitives.segmentation import segment_demonstration
 
 
 def main(argv: list[str] | None = None) -> int:

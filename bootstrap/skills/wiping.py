@@ -27,8 +27,10 @@ from typing import Any, Callable, Protocol, Sequence
 import numpy as np
 
 from bootstrap.errors import ControlError
-from bootstrap.primitives.demonstration import learn_from_demonstration, load_demonstration
-from bootstrap.primitives.dmp import DMPIntegrator, LearnedDMP, fit_dimension
+from bootstrap.primitives.demonstration import load_demonstration
+from bootstrap.primitives.fitting import fit_dimension, learn_from_demonstration
+from bootstrap.primitives.integrator import DMPIntegrator
+from bootstrap.primitives.learned import LearnedDMP
 from bootstrap.skills.force_adaptation import amplitude_update, fraction_in_band, surface_velocity
 from bootstrap.sim.world import World
 
