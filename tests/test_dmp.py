@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from bootstrap.errors import BadInput
 from bootstrap.primitives import (
     DEMONSTRATION_SEED,
     CanonicalSystem,
@@ -273,13 +272,19 @@ def test_json_round_trip_gives_identical_rollouts(learned):
 
 
 def test_from_dict_rejects_malformed(learned):
-    """from_dict names the problem of a malformed record."""
+    """Malformed records and parameters raise ValueError (TypeError for a wrong type) naming the problem."""
     data = learned.to_dict()
     data["anchors_m"] = [0.0]
-    with pytest.raises(BadInput, match="anchors_m"):
+    with pytest.raises(ValueError, match="anchors_m"):
         LearnedDMP.from_dict(data)
-    with pytest.raises(BadInput, match="alpha_z / beta_z"):
+    with pytest.raises(TypeError, match="expected a dict"):
+        LearnedDMP.from_dict([data])
+    with pytest.raises(ValueError, match="alpha_z / beta_z"):
         DMPParameters(period_s=2.0, eta=1.0, alpha_z=25.0, beta_z=5.0)
+    with pytest.raises(TypeError, match="n_periodic"):
+        DMPParameters(period_s=2.0, eta=1.0, n_periodic=40.0)
+    with pytest.raises(ValueError, match="period_s"):
+        DMPParameters(period_s=-2.0, eta=1.0)
 
 
 def test_fit_dimension_with_non_mean_anchor(learned):

@@ -21,7 +21,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import quad
 
-from bootstrap.errors import BadInput
 
 # Largest |dr'/dr| * dt an RK4 substep of (17b) may take: keeps it accurate and monotone.
 _MAX_STIFF_STEP = 0.25
@@ -53,9 +52,15 @@ class CanonicalSystem:
 
     def __post_init__(self) -> None:
         for name in ("omega", "mu", "eta", "alpha", "beta"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise BadInput(f"CanonicalSystem.{name} = {value!r}: must be a finite number > 0")
+            check_positive(f"CanonicalSystem.{name}", getattr(self, name))
+
+
+def check_positive(label: str, value: object) -> None:
+    """TypeError unless ``value`` is a real number, ValueError unless it is finite and > 0."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"{label} = {value!r}: must be a number, not {type(value).__name__}")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{label} = {value!r}: must be a finite number > 0")
 
 
 def radius_rate(radius: ArrayLike, system: CanonicalSystem) -> NDArray[np.float64] | float:
@@ -164,11 +169,11 @@ def canonical_trajectory(
     """
     t = np.asarray(t_s, dtype=float)
     if t.ndim != 1:
-        raise BadInput(f"canonical_trajectory: t_s has shape {t.shape}: must be 1-D")
+        raise ValueError(f"canonical_trajectory: t_s has shape {t.shape}: must be 1-D")
     if t.size and (t[0] < 0 or np.any(np.diff(t) < 0)):
-        raise BadInput("canonical_trajectory: t_s must be >= 0 and non-decreasing")
+        raise ValueError("canonical_trajectory: t_s must be >= 0 and non-decreasing")
     if not radius0 > 0:
-        raise BadInput(f"canonical_trajectory: radius0 = {radius0!r}: must be > 0")
+        raise ValueError(f"canonical_trajectory: radius0 = {radius0!r}: must be > 0")
     radius = np.empty_like(t)
     r, now = float(radius0), 0.0
     for i, ti in enumerate(t.tolist()):
@@ -188,7 +193,7 @@ def radius_travel_time(radius_from: float, radius_to: float, system: CanonicalSy
     mu = system.mu
     lo, hi = sorted((radius_from, radius_to))
     if not (lo > 0 and (hi < mu or lo > mu) and abs(radius_to - mu) <= abs(radius_from - mu)):
-        raise BadInput(
+        raise ValueError(
             f"radius_travel_time: radii {radius_from!r} -> {radius_to!r} must be > 0, on one side of mu = {mu!r}, "
             "and move towards it"
         )

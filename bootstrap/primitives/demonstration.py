@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from bootstrap.errors import BadInput
 
 DEMONSTRATION_SEED = 2014
 """Seed of the shipped demonstration (`make_demonstration`)."""
@@ -51,7 +50,7 @@ class Demonstration:
         t = np.array(self.t_s, dtype=float)
         xy = np.array(self.xy_m, dtype=float)
         if t.ndim != 1 or xy.shape != (t.size, 2):
-            raise BadInput(f"Demonstration: t_s {t.shape} and xy_m {xy.shape}: need (T,) and (T, 2)")
+            raise ValueError(f"Demonstration: t_s {t.shape} and xy_m {xy.shape}: need (T,) and (T, 2)")
         for array in (t, xy):
             array.flags.writeable = False
         object.__setattr__(self, "t_s", t)
@@ -147,19 +146,16 @@ def load_demonstration(path: str | Path | None = None) -> Demonstration:
     Lines starting with ``#`` are comments.  The ground-truth fields are None.
     """
     source = shipped_demonstration_path() if path is None else Path(path)
-    try:
-        lines = source.read_text().splitlines()
-    except OSError as error:
-        raise BadInput(f"{source}: cannot read demonstration: {error.strerror}") from error
+    lines = source.read_text().splitlines()
     body = [line for line in lines if line.strip() and not line.lstrip().startswith("#")]
     if not body or tuple(c.strip() for c in body[0].split(",")) != CSV_COLUMNS:
         found = body[0] if body else "nothing"
-        raise BadInput(f"{source}: header is {found!r}: must be {','.join(CSV_COLUMNS)}")
+        raise ValueError(f"{source}: header is {found!r}: must be {','.join(CSV_COLUMNS)}")
     try:
         table = np.loadtxt(body[1:], delimiter=",", ndmin=2)
     except ValueError as error:
-        raise BadInput(f"{source}: {error}") from error
+        raise ValueError(f"{source}: {error}") from error
     if table.shape[1] != 3 or table.shape[0] < 50:
-        raise BadInput(f"{source}: {table.shape[0]} rows of {table.shape[1]} columns: need >= 50 rows of 3")
+        raise ValueError(f"{source}: {table.shape[0]} rows of {table.shape[1]} columns: need >= 50 rows of 3")
     return Demonstration(t_s=table[:, 0], xy_m=table[:, 1:])
 

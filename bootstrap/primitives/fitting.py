@@ -16,7 +16,6 @@ import numpy as np
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
-from bootstrap.errors import BadInput
 from bootstrap.primitives.basis import basis_activations, basis_layout
 from bootstrap.primitives.canonical import canonical_trajectory
 from bootstrap.primitives.demonstration import Demonstration
@@ -65,16 +64,16 @@ def _uniform_samples(t_s: ArrayLike, values: ArrayLike, what: str) -> tuple[NDAr
     if y.ndim == 1:
         y = y[:, None]
     if t.ndim != 1 or y.ndim != 2 or y.shape[0] != t.shape[0]:
-        raise BadInput(f"{what}: t_s has shape {t.shape} and the trajectory {y.shape}: need (T,) and (T, D)")
+        raise ValueError(f"{what}: t_s has shape {t.shape} and the trajectory {y.shape}: need (T,) and (T, D)")
     if t.size < 8:
-        raise BadInput(f"{what}: {t.size} samples: need at least 8")
+        raise ValueError(f"{what}: {t.size} samples: need at least 8")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(y))):
-        raise BadInput(f"{what}: contains non-finite values")
+        raise ValueError(f"{what}: contains non-finite values")
     steps = np.diff(t)
     if np.any(steps <= 0):
-        raise BadInput(f"{what}: t_s must be strictly increasing")
+        raise ValueError(f"{what}: t_s must be strictly increasing")
     if t[0] < 0:
-        raise BadInput(f"{what}: t_s[0] = {t[0]}: must be >= 0 (time on the DMP's canonical clock)")
+        raise ValueError(f"{what}: t_s[0] = {t[0]}: must be >= 0 (time on the DMP's canonical clock)")
     dt = float(np.median(steps))
     if np.max(np.abs(steps - dt)) > 1e-6 * dt:
         n = int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1
@@ -135,7 +134,7 @@ def periodic_mean(
     limit = params.handover_residual * abs(params.initial_radius - params.mu) * (1.0 + 1e-9)
     after = np.abs(radius - params.mu) <= limit
     if not np.any(after):
-        raise BadInput(
+        raise ValueError(
             f"periodic mean: the trajectory ends at t = {t_s[-1]:.3f} s, before the transient ends "
             f"({params.transient_s:.3f} s after a default start); pass an explicit anchor"
         )
@@ -188,10 +187,10 @@ def fit_dmp(
         phase_in = np.unwrap(np.asarray(canonical_state[0], dtype=float))
         radius_in = np.asarray(canonical_state[1], dtype=float)
         if phase_in.shape != (n_in,) or radius_in.shape != (n_in,):
-            raise BadInput(f"fit_dmp: canonical_state arrays have shapes {phase_in.shape}, {radius_in.shape}: "
+            raise ValueError(f"fit_dmp: canonical_state arrays have shapes {phase_in.shape}, {radius_in.shape}: "
                            f"need ({n_in},) like t_s")
         if not np.all(radius_in > 0):
-            raise BadInput("fit_dmp: canonical_state radius must be > 0")
+            raise ValueError("fit_dmp: canonical_state radius must be > 0")
         positions_m = np.column_stack([np.asarray(positions_m, dtype=float).reshape(n_in, -1), phase_in, radius_in])
     t, samples = _uniform_samples(t_s, positions_m, "fit_dmp")
     if canonical_state is not None:
@@ -204,7 +203,7 @@ def fit_dmp(
     position, velocity, acceleration = differentiate(samples, t[1] - t[0], smoothing_window_s)
     anchor = np.full(n_dims, np.nan) if anchor_m is None else np.array(anchor_m, dtype=float).reshape(-1)
     if anchor.shape != (n_dims,):
-        raise BadInput(f"fit_dmp: anchor_m has {anchor.size} entries: need one per dimension ({n_dims})")
+        raise ValueError(f"fit_dmp: anchor_m has {anchor.size} entries: need one per dimension ({n_dims})")
     if np.any(np.isnan(anchor)):
         anchor = np.where(np.isnan(anchor), periodic_mean(t, samples, radius, params), anchor)
     layout = basis_layout(params)

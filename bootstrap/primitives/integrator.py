@@ -8,7 +8,6 @@ import numpy as np
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
-from bootstrap.errors import BadInput
 from bootstrap.primitives.basis import basis_layout
 from bootstrap.primitives.canonical import canonical_step
 from bootstrap.primitives.forcing import forcing_term
@@ -103,9 +102,9 @@ def _simulate(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
     params = learned.parameters
     if not (dt > 0 and math.isfinite(dt)):
-        raise BadInput(f"simulate: dt = {dt!r}: must be > 0")
+        raise ValueError(f"simulate: dt = {dt!r}: must be > 0")
     if not (duration_s >= 0 and math.isfinite(duration_s)):
-        raise BadInput(f"simulate: duration_s = {duration_s!r}: must be >= 0")
+        raise ValueError(f"simulate: duration_s = {duration_s!r}: must be >= 0")
     n_out = int(math.floor(duration_s / dt + 1e-9)) + 1
     n_sub = _substeps(params, dt)
     h = dt / n_sub
@@ -113,7 +112,7 @@ def _simulate(
     position0, velocity0 = _start_state(learned, position0_m, velocity0_m_s)
     r0 = params.initial_radius if radius0 is None else float(radius0)
     if not r0 > 0:
-        raise BadInput(f"simulate: radius0 = {r0!r}: must be > 0")
+        raise ValueError(f"simulate: radius0 = {r0!r}: must be > 0")
 
     system = params.canonical
     radius = np.empty(n)
@@ -153,11 +152,11 @@ def _start_state(
     position = learned.start_position_m.copy() if position_m is None else np.array(position_m, dtype=float)
     velocity = np.zeros(d) if velocity_m_s is None else np.array(velocity_m_s, dtype=float)
     if position.shape != (d,) or velocity.shape != (d,):
-        raise BadInput(
+        raise ValueError(
             f"start state has shapes {position.shape} and {velocity.shape}: need ({d},) for {learned.dimension_names}"
         )
     if not (np.all(np.isfinite(position)) and np.all(np.isfinite(velocity))):
-        raise BadInput("start state contains non-finite values")
+        raise ValueError("start state contains non-finite values")
     return position, velocity
 
 
@@ -266,7 +265,7 @@ class DMPIntegrator:
         position, velocity = _start_state(self.learned, position_m, velocity_m_s)
         r = self._params.initial_radius if radius is None else float(radius)
         if not r > 0:
-            raise BadInput(f"DMPIntegrator.reset: radius = {r!r}: must be > 0")
+            raise ValueError(f"DMPIntegrator.reset: radius = {r!r}: must be > 0")
         self._time = 0.0
         self._phase = float(phase) % (2.0 * math.pi)
         self._radius = r
@@ -315,7 +314,7 @@ class DMPIntegrator:
 
     def _set_dt(self, dt: float) -> None:
         if not (dt > 0 and math.isfinite(dt)):
-            raise BadInput(f"DMPIntegrator.step: dt = {dt!r}: must be > 0")
+            raise ValueError(f"DMPIntegrator.step: dt = {dt!r}: must be > 0")
         self._n_sub = _substeps(self._params, dt)
         self._h = dt / self._n_sub
         disc = discretize_transformation(self._params, self._h)

@@ -8,7 +8,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from bootstrap.errors import BadInput
 from bootstrap.primitives.parameters import DMPParameters
 
 FORMAT_TAG = "learn-to-wipe periodic DMP v1"
@@ -48,7 +47,7 @@ class LearnedDMP:
         names = tuple(str(n) for n in self.dimension_names)
         d = len(names)
         if d == 0 or len(set(names)) != d:
-            raise BadInput(f"LearnedDMP.dimension_names = {names!r}: must be non-empty and distinct")
+            raise ValueError(f"LearnedDMP.dimension_names = {names!r}: must be non-empty and distinct")
         expected = {
             "anchors_m": (d,),
             "start_position_m": (d,),
@@ -58,9 +57,9 @@ class LearnedDMP:
         for name, shape in expected.items():
             array = np.array(getattr(self, name), dtype=float, order="C")
             if array.shape != shape:
-                raise BadInput(f"LearnedDMP.{name} has shape {array.shape}: must be {shape} for {d} dimensions")
+                raise ValueError(f"LearnedDMP.{name} has shape {array.shape}: must be {shape} for {d} dimensions")
             if not np.all(np.isfinite(array)):
-                raise BadInput(f"LearnedDMP.{name}: contains non-finite values")
+                raise ValueError(f"LearnedDMP.{name}: contains non-finite values")
             array.flags.writeable = False
             object.__setattr__(self, name, array)
         object.__setattr__(self, "dimension_names", names)
@@ -89,21 +88,21 @@ class LearnedDMP:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> LearnedDMP:
-        """Inverse of `to_dict`; raises `BadInput` naming what is missing or malformed."""
+        """Inverse of `to_dict`; raises ValueError (TypeError for a non-dict) naming what is missing or malformed."""
         if not isinstance(data, dict):
-            raise BadInput(f"LearnedDMP.from_dict: expected a dict, got {type(data).__name__}")
+            raise TypeError(f"LearnedDMP.from_dict: expected a dict, got {type(data).__name__}")
         if data.get("format") != FORMAT_TAG:
-            raise BadInput(f"LearnedDMP.from_dict: format = {data.get('format')!r}: must be {FORMAT_TAG!r}")
+            raise ValueError(f"LearnedDMP.from_dict: format = {data.get('format')!r}: must be {FORMAT_TAG!r}")
         keys = ("parameters", "dimension_names", "anchors_m", "start_position_m", "transient_weights",
                 "periodic_weights")
         missing = [k for k in keys if k not in data]
         if missing:
-            raise BadInput(f"LearnedDMP.from_dict: missing keys {missing}; expected {list(keys)}")
+            raise ValueError(f"LearnedDMP.from_dict: missing keys {missing}; expected {list(keys)}")
         raw = data["parameters"]
         known = {f.name for f in fields(DMPParameters)}
         if not isinstance(raw, dict) or set(raw) - known:
             unknown = sorted(set(raw) - known) if isinstance(raw, dict) else raw
-            raise BadInput(f"LearnedDMP.from_dict: parameters has unknown entries {unknown}; valid: {sorted(known)}")
+            raise ValueError(f"LearnedDMP.from_dict: parameters has unknown entries {unknown}; valid: {sorted(known)}")
         return cls(
             parameters=DMPParameters(**raw),
             anchors_m=np.asarray(data["anchors_m"], dtype=float),

@@ -7,8 +7,7 @@ import numbers
 from dataclasses import dataclass, replace
 from typing import Any
 
-from bootstrap.errors import BadInput
-from bootstrap.primitives.canonical import CanonicalSystem, radius_travel_time
+from bootstrap.primitives.canonical import CanonicalSystem, check_positive, radius_travel_time
 
 _TWO_PI = 2.0 * math.pi
 
@@ -63,24 +62,24 @@ class DMPParameters:
         positive = ("period_s", "eta", "mu", "initial_radius", "alpha", "beta", "alpha_z", "beta_z",
                     "transient_width_ratio", "periodic_width_ratio")
         for name in positive:
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise BadInput(f"DMPParameters.{name} = {value!r}: must be a finite number > 0")
+            check_positive(f"DMPParameters.{name}", getattr(self, name))
         for name, least in (("n_transient", 2), ("n_periodic", 3)):
             value = getattr(self, name)
-            if not (isinstance(value, numbers.Integral) and not isinstance(value, bool) and value >= least):
-                raise BadInput(f"DMPParameters.{name} = {value!r}: must be an integer >= {least}")
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                raise TypeError(f"DMPParameters.{name} = {value!r}: must be an integer, not {type(value).__name__}")
+            if value < least:
+                raise ValueError(f"DMPParameters.{name} = {value!r}: must be >= {least}")
             object.__setattr__(self, name, int(value))
         if abs(self.initial_radius - self.mu) <= 1e-9 * self.mu:
-            raise BadInput(f"DMPParameters.initial_radius = {self.initial_radius!r}: must differ from mu = {self.mu!r}")
+            raise ValueError(f"DMPParameters.initial_radius = {self.initial_radius!r}: must differ from mu = {self.mu!r}")
         if not abs(self.alpha_z / self.beta_z - 4.0) <= 1e-9:
-            raise BadInput(
+            raise ValueError(
                 f"DMPParameters: alpha_z / beta_z = {self.alpha_z}/{self.beta_z}: must be 4 (critical damping, eq. 18)"
             )
         if not 0.0 < self.handover_residual < 1.0:
-            raise BadInput(f"DMPParameters.handover_residual = {self.handover_residual!r}: must be in (0, 1)")
+            raise ValueError(f"DMPParameters.handover_residual = {self.handover_residual!r}: must be in (0, 1)")
         if not 0.0 <= self.handover_onset < 1.0:
-            raise BadInput(f"DMPParameters.handover_onset = {self.handover_onset!r}: must be in [0, 1)")
+            raise ValueError(f"DMPParameters.handover_onset = {self.handover_onset!r}: must be in [0, 1)")
 
     @classmethod
     def from_timing(cls, period_s: float, transient_s: float, **overrides: Any) -> DMPParameters:
@@ -99,9 +98,8 @@ class DMPParameters:
             Any other `DMPParameters` field except ``eta``.
         """
         if "eta" in overrides:
-            raise BadInput("DMPParameters.from_timing: eta is derived from transient_s; do not pass it")
-        if not (math.isfinite(transient_s) and transient_s > 0):
-            raise BadInput(f"DMPParameters.from_timing: transient_s = {transient_s!r}: must be > 0")
+            raise TypeError("DMPParameters.from_timing: eta is derived from transient_s; do not pass it")
+        check_positive("DMPParameters.from_timing: transient_s", transient_s)
         unit = cls(period_s=period_s, eta=1.0, **overrides)
         return replace(unit, eta=unit.transient_s / transient_s)
 

@@ -15,7 +15,6 @@ import scipy.ndimage
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
-from bootstrap.errors import BadInput
 
 
 @dataclass(frozen=True)
@@ -47,13 +46,13 @@ def _check_uniform(t_s: ArrayLike, xy_m: ArrayLike) -> tuple[NDArray[np.float64]
     if xy.ndim == 1:
         xy = xy[:, None]
     if t.ndim != 1 or xy.ndim != 2 or xy.shape[0] != t.size:
-        raise BadInput(f"segment_demonstration: t_s {t.shape} and xy_m {xy.shape}: need (T,) and (T, D)")
+        raise ValueError(f"segment_demonstration: t_s {t.shape} and xy_m {xy.shape}: need (T,) and (T, D)")
     if t.size < 50 or not (np.all(np.isfinite(t)) and np.all(np.isfinite(xy))):
-        raise BadInput("segment_demonstration: need at least 50 finite samples")
+        raise ValueError("segment_demonstration: need at least 50 finite samples")
     steps = np.diff(t)
     dt = float(np.median(steps))
     if not dt > 0 or np.max(np.abs(steps - dt)) > 1e-3 * dt:
-        raise BadInput("segment_demonstration: t_s must be uniformly sampled (resample first)")
+        raise ValueError("segment_demonstration: t_s must be uniformly sampled (resample first)")
     return t, xy, dt
 
 
@@ -72,10 +71,10 @@ def _autocorrelation_period(velocity: NDArray[np.float64], dt: float, min_lag_s:
     acf = acf / (n - np.arange(n)) / (acf[0] / n)  # unbiased, 1 at lag 0
     lo, hi = max(2, int(min_lag_s / dt)), n // 2
     if hi <= lo + 2:
-        raise BadInput("segment_demonstration: the recording is too short to find a period")
+        raise ValueError("segment_demonstration: the recording is too short to find a period")
     peaks, _ = scipy.signal.find_peaks(acf[lo:hi])
     if peaks.size == 0:
-        raise BadInput("segment_demonstration: no periodicity found in the second half of the recording")
+        raise ValueError("segment_demonstration: no periodicity found in the second half of the recording")
     peaks = peaks + lo
     best = acf[peaks].max()
     k = int(peaks[np.argmax(acf[peaks] >= 0.85 * best)])
@@ -121,7 +120,7 @@ def _periodic_template(
     bins = np.floor(np.mod(t / period, 1.0) * n_bins).astype(int) % n_bins
     counts = np.bincount(bins, minlength=n_bins)
     if np.any(counts == 0):
-        raise BadInput("segment_demonstration: the periodic part is too short to cover a whole period")
+        raise ValueError("segment_demonstration: the periodic part is too short to cover a whole period")
     template = np.stack([np.bincount(bins, weights=column, minlength=n_bins) for column in state.T], axis=1)
     return template / counts[:, None]
 
@@ -164,7 +163,7 @@ def _transient_end(
     clear = above[window:] - above[: above.size - window] == 0
     candidates = np.flatnonzero(clear)
     if candidates.size == 0:
-        raise BadInput("segment_demonstration: the trajectory does not settle into a repeating pattern")
+        raise ValueError("segment_demonstration: the trajectory does not settle into a repeating pattern")
     start = int(candidates[0])
     # The loose tolerance finds the settling robustly; the boundary itself is where the
     # deviation has decayed to the typical period-to-period variation.
@@ -222,7 +221,7 @@ def segment_demonstration(
         period = _autocorrelation_period(velocity[periodic], dt, min_period_s)
         period = _refine_period(t[periodic], smooth[periodic], period)
         if 3 * period > (t.size - periodic.start) * dt + 1e-9 and not refine:
-            raise BadInput(
+            raise ValueError(
                 f"segment_demonstration: period {period:.3f} s: the second half of the recording must hold >= 3 periods"
             )
         state = np.hstack([smooth, velocity * (period / (2.0 * math.pi))])
