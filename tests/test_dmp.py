@@ -30,7 +30,6 @@ from bootstrap.primitives import (
     learn_from_demonstration,
     load_demonstration,
     segment_demonstration,
-    simulate,
 )
 
 DT = 0.01  # demonstration sample step (s)
@@ -55,6 +54,18 @@ def learned(demo, segmentation):
 def amplitude_m(demo, segmentation):
     periodic = demo.xy_m[segmentation.transient_end_index :]
     return float(np.max(np.ptp(periodic, axis=0)) / 2.0)
+
+
+def simulate(learned, duration_s, dt, amplitude=1.0, position0_m=None, velocity0_m_s=None):
+    """Times (T,), positions and velocities (T, D) of `DMPIntegrator.step` every dt from a reset, t = 0 included."""
+    integrator = DMPIntegrator(learned, position0_m, velocity0_m_s)
+    n = int(math.floor(duration_s / dt + 1e-9))
+    position, velocity = [integrator.position_m], [integrator.velocity_m_s]
+    for _ in range(n):
+        p, v = integrator.step(dt, amplitude)
+        position.append(p)
+        velocity.append(v)
+    return dt * np.arange(n + 1), np.array(position), np.array(velocity)
 
 
 def _rmse(a: np.ndarray, b: np.ndarray) -> float:
@@ -140,39 +151,45 @@ def test_basis_families_hand_over(learned):
     assert transient[1].sum() == 0 and periodic[1].sum() > 0
 
 
-def test_transformation_system_matches_ode_solver(learned):
-    """The exact discretisation of eq. (18) agrees with a fine ODE solution driven by the same f."""
+@pytest.mark.parametrize("dt", [1.0 / 60.0, 0.05])
+def test_step_matches_ode_solver(learned, dt):
+    """DMPIntegrator.step follows a fine ODE solution of eqs. (17)-(18) with the same forcing term (19).
+
+    From the default start through the transient and two periods, with the amplitude
+    changed between steps (1.0, then 1.4 from the middle on): the step holds a over a
+    step, so the reference holds it over the same intervals.  Tolerance 0.05 mm at
+    every step against ~6 cm of motion, for the control rate (dt = 1/60 s, two internal
+    substeps) and a coarse dt (0.05 s, five substeps); measured 0.016 and 0.022 mm,
+    the first-order hold of the forcing term over a substep.
+    """
     params = learned.parameters
     layout = basis_layout(params)
     omega, az, bz = params.omega, params.alpha_z, params.beta_z
     g = learned.anchors_m
     system = params.canonical
-    amplitude = 1.3
 
-    def rhs(t, y):
+    def rhs(t, y, amplitude):
         phase, radius = y[0], y[1]
         v, x = y[2:4], y[4:6]
         f = forcing_term([phase], [radius], layout, learned.transient_weights, learned.periodic_weights)[0]
         dr = system.eta * (system.mu**system.alpha - radius**system.alpha) * radius**system.beta
         return np.concatenate([[omega, dr], omega * x, omega * (az * (bz * (g - v) - x) + amplitude * f)])
 
-    start = np.concatenate([[0.0, params.initial_radius], learned.start_position_m, [0.0, 0.0]])
-    t_eval = np.arange(0.0, 3.0, 0.01)
-    reference = solve_ivp(rhs, (0.0, 3.0), start, t_eval=t_eval, rtol=1e-10, atol=1e-12, method="DOP853")
-    _, position, _ = simulate(learned, 2.99, 0.01, amplitude)
-    assert _rmse(position, reference.y[2:4].T) < 2e-4  # m, against ~6 cm motion
-
-
-@pytest.mark.parametrize("dt", [1.0 / 120.0, 0.05])
-def test_step_equals_rollout(learned, dt):
-    """Repeated step() calls give the vectorised rollout to round-off (incl. internal substeps)."""
+    n_steps = int(round((params.transient_s + 2.0 * params.period_s) / dt))
+    switch = n_steps // 2
+    amplitudes = np.where(np.arange(n_steps) < switch, 1.0, 1.4)
     integrator = DMPIntegrator(learned)
-    t, position, velocity = integrator.rollout(4.0, dt, 0.8)
-    integrator.reset()
-    stepped = [integrator.step(dt, 0.8) for _ in range(t.size - 1)]
-    np.testing.assert_allclose(np.array([p for p, _ in stepped]), position[1:], rtol=0, atol=1e-10)
-    np.testing.assert_allclose(np.array([v for _, v in stepped]), velocity[1:], rtol=0, atol=1e-9)
-    assert integrator.time_s == pytest.approx(t[-1])
+    stepped = np.array([integrator.step(dt, a)[0] for a in amplitudes])
+    state = np.concatenate([[0.0, params.initial_radius], learned.start_position_m, [0.0, 0.0]])
+    reference = []
+    for first, last, amplitude in ((0, switch, 1.0), (switch, n_steps, 1.4)):
+        t_eval = dt * np.arange(first + 1, last + 1)
+        solution = solve_ivp(rhs, (dt * first, dt * last), state, t_eval=t_eval, args=(amplitude,),
+                             rtol=1e-10, atol=1e-12, method="DOP853")
+        reference.append(solution.y[2:4].T)
+        state = solution.y[:, -1]
+    error = np.linalg.norm(stepped - np.concatenate(reference), axis=1)
+    assert error.max() < 5e-5
 
 
 # ----------------------------------------------------------------------------- learning from the demonstration
@@ -218,7 +235,8 @@ def test_amplitude_scales_offsets_from_anchor(learned, amplitude):
 def test_amplitude_may_change_every_step(learned):
     """A per-call amplitude change is followed within a period: offsets from g become a times the nominal ones."""
     integrator = DMPIntegrator(learned)
-    integrator.rollout(learned.parameters.transient_s + learned.parameters.period_s, 1.0 / 120.0)
+    for _ in range(int((learned.parameters.transient_s + learned.parameters.period_s) * 120.0)):
+        integrator.step(1.0 / 120.0)
     reference = DMPIntegrator(learned)
     reference.reset(integrator.position_m, integrator.velocity_m_s, integrator.phase, integrator.radius)
     for _ in range(120):

@@ -40,7 +40,7 @@ from bootstrap.primitives.fitting import (
     learn_periodic_dmp,
 )
 from bootstrap.primitives.forcing import forcing_term
-from bootstrap.primitives.integrator import DMPIntegrator, simulate
+from bootstrap.primitives.integrator import DMPIntegrator
 from bootstrap.primitives.learned import LearnedDMP
 from bootstrap.primitives.parameters import DMPParameters
 from bootstrap.primitives.segmentation import Segmentation, segment_demonstration
@@ -73,7 +73,6 @@ __all__ = [
     "save_demonstration",
     "segment_demonstration",
     "shipped_demonstration_path",
-    "simulate",
     "target_forcing",
     "transient_progress",
 ]

@@ -5,144 +5,22 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from bootstrap.primitives.basis import basis_layout
 from bootstrap.primitives.canonical import canonical_step
-from bootstrap.primitives.forcing import forcing_term
 from bootstrap.primitives.learned import LearnedDMP
 from bootstrap.primitives.parameters import DMPParameters
-from bootstrap.primitives.transformation import _system_matrices, discretize_transformation
+from bootstrap.primitives.transformation import discretize_transformation
 
 # A forcing term sample per at most this fraction of a basis-function spacing per step.
 _SUBSTEPS_PER_SPACING = 4
-
-
-def _expm_2x2(a: NDArray[np.float64], times: NDArray[np.float64]) -> NDArray[np.float64]:
-    """exp(A t) for a real 2x2 A at many t, shape (T, 2, 2) (Cayley-Hamilton closed form)."""
-    m = 0.5 * np.trace(a)
-    q2 = m * m - np.linalg.det(a)
-    t = times[:, None, None]
-    z = q2 * t * t
-    small = np.abs(z) < 1e-6
-    with np.errstate(invalid="ignore", over="ignore"):
-        if q2 >= 0:
-            q = math.sqrt(q2)
-            c = np.where(small, 1.0 + z / 2.0 + z * z / 24.0, np.cosh(q * t))
-            s = np.where(small, t * (1.0 + z / 6.0 + z * z / 120.0), np.sinh(q * t) / (q if q > 0 else 1.0))
-        else:
-            w = math.sqrt(-q2)
-            c = np.where(small, 1.0 + z / 2.0 + z * z / 24.0, np.cos(w * t))
-            s = np.where(small, t * (1.0 + z / 6.0 + z * z / 120.0), np.sin(w * t) / w)
-    shifted = a - m * np.eye(2)
-    return np.exp(m * t) * (c * np.eye(2) + s * shifted)
 
 
 def _substeps(params: DMPParameters, dt: float) -> int:
     """Substeps per ``dt`` so the forcing term is sampled at least 4x per basis spacing."""
     max_step = params.period_s / (params.n_periodic * _SUBSTEPS_PER_SPACING)
     return max(1, math.ceil(dt / max_step - 1e-9))
-
-
-def simulate(
-    learned: LearnedDMP,
-    duration_s: float,
-    dt: float,
-    amplitude: float | ArrayLike = 1.0,
-    position0_m: ArrayLike | None = None,
-    velocity0_m_s: ArrayLike | None = None,
-    phase0: float = 0.0,
-    radius0: float | None = None,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Vectorised rollout of eqs. (17)-(19) with a constant amplitude.
-
-    Same discretisation as `DMPIntegrator.step` (so the two agree to round-off): the
-    canonical radius is stepped, the forcing term is evaluated for all samples at once
-    and the linear recursion is solved by superposition (matrix powers + FFT convolution).
-
-    Parameters
-    ----------
-    learned : LearnedDMP
-    duration_s : float
-        Length of the rollout (s); ``floor(duration_s / dt) + 1`` samples.
-    dt : float
-        Output sample step (s).
-    amplitude : float or array, shape (D,)
-        a of eq. (18), held constant.
-    position0_m, velocity0_m_s : array, shape (D,), optional
-        Start state; defaults: ``learned.start_position_m`` and 0.
-    phase0, radius0 : float
-        Start of the canonical system; radius0 defaults to r0 (start of the transient).
-
-    Returns
-    -------
-    t_s : ndarray, shape (T,)
-        Time since the start (s).
-    position_m : ndarray, shape (T, D)
-        v of eq. (18).
-    velocity_m_s : ndarray, shape (T, D)
-        dv/dt = Omega x.
-    """
-    t, position, velocity, _ = _simulate(
-        learned, duration_s, dt, amplitude, position0_m, velocity0_m_s, phase0, radius0
-    )
-    return t, position, velocity
-
-
-def _simulate(
-    learned: LearnedDMP,
-    duration_s: float,
-    dt: float,
-    amplitude: float | ArrayLike,
-    position0_m: ArrayLike | None,
-    velocity0_m_s: ArrayLike | None,
-    phase0: float,
-    radius0: float | None,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
-    params = learned.parameters
-    if not (dt > 0 and math.isfinite(dt)):
-        raise ValueError(f"simulate: dt = {dt!r}: must be > 0")
-    if not (duration_s >= 0 and math.isfinite(duration_s)):
-        raise ValueError(f"simulate: duration_s = {duration_s!r}: must be >= 0")
-    n_out = int(math.floor(duration_s / dt + 1e-9)) + 1
-    n_sub = _substeps(params, dt)
-    h = dt / n_sub
-    n = (n_out - 1) * n_sub + 1
-    position0, velocity0 = _start_state(learned, position0_m, velocity0_m_s)
-    r0 = params.initial_radius if radius0 is None else float(radius0)
-    if not r0 > 0:
-        raise ValueError(f"simulate: radius0 = {r0!r}: must be > 0")
-
-    system = params.canonical
-    radius = np.empty(n)
-    r = r0
-    radius[0] = r
-    for i in range(1, n):
-        _, r = canonical_step(0.0, r, h, system)
-        radius[i] = r
-    phase = phase0 + params.omega * h * np.arange(n)
-    layout = basis_layout(params)
-    u = forcing_term(phase, radius, layout, learned.transient_weights, learned.periodic_weights) * np.asarray(
-        amplitude, dtype=float
-    )
-
-    disc = discretize_transformation(params, h)
-    a_matrix, _ = _system_matrices(params)
-    powers = _expm_2x2(a_matrix, h * np.arange(n))  # phi^k, (n, 2, 2)
-    b_hat = disc.phi @ disc.gamma1 + disc.gamma0
-    s0 = np.stack([position0 - learned.anchors_m, velocity0 / params.omega])  # (2, D)
-    s0_hat = s0 - disc.gamma1[:, None] * u[0][None, :]
-    free = powers @ s0_hat  # (n, 2, D)
-    impulse = powers @ b_hat  # (n, 2)
-    forced = np.zeros_like(free)
-    if n > 1:
-        conv = scipy.signal.fftconvolve(impulse[:, :, None], u[:, None, :], axes=0)
-        forced[1:] = conv[: n - 1]
-    state = free + forced + disc.gamma1[None, :, None] * u[:, None, :]
-    state = state[::n_sub]
-    t = dt * np.arange(n_out)
-    return t, state[:, 0, :] + learned.anchors_m, state[:, 1, :] * params.omega, float(radius[-1])
 
 
 def _start_state(
@@ -360,26 +238,3 @@ class DMPIntegrator:
         self._time += dt
         z = self._z
         return z[0] + self._anchors, z[1] * self._omega
-
-    def rollout(self, duration_s: float, dt: float, amplitude: float | ArrayLike = 1.0) -> tuple[
-            NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Vectorised `simulate` from the current state; leaves the integrator at the last sample.
-
-        Returns
-        -------
-        t_s : ndarray, shape (T,)
-            Times since the last `reset` (s), starting at the current time.
-        position_m, velocity_m_s : ndarray, shape (T, D)
-        """
-        t, position, velocity, radius = _simulate(
-            self.learned, duration_s, dt, amplitude, self.position_m, self.velocity_m_s, self._phase, self._radius
-        )
-        elapsed = float(t[-1])
-        start_time = self._time
-        self._time = start_time + elapsed
-        self._phase = (self._phase + self._omega * elapsed) % (2.0 * math.pi)
-        self._radius = radius
-        self._z[0] = position[-1] - self._anchors
-        self._z[1] = velocity[-1] / self._omega
-        self._normalised_forcing(self._phase, self._radius, self._f[0])
-        return t + start_time, position, velocity
