@@ -14,12 +14,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+import bootstrap.primitives.segmentation as segmentation_module
 from bootstrap.primitives import (
     DEMONSTRATION_SEED,
     CanonicalSystem,
     DMPIntegrator,
+    Demonstration,
     DMPParameters,
     LearnedDMP,
+    Segmentation,
     basis_activations,
     basis_layout,
     canonical_step,
@@ -30,6 +33,9 @@ from bootstrap.primitives import (
     learn_from_demonstration,
     load_demonstration,
     segment_demonstration,
+    segmentation_key,
+    segmentation_of,
+    shipped_data_path,
 )
 
 DT = 0.01  # demonstration sample step (s)
@@ -266,6 +272,23 @@ def test_shipped_file_is_the_seeded_demonstration(demo):
     extent = np.ptp(demo.xy_m[demo.t_s > generated.true_transient_end_s], axis=0)
     assert 0.10 < extent[0] < 0.14 and 0.06 < extent[1] < 0.10
     assert 0.10 <= np.linalg.norm(demo.xy_m[0]) <= 0.16
+
+
+def test_stored_segmentation_is_the_shipped_demonstrations(demo, segmentation):
+    """The shipped segmentation record holds the shipped demonstration's key and equals a fresh segmentation bit for bit."""
+    record = json.loads(shipped_data_path(segmentation_module.RECORD_FILE).read_text())
+    regenerate = "stale record: run python -m bootstrap.primitives.make_demonstration"
+    assert record["key"] == segmentation_key(demo), regenerate
+    assert Segmentation.from_dict(record["segmentation"]) == segmentation, regenerate
+
+
+def test_segmentation_of_segments_only_data_without_a_record(demo, segmentation, monkeypatch):
+    """segmentation_of returns the record for the shipped demonstration and segments anything else."""
+    calls = []
+    monkeypatch.setattr(segmentation_module, "segment_demonstration", lambda t, xy: calls.append(t.size) or "fresh")
+    assert segmentation_of(demo) == segmentation and calls == []
+    nudged = Demonstration(t_s=demo.t_s, xy_m=demo.xy_m + np.array([1e-12, 0.0]))
+    assert segmentation_of(nudged) == "fresh" and calls == [demo.t_s.size]
 
 
 def test_generation_is_deterministic():

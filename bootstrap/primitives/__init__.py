@@ -3,7 +3,7 @@
 Pure numpy; no PyBullet here.  Typical use::
 
     demo = load_demonstration()
-    segmentation = segment_demonstration(demo.t_s, demo.xy_m)
+    segmentation = segmentation_of(demo)        # stored for the shipped data
     learned = learn_from_demonstration(demo, segmentation)          # x, y
     learned = fit_dimension(learned, t_s, z_w, anchor_m=z_approach)  # + z, later
     integrator = DMPIntegrator(learned)
@@ -30,6 +30,7 @@ from bootstrap.primitives.demonstration import (
     generate_demonstration,
     load_demonstration,
     save_demonstration,
+    shipped_data_path,
     shipped_demonstration_path,
 )
 from bootstrap.primitives.fitting import (
@@ -43,7 +44,7 @@ from bootstrap.primitives.forcing import forcing_term
 from bootstrap.primitives.integrator import DMPIntegrator
 from bootstrap.primitives.learned import LearnedDMP
 from bootstrap.primitives.parameters import DMPParameters
-from bootstrap.primitives.segmentation import Segmentation, segment_demonstration
+from bootstrap.primitives.segmentation import Segmentation, segment_demonstration, segmentation_key, segmentation_of
 from bootstrap.primitives.transformation import target_forcing
 
 __all__ = [
@@ -72,6 +73,9 @@ __all__ = [
     "radius_travel_time",
     "save_demonstration",
     "segment_demonstration",
+    "segmentation_key",
+    "segmentation_of",
+    "shipped_data_path",
     "shipped_demonstration_path",
     "target_forcing",
     "transient_progress",

@@ -126,9 +126,14 @@ def generate_demonstration(seed: int, n_periods: int = 8) -> Demonstration:
 
 
 
+def shipped_data_path(name: str) -> Path:
+    """Path of the shipped data file ``bootstrap/primitives/data/<name>``."""
+    return Path(str(resources.files("bootstrap.primitives").joinpath("data", name)))
+
+
 def shipped_demonstration_path() -> Path:
     """Path of the shipped demonstration file, ``bootstrap/primitives/data/demonstration.csv``."""
-    return Path(str(resources.files("bootstrap.primitives").joinpath("data", _DATA_FILE)))
+    return shipped_data_path(_DATA_FILE)
 
 
 def save_demonstration(demo: Demonstration, path: str | Path, comment: str = "") -> None:

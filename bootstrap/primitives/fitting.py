@@ -21,7 +21,7 @@ from bootstrap.primitives.canonical import canonical_trajectory
 from bootstrap.primitives.demonstration import Demonstration
 from bootstrap.primitives.learned import LearnedDMP
 from bootstrap.primitives.parameters import DMPParameters
-from bootstrap.primitives.segmentation import Segmentation, segment_demonstration
+from bootstrap.primitives.segmentation import Segmentation, segmentation_of
 from bootstrap.primitives.transformation import target_forcing
 
 # Relative regulariser of the LWR denominators: a basis function that saw no data gets
@@ -321,7 +321,7 @@ def learn_from_demonstration(
     ----------
     demo : Demonstration
     segmentation : Segmentation, optional
-        Default `segment_demonstration` of ``demo``.
+        Default `segmentation_of` ``demo`` (the stored record for the shipped demonstration).
     **parameter_overrides
         `DMPParameters` fields other than period / eta (e.g. n_periodic).
 
@@ -331,7 +331,7 @@ def learn_from_demonstration(
         Two dimensions ("x", "y"), anchors = means of the periodic part, on the
         demonstration's clock (t = 0 at its start).
     """
-    seg = segment_demonstration(demo.t_s, demo.xy_m) if segmentation is None else segmentation
+    seg = segmentation_of(demo) if segmentation is None else segmentation
     return learn_periodic_dmp(
         demo.t_s - demo.t_s[0], demo.xy_m, seg.period_s, seg.transient_end_s, **parameter_overrides
     )

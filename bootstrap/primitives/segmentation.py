@@ -7,14 +7,30 @@ here works from the data alone.
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import json
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import scipy.ndimage
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
+from bootstrap.primitives.demonstration import Demonstration, shipped_data_path
+
+ALGORITHM = "segment_demonstration v1"
+"""Name and version of the segmentation with its default settings; part of every record's key.
+
+Change the version with any change of `segment_demonstration` or its defaults that changes
+a result, and regenerate the shipped record (``python -m bootstrap.primitives.make_demonstration``).
+"""
+
+RECORD_FILE = "demonstration_segmentation.json"
+"""The stored segmentation of the shipped demonstration, beside it in ``bootstrap/primitives/data/``."""
 
 
 @dataclass(frozen=True)
@@ -37,6 +53,19 @@ class Segmentation:
     transient_end_s: float
     transient_end_index: int
     tolerance_m: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able dict (floats survive a JSON round trip exactly)."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Segmentation:
+        """Inverse of `to_dict`; ValueError naming a missing or unknown key."""
+        names = {f.name for f in fields(cls)}
+        if set(data) != names:
+            raise ValueError(f"Segmentation.from_dict: keys {sorted(data)}: must be {sorted(names)}")
+        return cls(float(data["period_s"]), float(data["transient_end_s"]), int(data["transient_end_index"]),
+                   float(data["tolerance_m"]))
 
 
 
@@ -232,3 +261,46 @@ def segment_demonstration(
         tolerance_m=float(tolerance),
     )
 
+
+
+
+# ----------------------------------------------------------------------------- the stored segmentation
+
+
+def segmentation_key(demo: Demonstration) -> str:
+    """sha256 (hex) of what `segment_demonstration` with its defaults depends on.
+
+    The `ALGORITHM` tag and the samples as little-endian float64 bytes (t_s, then xy_m).
+    """
+    digest = hashlib.sha256(ALGORITHM.encode())
+    for array in (demo.t_s, demo.xy_m):
+        digest.update(np.ascontiguousarray(array, dtype="<f8").tobytes())
+    return digest.hexdigest()
+
+
+def save_segmentation_record(demo: Demonstration, segmentation: Segmentation, path: str | Path) -> None:
+    """Write ``segmentation`` of ``demo`` as JSON with its `segmentation_key`."""
+    record = {"algorithm": ALGORITHM, "key": segmentation_key(demo), "segmentation": segmentation.to_dict()}
+    Path(path).write_text(json.dumps(record, indent=2) + "\n")
+
+
+@functools.cache
+def _shipped_record() -> tuple[str, Segmentation] | None:
+    """Key and segmentation of the shipped record, read once per process; None without one."""
+    path = shipped_data_path(RECORD_FILE)
+    if not path.exists():
+        return None
+    record = json.loads(path.read_text())
+    return record["key"], Segmentation.from_dict(record["segmentation"])
+
+
+def segmentation_of(demo: Demonstration) -> Segmentation:
+    """`segment_demonstration` of ``demo`` with its default settings, done once for the shipped data.
+
+    The stored record (`RECORD_FILE`) is used when its key equals `segmentation_key`
+    of ``demo`` (the shipped demonstration); any other demonstration is segmented.
+    """
+    stored = _shipped_record()
+    if stored is not None and stored[0] == segmentation_key(demo):
+        return stored[1]
+    return segment_demonstration(demo.t_s, demo.xy_m)
