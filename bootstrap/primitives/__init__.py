@@ -1,13 +1,25 @@
-"""Movement primitives: the periodic DMP of learn-to-wipe (Sec. IV-A) and its demonstration.
+"""Movement primitives: the periodic DMP of learn-to-wipe (Sec. IV-A, eqs. 15-19) and its demonstration.
 
-Pure numpy; no PyBullet here.  Typical use::
+Pure numpy; no PyBullet here.  One concept per module:
+
+* `canonical`: the canonical system (phi, r), eq. (17);
+* `parameters`: `DMPParameters`, the constants of eqs. (17)-(19);
+* `basis`: layout of the basis functions of eq. (19) and the hand-over gate;
+* `forcing`: the forcing term, eq. (19);
+* `transformation`: the transformation system, eq. (18): exact discretisation, inverse;
+* `learned`: `LearnedDMP`, the learned record (JSON-able);
+* `fitting`: learning the weights by LWR from a trajectory or a demonstration;
+* `integrator`: `DMPIntegrator`, the online integrator the controller steps;
+* `demonstration`: the demonstration record, its synthesis and the shipped file;
+* `segmentation`: transient / periodic split of a demonstration, stored for the shipped one.
+
+Typical use::
 
     demo = load_demonstration()
-    segmentation = segmentation_of(demo)        # stored for the shipped data
-    learned = learn_from_demonstration(demo, segmentation)          # x, y
+    learned = learn_from_demonstration(demo)                          # x, y
     learned = fit_dimension(learned, t_s, z_w, anchor_m=z_approach)  # + z, later
     integrator = DMPIntegrator(learned)
-    position_m, velocity_m_s = integrator.step(1 / 120, amplitude)
+    position_m, velocity_m_s = integrator.step(1 / 60, amplitude)
 """
 
 from bootstrap.primitives.basis import (

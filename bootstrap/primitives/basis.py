@@ -1,24 +1,19 @@
-"""Basis functions of the forcing term, eq. (19), and the hand-over gate between their families.
+"""Basis functions of the forcing term, eq. (19) of learn-to-wipe, and the hand-over gate.
 
-The distance of the radius from the limit cycle, normalised by its start,
-``rho = |r - mu| / |r0 - mu|``, falls from 1 to 0.  Its log,
-``xi = ln(rho) / ln(rho_e)``, is a *transient progress* that is 0 at the start, reaches
-1 when rho has fallen to the hand-over residual ``rho_e`` (at ``DMPParameters.transient_s``)
-and keeps growing afterwards; near the limit cycle r converges exponentially, so xi is
-close to linear in time.  A gate ``gamma(xi)`` (quintic smoothstep, 0 for
-``xi <= xi_on``, 1 for ``xi >= 1``) hands the forcing term over from one family to the other:
+With ``rho = |r - mu| / |r0 - mu|`` the radius's normalised distance from the limit
+cycle, the transient progress ``xi = ln(rho) / ln(rho_e)`` is 0 at the start, 1 at the
+end of the hand-over (`DMPParameters.transient_s`) and grows on as r -> mu.  The gate
+gamma(xi), a quintic smoothstep from 0 at ``xi <= xi_on`` to 1 at ``xi >= 1``, weighs
+the two families:
 
-* transient:  ``psi_j = (1 - gamma) exp(-h~_j (xi - c~_j)^2)``, Gaussians in xi centred
-  at ``c~_j = xi(t_j)`` for times t_j evenly spread over ``[0, transient_s]``; active
-  early, exactly zero once the radius is within ``rho_e`` of mu;
-* periodic:   ``varphi_i = gamma exp(h (cos(phi - c_i) - 1))``, von Mises bumps evenly
-  spaced in phase; they weigh in as r -> mu and alone form f on the limit cycle.
+* transient, M Gaussians in xi: ``psi_j = (1 - gamma) exp(-h~_j (xi - c~_j)^2)``,
+  centred at c~_j = xi(t_j) for times t_j evenly spread over [0, transient_s],
+  ``h~_j = 1 / (2 sigma_j^2)``; exactly zero once the hand-over is complete;
+* periodic, N von Mises bumps in phase: ``varphi_i = gamma exp(h (cos(phi - c_i) - 1))``,
+  c_i evenly spaced, ``h = 1 / sigma^2``; alone on the limit cycle;
 
-Widths are set from the spacing: sigma = width_ratio * spacing, ``h = 1 / sigma^2``
-(von Mises) and ``h~_j = 1 / (2 sigma_j^2)`` (Gaussians).
-
-Learning is locally weighted regression with a constant local model: each weight is
-the activation-weighted mean of the target forcing term, computed by inverting (18)
+with sigma = width ratio x centre spacing.  The paper leaves the basis open; why this
+one is in docs/decisions.md, "Primitives (DMP)".
 """
 
 from __future__ import annotations
@@ -62,7 +57,7 @@ class BasisLayout:
 
 
 def basis_layout(params: DMPParameters) -> BasisLayout:
-    """Place the basis functions of eq. (19) for ``params`` (see the module docstring)."""
+    """Centres and widths of the basis functions of eq. (19) for ``params`` (see the module docstring)."""
     n_p = params.n_periodic
     spacing = _TWO_PI / n_p
     periodic_centres = spacing * np.arange(n_p)

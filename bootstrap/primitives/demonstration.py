@@ -2,8 +2,8 @@
 
 A demonstration is a planar trajectory (x_w(t), y_w(t)) in the table plane, positions
 in metres relative to the centre of the wiping pattern, t = 0 at the start of the
-movement (hand at rest).  It consists of a transient approach followed by a periodic
-wiping pattern (Sec. IV-A of learn-to-wipe: "motion data representing human wiping
+movement (hand at rest): a transient approach followed by a periodic wiping pattern
+(Sec. IV-A of learn-to-wipe).  `bootstrap.primitives.segmentation` splits the two.
 """
 
 from __future__ import annotations
@@ -123,7 +123,6 @@ def generate_demonstration(seed: int, n_periods: int = 8) -> Demonstration:
     xy = (1.0 - s) * start + s * pattern
     xy = xy + _rng(seed, "noise").normal(0.0, 0.0003, size=xy.shape)
     return Demonstration(t_s=t, xy_m=xy, true_period_s=period, true_transient_end_s=blend)
-
 
 
 def shipped_data_path(name: str) -> Path:

@@ -1,9 +1,8 @@
 """Learning the periodic DMP from a demonstrated trajectory: locally weighted regression of eq. (19).
 
-on the demonstration (positions, velocities, accelerations from a Savitzky-Golay
-filter), with a = 1.
-
-Integration: the linear part of (18) is discretised exactly (matrix exponential) with
+The target forcing term inverts eq. (18) with a = 1 on the demonstration (position,
+velocity and acceleration from a Savitzky-Golay filter); each weight is the
+activation-weighted mean of the target (LWR with a constant local model).
 """
 
 from __future__ import annotations
@@ -54,7 +53,6 @@ def fit_weights(
         return (activation.T @ target / (mass + ridge)[:, None]).T
 
     return lwr(transient), lwr(periodic)
-
 
 
 def _uniform_samples(t_s: ArrayLike, values: ArrayLike, what: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -309,7 +307,6 @@ def learn_periodic_dmp(
     """
     params = DMPParameters.from_timing(period_s, transient_s, **parameter_overrides)
     return fit_dmp(t_s, positions_m, params, anchor_m, smoothing_window_s=smoothing_window_s)
-
 
 
 def learn_from_demonstration(

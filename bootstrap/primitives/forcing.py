@@ -1,10 +1,9 @@
 """Forcing term of the periodic DMP, eq. (19) of learn-to-wipe.
 
-periodic ones varphi_i::
+A normalised mix of the M transient basis functions psi_j and the N periodic ones
+varphi_i (`bootstrap.primitives.basis`)::
 
     f = (sum_j psi_j w~_j + sum_i varphi_i w_i) / (sum_j psi_j + sum_i varphi_i).
-
-Basis design (the paper leaves it open; this is our choice)
 """
 
 from __future__ import annotations

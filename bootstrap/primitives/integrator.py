@@ -1,4 +1,11 @@
-"""Online integration of a learned periodic DMP, eqs. (17)-(19) of learn-to-wipe, for a control loop."""
+"""Online integration of a learned periodic DMP, eqs. (17)-(19) of learn-to-wipe: what the controller runs.
+
+One `DMPIntegrator.step` per control step advances the canonical system (17) by RK4
+(`bootstrap.primitives.canonical`) and the transformation systems (18) by their exact
+first-order-hold discretisation (`bootstrap.primitives.transformation`), in internal
+substeps that sample the forcing term (19) at least four times per periodic basis
+spacing.
+"""
 
 from __future__ import annotations
 
@@ -18,7 +25,7 @@ _SUBSTEPS_PER_SPACING = 4
 
 
 def _substeps(params: DMPParameters, dt: float) -> int:
-    """Substeps per ``dt`` so the forcing term is sampled at least 4x per basis spacing."""
+    """Substeps per ``dt`` so the forcing term is sampled at least 4x per periodic basis spacing."""
     max_step = params.period_s / (params.n_periodic * _SUBSTEPS_PER_SPACING)
     return max(1, math.ceil(dt / max_step - 1e-9))
 
@@ -42,9 +49,7 @@ class DMPIntegrator:
     """Online integration of a `LearnedDMP` for a control loop (thin holder of state).
 
     ``step(dt, amplitude)`` advances the canonical system (17) and the transformation
-    systems (18) by dt and returns position and velocity.  Buffers are preallocated
-    and the forcing term (19) is a few vectorised numpy calls (the transient family is
-    skipped once the gate has closed), so a step costs ~10-20 us.
+    systems (18) by dt and returns position and velocity; buffers are preallocated.
 
     Parameters
     ----------

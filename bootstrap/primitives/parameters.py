@@ -1,4 +1,4 @@
-"""Constants of the periodic DMP, eqs. (17)-(19) of learn-to-wipe."""
+"""Constants of the periodic DMP, eqs. (17)-(19) of learn-to-wipe, and the timing derived from them."""
 
 from __future__ import annotations
 

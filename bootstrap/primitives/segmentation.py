@@ -46,7 +46,8 @@ class Segmentation:
     transient_end_index : int
         First sample of the periodic part.
     tolerance_m : float
-        Repetition tolerance used (m): distance from x(t) to the trajectory one period later.
+        Repetition tolerance used (m): largest distance of the phase-space state from the
+        mean periodic pattern that still counts as repeating.
     """
 
     period_s: float
@@ -68,7 +69,6 @@ class Segmentation:
                    float(data["tolerance_m"]))
 
 
-
 def _check_uniform(t_s: ArrayLike, xy_m: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
     t = np.asarray(t_s, dtype=float)
     xy = np.asarray(xy_m, dtype=float)
@@ -88,9 +88,8 @@ def _check_uniform(t_s: ArrayLike, xy_m: ArrayLike) -> tuple[NDArray[np.float64]
 def _autocorrelation_period(velocity: NDArray[np.float64], dt: float, min_lag_s: float) -> float:
     """Period (s) from the normalised autocorrelation of a (T, D) velocity signal.
 
-    Takes the shortest lag whose autocorrelation peak reaches 85 % of the highest peak
-    (so a half-period echo of a figure-eight is not taken for the period, nor twice
-    the period), refined by a parabola through the peak.
+    The shortest lag whose autocorrelation peak reaches 85 % of the highest peak, refined
+    by a parabola through the peak.
     """
     v = velocity - velocity.mean(axis=0)
     n = v.shape[0]
@@ -114,10 +113,9 @@ def _autocorrelation_period(velocity: NDArray[np.float64], dt: float, min_lag_s:
 
 
 def _refine_period(t: NDArray[np.float64], xy: NDArray[np.float64], period0: float, n_harmonics: int = 6) -> float:
-    """Period (s) minimising the residual of a Fourier-series fit of the periodic part.
+    """Period (s) minimising the residual of a least-squares Fourier series (``n_harmonics``) of ``xy``.
 
-    Autocorrelation resolves the period to a sample; the DMP needs it to ~0.1 % so its
-    phase does not drift against the demonstration over several periods.
+    Grid search over +-2 % of ``period0`` (81 points), then 40 golden-section steps.
     """
     tc = t - t.mean()
 
@@ -260,8 +258,6 @@ def segment_demonstration(
         period_s=float(period), transient_end_s=float(t[index] - t[0]), transient_end_index=index,
         tolerance_m=float(tolerance),
     )
-
-
 
 
 # ----------------------------------------------------------------------------- the stored segmentation

@@ -59,26 +59,33 @@ def target_forcing(
 class Discretization:
     """Exact first-order-hold discretisation of eq. (18) over a step h.
 
-    For the state s = (v - g, x) and input u = a f, linear over the step:
+    For the state s = (v - g, x) and the input u = a f, linear over the step:
     ``s(t + h) = phi @ s(t) + gamma0 * u(t) + gamma1 * u(t + h)``.
+
+    Attributes
+    ----------
+    step_s : float
+        h (s).
+    phi : ndarray, shape (2, 2)
+        State transition exp(A h).
+    gamma0, gamma1 : ndarray, shape (2,)
+        Input gains of u at the start and at the end of the step.
     """
 
     step_s: float
-    phi: NDArray[np.float64]  # (2, 2)
-    gamma0: NDArray[np.float64]  # (2,)
-    gamma1: NDArray[np.float64]  # (2,)
-
-
-def _system_matrices(params: DMPParameters) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    omega = params.omega
-    a = omega * np.array([[0.0, 1.0], [-params.alpha_z * params.beta_z, -params.alpha_z]])
-    b = np.array([0.0, omega])
-    return a, b
+    phi: NDArray[np.float64]
+    gamma0: NDArray[np.float64]
+    gamma1: NDArray[np.float64]
 
 
 def discretize_transformation(params: DMPParameters, step_s: float) -> Discretization:
-    """First-order-hold discretisation of eq. (18) over ``step_s`` (via one 4x4 matrix exponential)."""
-    a, b = _system_matrices(params)
+    """First-order-hold discretisation of eq. (18) over ``step_s`` (s), by one 4x4 matrix exponential.
+
+    ``A = Omega [[0, 1], [-alpha_z beta_z, -alpha_z]]`` and ``B = (0, Omega)`` for s = (v - g, x).
+    """
+    omega = params.omega
+    a = omega * np.array([[0.0, 1.0], [-params.alpha_z * params.beta_z, -params.alpha_z]])
+    b = np.array([0.0, omega])
     augmented = np.zeros((4, 4))
     augmented[:2, :2] = a * step_s
     augmented[:2, 2] = b * step_s
