@@ -26,14 +26,12 @@ from bootstrap.primitives.basis import (
     BasisLayout,
     basis_activations,
     basis_layout,
-    handover_gate,
     transient_progress,
 )
 from bootstrap.primitives.canonical import (
     CanonicalSystem,
     canonical_step,
     canonical_trajectory,
-    radius_rate,
     radius_travel_time,
 )
 from bootstrap.primitives.demonstration import (
@@ -77,11 +75,9 @@ __all__ = [
     "fit_weights",
     "forcing_term",
     "generate_demonstration",
-    "handover_gate",
     "learn_from_demonstration",
     "learn_periodic_dmp",
     "load_demonstration",
-    "radius_rate",
     "radius_travel_time",
     "save_demonstration",
     "segment_demonstration",

@@ -101,17 +101,9 @@ def transient_progress(radius: ArrayLike, layout: BasisLayout) -> NDArray[np.flo
 
 
 def _smootherstep(u: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Quintic smoothstep 6u^5 - 15u^4 + 10u^3 of u clipped to [0, 1]: the gate gamma."""
     u = np.clip(u, 0.0, 1.0)
     return u * u * u * (u * (6.0 * u - 15.0) + 10.0)
-
-
-def handover_gate(radius: ArrayLike, layout: BasisLayout) -> NDArray[np.float64]:
-    """Gate gamma(r) in [0, 1] weighting the periodic family (1 - gamma: the transient one).
-
-    Quintic smoothstep of the transient progress between ``handover_onset`` and 1.
-    """
-    xi = transient_progress(radius, layout)
-    return _smootherstep((xi - layout.handover_onset) / (1.0 - layout.handover_onset))
 
 
 def basis_activations(

@@ -63,26 +63,8 @@ def check_positive(label: str, value: object) -> None:
         raise ValueError(f"{label} = {value!r}: must be a finite number > 0")
 
 
-def radius_rate(radius: ArrayLike, system: CanonicalSystem) -> NDArray[np.float64] | float:
-    """Right-hand side of eq. (17b), ``eta (mu^alpha - r^alpha) r^beta`` (1/s).
-
-    Parameters
-    ----------
-    radius : float or array, shape (...)
-        Radius r > 0.
-    system : CanonicalSystem
-
-    Returns
-    -------
-    float or ndarray, shape (...)
-        dr/dt.
-    """
-    r = np.asarray(radius, dtype=float)
-    out = system.eta * (system.mu**system.alpha - r**system.alpha) * r**system.beta
-    return float(out) if out.ndim == 0 else out
-
-
 def _rate(r: float, s: CanonicalSystem) -> float:
+    """Right-hand side of eq. (17b), ``eta (mu^alpha - r^alpha) r^beta`` (1/s)."""
     return s.eta * (s.mu**s.alpha - r**s.alpha) * r**s.beta
 
 

@@ -119,11 +119,6 @@ class DMPIntegrator:
         """Current velocity dv/dt = Omega x, shape (D,) (m/s), a copy."""
         return self._z[1] * self._omega
 
-    @property
-    def gate(self) -> float:
-        """Hand-over gate gamma(r) in [0, 1]: 0 transient family only, 1 periodic only."""
-        return self._gate(self._radius)
-
     def reset(
         self,
         position_m: ArrayLike | None = None,

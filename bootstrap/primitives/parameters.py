@@ -123,8 +123,3 @@ class DMPParameters:
         """Time (s) from the start (r = r0) to the end of the hand-over (xi = 1)."""
         return radius_travel_time(self.initial_radius, self.handover_radius, self.canonical)
 
-    @property
-    def n_basis(self) -> int:
-        """M + N."""
-        return self.n_transient + self.n_periodic
-
