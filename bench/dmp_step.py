@@ -1,15 +1,15 @@
 """Benchmark of the DMP integrator's step, what the wiping controller runs every control step.
 
-Prints the wall time of one `DMPIntegrator.step` (microseconds) over runs of the
-transient and six periods at the control rate (60 Hz, two internal substeps per step),
-for the x, y DMP of the shipped demonstration with a z system added as the surface
-adaptation does, split into the transient part (both basis families) and the periodic
-part (the periodic family alone).  The figure is the mean step over windows of 16
-consecutive steps (the integrator evaluates the forcing term ahead once per 16 steps at
-this rate, so every window holds one such evaluation), the median over all windows of
-``--repeats`` runs, which keeps a step preempted by another process out.
+Prints the CPU time of one `DMPIntegrator.step` (microseconds) over runs of the transient
+and six periods at the control rate (60 Hz, two internal substeps per step), for the
+x, y DMP of the shipped demonstration with a z system added as the surface adaptation
+does, split into the transient part (both basis families) and the periodic part (the
+periodic family alone).  The figure is the mean step of each part, the median over
+``--repeats`` runs; the first step (the step size's matrix exponential) is left out.
+CPU time of this thread, not wall time, so that other jobs on a shared machine do not
+count.
 
-    python bench/dmp_step.py [--repeats 7]
+    python bench/dmp_step.py [--repeats 15]
 """
 
 from __future__ import annotations
@@ -27,18 +27,19 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from bootstrap.primitives import DMPIntegrator, fit_dimension, learn_from_demonstration, load_demonstration  # noqa: E402
 
 CONTROL_DT_S = 1.0 / 60.0
-WINDOW_STEPS = 16
 
 
-def _window_means(per_step_us: np.ndarray) -> list[float]:
-    """Mean step of each whole window of `WINDOW_STEPS` consecutive steps (us)."""
-    n = per_step_us.size // WINDOW_STEPS * WINDOW_STEPS
-    return per_step_us[:n].reshape(-1, WINDOW_STEPS).mean(axis=1).tolist()
+def _mean_step_us(integrator: DMPIntegrator, n_steps: int) -> float:
+    """Mean CPU time (us) of the next ``n_steps`` steps."""
+    started = time.thread_time()
+    for _ in range(n_steps):
+        integrator.step(CONTROL_DT_S, 1.0)
+    return (time.thread_time() - started) / n_steps * 1e6
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--repeats", type=int, default=15)
     args = parser.parse_args()
     planar = learn_from_demonstration(load_demonstration())
     params = planar.parameters
@@ -48,17 +49,12 @@ def main() -> None:
     transient_us, periodic_us = [], []
     for _ in range(args.repeats):
         integrator = DMPIntegrator(learned)
-        stamps = np.empty(t.size + 1)
-        stamps[0] = time.perf_counter()
-        for k in range(t.size):
-            integrator.step(CONTROL_DT_S, 1.0)
-            stamps[k + 1] = time.perf_counter()
-        per_step = np.diff(stamps) * 1e6
-        transient_us.extend(_window_means(per_step[:n_transient]))
-        periodic_us.extend(_window_means(per_step[n_transient:]))
-    print(f"DMP step at {1 / CONTROL_DT_S:.0f} Hz, {learned.n_dims} dimensions, {args.repeats} repeats of {t.size} steps")
-    print(f"transient part  {statistics.median(transient_us):6.1f} us per step")
-    print(f"periodic part   {statistics.median(periodic_us):6.1f} us per step")
+        integrator.step(CONTROL_DT_S, 1.0)
+        transient_us.append(_mean_step_us(integrator, n_transient - 1))
+        periodic_us.append(_mean_step_us(integrator, t.size - n_transient))
+    print(f"DMP step at {1 / CONTROL_DT_S:.0f} Hz, {learned.n_dims} dimensions, {args.repeats} runs of {t.size} steps")
+    print(f"transient part  {statistics.median(transient_us):6.1f} us per step (CPU)")
+    print(f"periodic part   {statistics.median(periodic_us):6.1f} us per step (CPU)")
 
 
 if __name__ == "__main__":
