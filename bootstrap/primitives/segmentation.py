@@ -11,9 +11,8 @@ import functools
 import hashlib
 import json
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import scipy.ndimage
@@ -21,6 +20,7 @@ import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from bootstrap.primitives.demonstration import Demonstration, shipped_data_path
+from bootstrap.records import Record
 
 ALGORITHM = "segment_demonstration v1"
 """Name and version of the segmentation with its default settings; part of every record's key.
@@ -34,8 +34,8 @@ RECORD_FILE = "demonstration_segmentation.json"
 
 
 @dataclass(frozen=True)
-class Segmentation:
-    """Transient / periodic split of a demonstration, found from the data.
+class Segmentation(Record):
+    """Transient / periodic split of a demonstration, found from the data (a JSON record).
 
     Attributes
     ----------
@@ -54,19 +54,6 @@ class Segmentation:
     transient_end_s: float
     transient_end_index: int
     tolerance_m: float
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain JSON-able dict (floats survive a JSON round trip exactly)."""
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Segmentation:
-        """Inverse of `to_dict`; ValueError naming a missing or unknown key."""
-        names = {f.name for f in fields(cls)}
-        if set(data) != names:
-            raise ValueError(f"Segmentation.from_dict: keys {sorted(data)}: must be {sorted(names)}")
-        return cls(float(data["period_s"]), float(data["transient_end_s"]), int(data["transient_end_index"]),
-                   float(data["tolerance_m"]))
 
 
 def _check_uniform(t_s: ArrayLike, xy_m: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
@@ -287,7 +274,7 @@ def _shipped_record() -> tuple[str, Segmentation] | None:
     if not path.exists():
         return None
     record = json.loads(path.read_text())
-    return record["key"], Segmentation.from_dict(record["segmentation"])
+    return record["key"], Segmentation.from_dict(record["segmentation"], f"{path}: segmentation")
 
 
 def segmentation_of(demo: Demonstration) -> Segmentation:
