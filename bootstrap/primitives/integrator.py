@@ -16,12 +16,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from bootstrap.primitives.basis import basis_layout
 from bootstrap.primitives.canonical import canonical_step
+from bootstrap.primitives.forcing import forcing_term
 from bootstrap.primitives.learned import LearnedDMP
 from bootstrap.primitives.parameters import DMPParameters
 from bootstrap.primitives.transformation import discretize_transformation
 
 # A forcing term sample per at most this fraction of a basis-function spacing per step.
 _SUBSTEPS_PER_SPACING = 4
+# Substeps whose canonical state and forcing term are evaluated ahead in one call.
+_AHEAD_SUBSTEPS = 32
 
 
 def _substeps(params: DMPParameters, dt: float) -> int:
@@ -49,7 +52,10 @@ class DMPIntegrator:
     """Online integration of a `LearnedDMP` for a control loop (thin holder of state).
 
     ``step(dt, amplitude)`` advances the canonical system (17) and the transformation
-    systems (18) by dt and returns position and velocity; buffers are preallocated.
+    systems (18) by dt and returns position and velocity.  The canonical system does not
+    depend on the transformation state or the amplitude, so its states and the forcing
+    term (19, `forcing_term`) are evaluated ahead for 32 substeps at a time; the
+    amplitude multiplies f at each step.
 
     Parameters
     ----------
@@ -66,27 +72,19 @@ class DMPIntegrator:
         self._system = p.canonical
         self._layout = basis_layout(p)
         d = learned.n_dims
-        self._d = d
         self._omega = p.omega
-        self._mu = p.mu
-        self._rho_scale = 1.0 / abs(p.initial_radius - p.mu)
-        self._inv_log_residual = 1.0 / self._layout.log_residual
-        self._onset = p.handover_onset
         self._anchors = learned.anchors_m
-        # Weights with a row of ones appended: one product gives numerator and denominator.
-        self._wp = np.vstack([learned.periodic_weights, np.ones((1, p.n_periodic))])
-        self._wt = np.vstack([learned.transient_weights, np.ones((1, p.n_transient))])
-        # h (cos(phi - c_i) - 1) = [h cos c_i, h sin c_i, -h] . [cos phi, sin phi, 1]
-        c, h = self._layout.periodic_centres, self._layout.periodic_width
-        self._von_mises = np.column_stack([h * np.cos(c), h * np.sin(c), np.full(c.size, -h)])
-        self._trig = np.array([1.0, 0.0, 1.0])
-        self._ct = self._layout.transient_centres
-        self._ht = -self._layout.transient_widths
-        # Z = [v - g; x; a f(t); a f(t + h)], shape (4, D); a step is one (2, 4) . (4, D)
-        # product.  Two buffers, swapped each substep; F = [f(t); f(t + h)], normalised.
+        # Canonical states and forcing term at the substeps ahead; row `_now` is the current
+        # substep, rows up to `_ready` (exclusive) are evaluated.
+        self._phase_ahead = np.zeros(_AHEAD_SUBSTEPS + 1)
+        self._radius_ahead = np.zeros(_AHEAD_SUBSTEPS + 1)
+        self._f_ahead = np.zeros((_AHEAD_SUBSTEPS + 1, d))
+        self._now = 0
+        self._ready = 1
+        # Z = [v - g; x; a f(t); a f(t + h)], shape (4, D); a substep is one (2, 4) . (4, D)
+        # product.  Two buffers, swapped each substep.
         self._z = np.zeros((4, d))
         self._z_next = np.zeros((4, d))
-        self._f = np.zeros((2, d))
         self._dt = -1.0
         self._h = 0.0
         self._n_sub = 1
@@ -102,12 +100,12 @@ class DMPIntegrator:
     @property
     def phase(self) -> float:
         """Canonical phase phi in [0, 2 pi) (rad)."""
-        return self._phase
+        return float(self._phase_ahead[self._now])
 
     @property
     def radius(self) -> float:
         """Canonical radius r."""
-        return self._radius
+        return float(self._radius_ahead[self._now])
 
     @property
     def position_m(self) -> NDArray[np.float64]:
@@ -145,50 +143,33 @@ class DMPIntegrator:
         if not r > 0:
             raise ValueError(f"DMPIntegrator.reset: radius = {r!r}: must be > 0")
         self._time = 0.0
-        self._phase = float(phase) % (2.0 * math.pi)
-        self._radius = r
+        self._phase_ahead[0] = float(phase) % (2.0 * math.pi)
+        self._radius_ahead[0] = r
+        self._f_ahead[:1] = self._forcing(self._phase_ahead[:1], self._radius_ahead[:1])
+        self._now, self._ready = 0, 1
         self._z[0] = position - self._anchors
         self._z[1] = velocity / self._omega
-        self._normalised_forcing(self._phase, self._radius, self._f[0])
 
     # -- stepping
-    def _gate(self, radius: float) -> float:
-        rho = abs(radius - self._mu) * self._rho_scale
-        if rho <= 1e-300:
-            return 1.0
-        u = (math.log(rho) * self._inv_log_residual - self._onset) / (1.0 - self._onset)
-        if u >= 1.0:
-            return 1.0
-        if u <= 0.0:
-            return 0.0
-        return u * u * u * (u * (6.0 * u - 15.0) + 10.0)
+    def _forcing(self, phase: NDArray[np.float64], radius: NDArray[np.float64]) -> NDArray[np.float64]:
+        learned = self.learned
+        return forcing_term(phase, radius, self._layout, learned.transient_weights, learned.periodic_weights)
 
-    def _forcing(self, phase: float, radius: float) -> NDArray[np.float64]:
-        """Numerator and denominator of eq. (19) at one canonical state, shape (D + 1,)."""
-        gate = 1.0 if radius == self._mu else self._gate(radius)
-        if gate > 0.0:
-            trig = self._trig
-            trig[0] = math.cos(phase)
-            trig[1] = math.sin(phase)
-            activation = self._von_mises.dot(trig)
-            np.exp(activation, out=activation)
-            periodic = self._wp.dot(activation)
-            if gate >= 1.0:
-                return periodic
-        xi = math.log(max(abs(radius - self._mu) * self._rho_scale, 1e-300)) * self._inv_log_residual
-        activation = xi - self._ct
-        np.square(activation, out=activation)
-        np.multiply(activation, self._ht, out=activation)
-        np.exp(activation, out=activation)
-        transient = self._wt.dot(activation)
-        if gate <= 0.0:
-            return transient
-        return gate * periodic + (1.0 - gate) * transient
-
-    def _normalised_forcing(self, phase: float, radius: float, out: NDArray[np.float64]) -> None:
-        """Eq. (19) at one canonical state, written into ``out`` (D,)."""
-        raw = self._forcing(phase, radius)
-        np.divide(raw[: self._d], raw[self._d], out=out)
+    def _evaluate_ahead(self) -> None:
+        """Move the current substep to row 0 and evaluate the canonical state and f for the rows after it."""
+        now = self._now
+        for ahead in (self._phase_ahead, self._radius_ahead, self._f_ahead):
+            ahead[0] = ahead[now]
+        phase, radius = float(self._phase_ahead[0]), float(self._radius_ahead[0])
+        two_pi = 2.0 * math.pi
+        for i in range(1, _AHEAD_SUBSTEPS + 1):
+            phase, radius = canonical_step(phase, radius, self._h, self._system)
+            if phase >= two_pi:
+                phase -= two_pi
+            self._phase_ahead[i] = phase
+            self._radius_ahead[i] = radius
+        self._f_ahead[1:] = self._forcing(self._phase_ahead[1:], self._radius_ahead[1:])
+        self._now, self._ready = 0, _AHEAD_SUBSTEPS + 1
 
     def _set_dt(self, dt: float) -> None:
         if not (dt > 0 and math.isfinite(dt)):
@@ -198,6 +179,7 @@ class DMPIntegrator:
         disc = discretize_transformation(self._params, self._h)
         self._step_matrix = np.column_stack([disc.phi, disc.gamma0, disc.gamma1])
         self._dt = dt
+        self._ready = self._now + 1  # rows ahead were spaced by the old substep
 
     def step(self, dt: float, amplitude: float | NDArray[np.float64] = 1.0) -> tuple[
             NDArray[np.float64], NDArray[np.float64]]:
@@ -219,22 +201,15 @@ class DMPIntegrator:
         """
         if dt != self._dt:
             self._set_dt(dt)
-        h = self._h
-        two_pi = 2.0 * math.pi
-        f = self._f
         for _ in range(self._n_sub):
-            if self._radius != self._mu:
-                self._phase, self._radius = canonical_step(self._phase, self._radius, h, self._system)
-            else:
-                self._phase += self._omega * h
-            if self._phase >= two_pi:
-                self._phase -= two_pi
-            self._normalised_forcing(self._phase, self._radius, f[1])
+            if self._now + 1 >= self._ready:
+                self._evaluate_ahead()
+            now = self._now
             z = self._z
-            np.multiply(f, amplitude, out=z[2:])
+            np.multiply(self._f_ahead[now : now + 2], amplitude, out=z[2:])
             np.dot(self._step_matrix, z, out=self._z_next[:2])
             self._z, self._z_next = self._z_next, z
-            f[0] = f[1]
+            self._now = now + 1
         self._time += dt
         z = self._z
         return z[0] + self._anchors, z[1] * self._omega
