@@ -134,9 +134,9 @@ def test_sensor_takes_its_frames_per_period_and_reads_only_the_last(world):
         if period != current and current >= 0:
             camera.end_period(world, current)
         current = period
-        before = camera.monitor.frames_observed
+        before = world.camera.frames_rendered
         camera.step(world, t, period)
-        if camera.monitor.frames_observed > before:
+        if world.camera.frames_rendered > before:
             frames.append((period, t))
     camera.end_period(world, current)
     per_period = [sum(1 for p, _ in frames if p == i) for i in (-1, 0, 1)]
@@ -144,6 +144,7 @@ def test_sensor_takes_its_frames_per_period_and_reads_only_the_last(world):
     last_of_first = max(t for p, t in frames if p == 0)
     assert transient_s + period_s - 2 * dt <= last_of_first < transient_s + period_s
     assert len(camera.monitor.period_values) == 2 and None not in camera.monitor.period_values
+    assert camera.monitor.frames_observed == 1 + len(frames)  # every frame taken in by the period's end (and the start frame)
 
 
 def test_pixel_table_points_invert_the_homography_and_park_the_sky(world):
@@ -189,3 +190,28 @@ def test_capture_at_another_size_keeps_the_view(world):
     assert np.allclose(2 * u_small[:2] / u_small[2], u_large[:2] / u_large[2], atol=1.0)
     with pytest.raises(ValueError, match="aspect"):
         world.camera.capture(size_px=(100, 100))
+
+
+def test_render_server_draws_the_pixels_the_world_would():
+    """Frames requested from the render server (a mirror in a second process) equal the world's own, pose for pose."""
+    from bootstrap.sim.render_server import render_server
+
+    if render_server() is None:
+        pytest.skip("no render server on this machine (one core, or disabled)")
+    with World(CATALOG["metal_can"], WorldConfig(), np.random.default_rng(3)) as world:
+        frames = []
+        for target in ([0.10, 0.36, 0.86], [0.14, 0.40, 0.81], [0.06, 0.33, 0.83]):
+            for _ in range(6):
+                world.set_tcp_target(np.array(target))
+                world.step()
+            world.dirt.mass[60:80, 60:90] *= 0.5  # the dirt changes between frames too
+            local = world.camera.capture((160, 120))
+            homography = world.camera.request((160, 120))
+            frames.append((local, homography))
+        assert world.camera.pending == 3
+        for local, homography in frames:
+            remote = world.camera.collect()
+            assert np.array_equal(remote.rgb, local.rgb)
+            assert np.array_equal(remote.table_mask, local.table_mask)
+            assert np.array_equal(remote.image_from_table, homography)
+        assert world.camera.pending == 0

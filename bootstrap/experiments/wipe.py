@@ -20,6 +20,7 @@ from bootstrap.seeding import stage_rng
 from bootstrap.sensors.camera import CameraDirtSensor
 from bootstrap.sensors.haptic import HapticDirtSensor
 from bootstrap.sensors.media import MediaRecorder
+from bootstrap.sim.render_server import render_server
 from bootstrap.sim.world import World, WorldConfig
 from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial
 from bootstrap.surfaces import SURFACES
@@ -128,6 +129,8 @@ def run_wipe(
     """Ground the action with the reference object, then run one wiping trial with ``spec``."""
     started = time.perf_counter()
     config = replace(config, surface=options.surface)
+    if options.camera_on:
+        render_server()  # start drawing frames in a second process while the action is grounded
     action, grounding_steps = ground_reference(catalog, options.seed, config, params)
     noise = stage_rng(options.seed, spec.id, "wipe")
     recorder = None

@@ -17,6 +17,7 @@ the others only feed the memory.
 
 from __future__ import annotations
 
+import collections
 from dataclasses import dataclass
 
 import numpy as np
@@ -122,6 +123,7 @@ class CameraDirtSensor:
         self._last_xy: np.ndarray | None = None
         self._pixel_xy: np.ndarray | None = None
         self._work_m: np.ndarray | None = None
+        self._queued: collections.deque[tuple[np.ndarray, bool]] = collections.deque()
 
     def localize(self, world: World) -> float:
         """Park the arm, find B_w and return the dirt level before wiping."""
@@ -159,6 +161,7 @@ class CameraDirtSensor:
         self._last_xy = None
         self._pixel_xy = None
         self._work_m = None
+        self._queued.clear()
 
     def step(self, world: World, t_s: float, period: int) -> None:
         """Take a frame when one is due: at a steady rate during the approach and the periods."""
@@ -180,10 +183,17 @@ class CameraDirtSensor:
             self._observe(world, reading)
 
     def _observe(self, world: World, reading: bool) -> None:
-        frame = self.capture(world)
+        """Request a frame of the scene now, with the tool's work up to now; take in the frames drawn before it.
+
+        The frame is drawn while the physics goes on (`HeadCamera.request`), and the
+        monitor takes it in when the next one is requested or the period ends: one frame
+        behind, in order, with the work snapshot of its own instant.
+        """
+        width, height = self.settings.frame_px
+        image_from_table = world.camera.request((width, height))
         if self._pixel_xy is None:
-            self._pixel_xy = pixel_table_points(frame.image_from_table, frame.rgb.shape[:2])
-            self._work_m = np.zeros(frame.rgb.shape[:2])
+            self._pixel_xy = pixel_table_points(image_from_table, (height, width))
+            self._work_m = np.zeros((height, width))
         if self._contacts:
             centres = np.asarray([c for c, _ in self._contacts])
             slid = np.asarray([d for _, d in self._contacts])
@@ -191,14 +201,23 @@ class CameraDirtSensor:
             slid_over[slid_over < MIN_SLIDING_M] = 0.0  # the FFT's rounding off the path, not sliding
             self._work_m += slid_over
             self._contacts = []
-        self.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask, reading=reading, work_m=self._work_m)
+        self._queued.append((self._work_m.copy(), reading))
+        self._take_in(world, keep=1)
+
+    def _take_in(self, world: World, keep: int = 0) -> None:
+        """Feed the monitor every requested frame but the newest ``keep``, in order."""
+        while len(self._queued) > keep:
+            frame = world.camera.collect()
+            work, reading = self._queued.popleft()
+            self.monitor.observe(frame.rgb, frame.image_from_table, frame.table_mask, reading=reading, work_m=work)
 
     def capture(self, world: World):
         """A head-camera frame at the sensor's resolution (`CameraSensorSettings.frame_px`)."""
         return world.camera.capture(self.settings.frame_px)
 
     def end_period(self, world: World, period: int) -> dict[str, float | None]:
-        """The period's d_max,i (None if every frame was unreadable)."""
+        """The period's d_max,i (None if every frame was unreadable), once its frames are taken in."""
+        self._take_in(world)
         return {"dirt_camera": self.monitor.end_period()}
 
     @property

@@ -18,7 +18,9 @@ as the tool thins it, long before the ground truth calls the cell clean.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections import deque
+from dataclasses import dataclass, replace
+from typing import Callable
 
 import cv2
 import numpy as np
@@ -26,6 +28,7 @@ import numpy as np
 from bootstrap.dirt.field import DirtField
 from bootstrap.geometry import CELL_M
 from bootstrap.sim.bullet import pybullet
+from bootstrap.sim.render_server import MirrorScene, RenderServer, render_server
 from bootstrap.surfaces import DIRT_RGB, SURFACES, Surface
 
 
@@ -140,7 +143,10 @@ class HeadCamera:
     """The head camera of one world (thin holder of its matrices and the dirt overlay).
 
     ``surface`` is the table's (`bootstrap.surfaces.Surface` or its name): it sets how
-    opaque the dirt looks (`Surface.dirt_opacity`).
+    opaque the dirt looks (`Surface.dirt_opacity`).  `capture` renders a frame now;
+    `request` and `collect` render frames in order while the caller goes on, in the
+    render server (`bootstrap.sim.render_server`) when the world gave a ``mirror`` (its
+    scene and a function returning the arm's joint angles), else at once.
     """
 
     def __init__(
@@ -151,6 +157,7 @@ class HeadCamera:
         dirt: DirtField,
         config: CameraConfig = CameraConfig(),
         surface: Surface | str = "wood",
+        mirror: tuple[MirrorScene, Callable[[], np.ndarray]] | None = None,
     ) -> None:
         if isinstance(surface, str):
             if surface not in SURFACES:
@@ -171,6 +178,26 @@ class HeadCamera:
         self.image_from_world = image_from_world_matrix(self._view, self._projection, config.width_px, config.height_px)
         self.image_from_table, self._image_from_grid = self._table_matrices((config.width_px, config.height_px))
         self.frames_rendered = 0
+        self._pending: deque[Frame | np.ndarray] = deque()
+        self._server: RenderServer | None = None
+        self._mirror = mirror
+        self._scene_id = 0
+
+    def _attach(self) -> None:
+        """Mirror the scene in the render server, on the first requested frame."""
+        scene, _ = self._mirror
+        self._server = render_server()
+        if self._server is None:
+            self._mirror = None
+            return
+        self._scene_id = self._server.load(
+            replace(scene, view=tuple(self._view), projection=tuple(self._projection), dirt_opacity=self._opacity)
+        )
+
+    def detach_mirror(self) -> None:
+        """Render requested frames here from now on (the scene gained bodies the mirror lacks)."""
+        self._pending = deque(self._finish(pending) for pending in self._pending)  # what is in flight, in order
+        self._server, self._mirror = None, None
 
     def _table_matrices(self, size_px: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
         """(image_from_table, image_from_grid), both (3, 3), for images of ``size_px`` (width, height)."""
@@ -181,6 +208,14 @@ class HeadCamera:
             matrices = self._matrices[size_px] = (image_from_table, image_from_table @ grid_to_table(self._dirt))
         return matrices
 
+    def _size(self, size_px: tuple[int, int] | None) -> tuple[int, int]:
+        """(width, height) of a frame: the config's, or ``size_px`` if it keeps the aspect ratio."""
+        cfg = self.config
+        width, height = (cfg.width_px, cfg.height_px) if size_px is None else (int(size_px[0]), int(size_px[1]))
+        if width * cfg.height_px != height * cfg.width_px:
+            raise ValueError(f"size_px = {size_px}: must keep the aspect ratio {cfg.width_px}:{cfg.height_px}")
+        return width, height
+
     def capture(self, size_px: tuple[int, int] | None = None) -> Frame:
         """Render the scene and paint the current dirt onto the visible table.
 
@@ -188,10 +223,7 @@ class HeadCamera:
         aspect ratio), e.g. larger frames for a video than perception needs; default:
         the config's.
         """
-        cfg = self.config
-        width, height = (cfg.width_px, cfg.height_px) if size_px is None else (int(size_px[0]), int(size_px[1]))
-        if width * cfg.height_px != height * cfg.width_px:
-            raise ValueError(f"size_px = {size_px}: must keep the aspect ratio {cfg.width_px}:{cfg.height_px}")
+        width, height = self._size(size_px)
         image_from_table, image_from_grid = self._table_matrices((width, height))
         _, _, rgba, _, segmentation = pybullet.getCameraImage(
             width,
@@ -207,3 +239,35 @@ class HeadCamera:
         painted = paint_dirt(rgb, table_mask, self._dirt.mass, image_from_grid, opacity=self._opacity)
         self.frames_rendered += 1
         return Frame(painted, image_from_table, table_mask)
+
+    def request(self, size_px: tuple[int, int]) -> np.ndarray:
+        """Start a frame of the scene as it is now (pose and dirt); `collect` returns it.
+
+        Returns the frame's table homography (3, 3), known at once.
+        """
+        size = self._size(size_px)
+        image_from_table, image_from_grid = self._table_matrices(size)
+        if self._server is None and self._mirror is not None:
+            self._attach()
+        if self._server is None:
+            self._pending.append(self.capture(size))
+        else:
+            self._server.submit(self._scene_id, self._mirror[1](), self._dirt.mass, size, image_from_grid)
+            self.frames_rendered += 1
+            self._pending.append(image_from_table)
+        return image_from_table
+
+    @property
+    def pending(self) -> int:
+        """Frames requested and not yet collected."""
+        return len(self._pending)
+
+    def collect(self) -> Frame:
+        """The oldest requested frame (waits for the render server if it is still drawing it)."""
+        return self._finish(self._pending.popleft())
+
+    def _finish(self, pending: Frame | np.ndarray) -> Frame:
+        if isinstance(pending, Frame):
+            return pending
+        rgb, table_mask = self._server.receive()
+        return Frame(rgb, pending, table_mask)

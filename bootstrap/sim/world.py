@@ -34,6 +34,7 @@ from bootstrap.sim.compliance import ContactCompliance, contact_compliance
 from bootstrap.dirt.field import DirtField
 from bootstrap.geometry import Footprint
 from bootstrap.sim.kinematics import KinematicModel
+from bootstrap.sim.render_server import MirrorScene
 from bootstrap.surfaces import get_surface
 
 ARM_JOINTS = list(range(7))
@@ -127,7 +128,8 @@ class World:
         mount = ArmMount(config.shoulder_xyz_m)
         with tempfile.TemporaryDirectory(prefix="wipe-bootstrap-") as tmp:
             arm_path = Path(tmp) / "arm_with_object.urdf"
-            arm_path.write_text(arm_urdf(spec, mount))
+            self._urdf = arm_urdf(spec, mount)
+            arm_path.write_text(self._urdf)
             bare_path = Path(tmp) / "arm.urdf"
             bare_path.write_text(arm_urdf(None, mount))
             self.arm = pybullet.loadURDF(str(arm_path), useFixedBase=True, physicsClientId=cid)
@@ -163,22 +165,34 @@ class World:
             patch_centre_xy=config.wipe_centre_xy_m,
             patch_radii_m=config.patch_radii_m,
         )
-        self.camera = HeadCamera(cid, self.table, config.table_top_z_m, self.dirt, config.camera, surface=self.surface)
+        self.camera = HeadCamera(
+            cid, self.table, config.table_top_z_m, self.dirt, config.camera, surface=self.surface,
+            mirror=(self._mirror_scene(), self.joint_positions),
+        )
         self.q_command = np.zeros(7)
         self._tare = np.zeros(3)
         self._last_wrist_force = np.zeros(3)
         self._last_normal_force = 0.0
 
     # ----------------------------------------------------------------- scene
+    def _table_box(self) -> tuple[list[float], list[float]]:
+        """Half extents and centre (m) of the table's box."""
+        top = self.config.table_top_z_m
+        return [0.6, 0.45, top / 2], [0.1, 0.55, top / 2]
+
+    def _mirror_scene(self) -> MirrorScene:
+        """The visible scene for the render server (the camera fills in its own matrices)."""
+        half, centre = self._table_box()
+        return MirrorScene(self._urdf, tuple(ARM_JOINTS), tuple(half), tuple(centre), tuple(self.surface.rgba), (), (), 1.0)
+
     def _build_table(self) -> None:
         cid = self._client
-        top = self.config.table_top_z_m
-        half = [0.6, 0.45, top / 2]
+        half, centre = self._table_box()
         shape = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half, physicsClientId=cid)
         colour = list(self.surface.rgba)
         visual = pybullet.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=colour, physicsClientId=cid)
         self.table = pybullet.createMultiBody(
-            0, shape, visual, basePosition=[0.1, 0.55, top / 2], physicsClientId=cid
+            0, shape, visual, basePosition=centre, physicsClientId=cid
         )
         pybullet.changeDynamics(
             self.table, -1, lateralFriction=self.surface.friction, physicsClientId=cid
@@ -398,6 +412,7 @@ class World:
         """
         if self._chipping_bed is not None:
             raise ValueError("this world already has a chipping bed")
+        self.camera.detach_mirror()  # the render server's mirror has no chippings
         arm_links = [(self.arm, link) for link in range(-1, pybullet.getNumJoints(self.arm, physicsClientId=self._client))]
         self._chipping_bed = ChippingBed(
             self._client, board, chippings, tool, self.spec.friction, self.config.table_top_z_m, rng, arm_links
