@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+
+# The grounding cache of `wipe` lives in a fresh directory per test session (subprocesses
+# inherit it), so that no test reads an entry an older version of the code wrote.
+os.environ["WIPE_BOOTSTRAP_CACHE"] = tempfile.mkdtemp(prefix="wipe-bootstrap-test-cache-")
 
 
 @pytest.fixture

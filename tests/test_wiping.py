@@ -118,3 +118,29 @@ def test_camera_is_on_by_default_on_wood_and_off_on_glass():
     """The head camera measures wipe by default where it can see the dirt (wood), not on glass; an explicit choice wins."""
     assert WipeOptions().camera_on and not WipeOptions(surface="glass").camera_on
     assert WipeOptions(surface="glass", camera=True).camera_on and not WipeOptions(camera=False).camera_on
+
+
+def test_grounding_is_cached_by_what_it_depends_on(tmp_path, monkeypatch):
+    """A second grounding with the same seed and settings reads the cache (the same action, exactly); another seed does not."""
+    from dataclasses import replace
+
+    from bootstrap.experiments import trial
+
+    monkeypatch.setenv(trial.CACHE_ENV, str(tmp_path))
+    first, steps = ground_reference(CATALOG, 0)
+    assert len(list(tmp_path.glob("grounding-*.json"))) == 1
+    def grounded_again(*args, **kwargs):
+        raise AssertionError("the cached grounding was not used")
+
+    monkeypatch.setattr(trial, "ground_action", grounded_again)
+    again, steps_again = ground_reference(CATALOG, 0)
+    assert steps_again == steps
+    assert again.to_dict() == first.to_dict()
+    other = trial.grounding_key(CATALOG, 1, WorldConfig(), WipeParameters())
+    assert other != trial.grounding_key(CATALOG, 0, WorldConfig(), WipeParameters())
+    assert trial.grounding_key(CATALOG, 0, replace(WorldConfig(), grip_stiffness_n_m=5e3), WipeParameters()) != other
+    (tmp_path / f"grounding-{trial.grounding_key(CATALOG, 0, WorldConfig(), WipeParameters())}.json").write_text("{not json")
+    monkeypatch.undo()
+    monkeypatch.setenv(trial.CACHE_ENV, str(tmp_path))
+    repaired, _ = ground_reference(CATALOG, 0)  # a damaged entry is recomputed and rewritten
+    assert repaired.to_dict() == first.to_dict()
