@@ -139,8 +139,6 @@ def wipe_command(
 ) -> None:
     """Run one wiping experiment: ground the action with the reference sponge, then wipe with OBJECT."""
     from bootstrap.catalog import get_object
-    from bootstrap.experiments.wipe import WipeOptions, run_wipe
-    from bootstrap.report.console import print_wipe
 
     _positive_amplitude(amplitude)
     if periods < 1:
@@ -158,6 +156,9 @@ def wipe_command(
 
     frames_dir = None if frames is None else check_output_dir("--frames", frames)
     video_path = None if video is None else check_video_path(video)
+    from bootstrap.experiments.wipe import WipeOptions, run_wipe  # the simulator, once the options are checked
+    from bootstrap.report.console import print_wipe
+
     options = WipeOptions(
         amplitude_start=1.0 if amplitude is None else amplitude,
         adapt=adapt,
@@ -179,18 +180,24 @@ def wipe_command(
 RUN_HELP = "Run directory (created if needed); an existing one is resumed."
 
 
-def _experiment(sensor: str, surface: str):
-    """The run's `ExperimentConfig` from the options; BadInput for an unknown sensor or surface."""
-    from bootstrap.cycle.config import SENSORS, ExperimentConfig
+def _check_sensor(sensor: str) -> str:
+    from bootstrap.sensors import SENSORS
 
     if sensor not in SENSORS:
         raise BadInput(f"--sensor {sensor}: must be one of {', '.join(SENSORS)}")
-    return ExperimentConfig(sensor=sensor).with_surface(_surface(surface))
+    return sensor
+
+
+def _experiment(sensor: str, surface: str):
+    """The run's `ExperimentConfig` from the options (already checked)."""
+    from bootstrap.cycle.config import ExperimentConfig
+
+    return ExperimentConfig(sensor=sensor).with_surface(surface)
 
 
 def _object_list(text: Optional[str], catalog) -> list[str]:
     from bootstrap.catalog import get_object
-    from bootstrap.cycle.engine import DEFAULT_CAMPAIGN
+    from bootstrap.cycle.results import DEFAULT_CAMPAIGN
 
     if text is None:
         missing = [o for o in DEFAULT_CAMPAIGN if o not in catalog]
@@ -220,15 +227,18 @@ def cycle_command(
     If OBJECT is already done in the run, print its row and do nothing.
     """
     from bootstrap.catalog import get_object
-    from bootstrap.cycle.engine import TABLE_COLUMNS, run_objects
-    from bootstrap.report.table import format_table
 
     if seed < 0:
         raise BadInput(f"--seed = {seed}: must be an integer >= 0")
-    config = _experiment(sensor, surface)
+    _check_sensor(sensor)
+    _surface(surface)
     objects = _catalog(catalog)
     spec = get_object(objects, object_id)
-    row = run_objects(run, objects, [spec.id], seed, config)[0]
+    from bootstrap.cycle.engine import run_objects  # the simulator, once the options are checked
+    from bootstrap.cycle.results import TABLE_COLUMNS
+    from bootstrap.report.table import format_table
+
+    row = run_objects(run, objects, [spec.id], seed, _experiment(sensor, surface))[0]
     print(json.dumps(row) if as_json else format_table([row], TABLE_COLUMNS, "markdown"))
 
 
@@ -247,15 +257,18 @@ def campaign_command(
     """Run the learning cycle over a list of objects; running it again on the same --run resumes."""
     import time
 
-    from bootstrap.report.console import campaign_progress
-    from bootstrap.cycle.engine import TABLE_COLUMNS, campaign_summary, open_cycle
-    from bootstrap.report.table import format_table
-
     if seed < 0:
         raise BadInput(f"--seed = {seed}: must be an integer >= 0")
-    config = _experiment(sensor, surface)
+    _check_sensor(sensor)
+    _surface(surface)
     objects = _catalog(catalog)
     ids = _object_list(objects_text, objects)
+    from bootstrap.cycle.engine import campaign_summary, open_cycle  # the simulator, once the options are checked
+    from bootstrap.cycle.results import TABLE_COLUMNS
+    from bootstrap.report.console import campaign_progress
+    from bootstrap.report.table import format_table
+
+    config = _experiment(sensor, surface)
     started = time.perf_counter()
     with open_cycle(run, objects, seed, config) as cycle:
         with campaign_progress(len(ids), enabled=not as_json) as progress:
@@ -274,7 +287,7 @@ def table_command(
     fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
 ) -> None:
     """Print the results table (Table I and more) of a run from its log."""
-    from bootstrap.cycle.engine import TABLE_COLUMNS, table_rows
+    from bootstrap.cycle.results import TABLE_COLUMNS, table_rows
     from bootstrap.report.table import FORMATS, format_table
     from bootstrap.runlog import RunLog
 

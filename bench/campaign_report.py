@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import pandas as pd  # noqa: E402
 
-from bootstrap.cycle.engine import object_results  # noqa: E402
+from bootstrap.cycle.results import object_results  # noqa: E402
 from bootstrap.cycle.records import SOFT_SOFTNESS_M  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 

@@ -15,7 +15,8 @@ import pytest
 
 from bootstrap.catalog import load_catalog
 from bootstrap.cycle.config import ExperimentConfig
-from bootstrap.cycle.engine import TABLE_COLUMNS, run_objects, table_rows
+from bootstrap.cycle.engine import run_objects
+from bootstrap.cycle.results import TABLE_COLUMNS, table_rows
 from bootstrap.cycle.records import ExecutionRecord, ExperimentRecord, GroundRecord, ModelRecord
 from bootstrap.runlog import RunLog
 

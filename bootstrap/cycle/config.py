@@ -15,14 +15,13 @@ from typing import Any
 
 from bootstrap.models import AMPLITUDE_MODEL, EFFECT_MODEL, SVRSettings
 from bootstrap.records import Record
+from bootstrap.sensors import SENSORS
 from bootstrap.sensors.camera import CameraSensorSettings
 from bootstrap.sensors.haptic import HapticSensorSettings
 from bootstrap.sensors.stopping import StopRule
 from bootstrap.sim.world import WorldConfig
 from bootstrap.skills.wiping import WipeParameters
 
-SENSORS: tuple[str, ...] = ("camera", "haptic")
-"""Effect sensors the cycle can learn from."""
 
 
 @dataclass(frozen=True)

@@ -18,18 +18,16 @@ from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
 from bootstrap import __version__
-from bootstrap.catalog import REFERENCE_OBJECT, TABLE_I_ORDER, ObjectSpec, catalog_hash
+from bootstrap.catalog import REFERENCE_OBJECT, ObjectSpec, catalog_hash
 from bootstrap.cycle.config import ExperimentConfig
 from bootstrap.cycle.records import ExecutionRecord, ExperimentRecord, GroundActionRecord, ObjectResult
-from bootstrap.cycle.stages import OBJECT_STAGES, CycleContext, ExploreStage, GroundActionStage
+from bootstrap.cycle.results import iteration_of
+from bootstrap.cycle.stages import OBJECT_STAGES, CycleContext, GroundActionStage
 from bootstrap.errors import BadInput
 from bootstrap.haptic.calibration import absorb_calibration
 from bootstrap.records import RecordError
 from bootstrap.runlog import RunConfig, RunLog
 
-TABLE_COLUMNS = ("object", "h_mm", "s", "a_hat", "a", "d_hat", "d", "d_truth", "periods", "trials")
-DEFAULT_CAMPAIGN = TABLE_I_ORDER
-"""The default campaign: the 12 objects of Table I in the paper's order, sponge_s first."""
 
 
 def run_config(catalog: Mapping[str, ObjectSpec], seed: int, config: ExperimentConfig) -> RunConfig:
@@ -90,27 +88,6 @@ class LearningCycle:
         self.ctx.report(object=object_id, stage=stage.name)
         record, telemetry = stage.run(self.ctx, object_id, iteration)
         self.ctx.log.record_stage(object_id, iteration, stage.name, record.to_dict(), telemetry)
-
-
-def iteration_of(log: RunLog, object_id: str) -> int:
-    """The object's iteration in a run: its place in the run's order (from 1; the next one if not started)."""
-    started: list[str] = []
-    for record in log.stages(stage=ExploreStage.name):
-        if record.object not in started:
-            started.append(record.object)
-    if object_id in started:
-        return started.index(object_id) + 1
-    return len(started) + 1
-
-
-def object_results(log: RunLog) -> list[ObjectResult]:
-    """Every finished object's records, in run order."""
-    return [ObjectResult.load(log, obj, iteration_of(log, obj)) for obj in log.objects_done(OBJECT_STAGES[-1].name)]
-
-
-def table_rows(log: RunLog) -> list[dict[str, Any]]:
-    """All finished objects' rows of the results table, in run order."""
-    return [result.table_row() for result in object_results(log)]
 
 
 def simulated_totals(log: RunLog, physics_hz: int) -> tuple[float, int]:

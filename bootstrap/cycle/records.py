@@ -10,14 +10,17 @@ height h in mm, amplitude a dimensionless (the reference sponge's is 1), dirt le
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar, TypeVar
+from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 
 import numpy as np
 
 from bootstrap.records import Record, RecordError
 from bootstrap.runlog import RunLog
+from bootstrap.skills.action import GroundedAction
 from bootstrap.skills.force_adaptation import steps_to_band
-from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial
+
+if TYPE_CHECKING:  # the wiping skill imports the simulator; reading a log must not
+    from bootstrap.skills.wiping import WipeParameters, WipeTrial
 
 BAND_HOLD_S = 0.5
 """The force counts as having reached its band once it stays there this long (learning curve, Fig. 5)."""

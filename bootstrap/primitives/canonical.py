@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import quad
 
 
 # Largest |dr'/dr| * dt an RK4 substep of (17b) may take: keeps it accurate and monotone.
@@ -179,5 +178,7 @@ def radius_travel_time(radius_from: float, radius_to: float, system: CanonicalSy
             f"radius_travel_time: radii {radius_from!r} -> {radius_to!r} must be > 0, on one side of mu = {mu!r}, "
             "and move towards it"
         )
+    from scipy.integrate import quad  # imported here: scipy's import costs more than most commands
+
     value, _ = quad(lambda r: 1.0 / _rate(r, system), radius_from, radius_to, limit=200)
     return float(value)

@@ -12,7 +12,6 @@ from dataclasses import replace
 from typing import Any, Sequence
 
 import numpy as np
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from bootstrap.primitives.basis import basis_activations, basis_layout
@@ -107,6 +106,8 @@ def differentiate(
     if window < 5:
         velocity = np.gradient(samples, dt, axis=0)
         return samples, velocity, np.gradient(velocity, dt, axis=0)
+    import scipy.signal  # here, not at the top: its import costs more than many commands
+
     kw: dict[str, Any] = {"window_length": window, "polyorder": 3, "axis": 0, "mode": "interp"}
     return (
         scipy.signal.savgol_filter(samples, deriv=0, **kw),

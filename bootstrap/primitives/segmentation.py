@@ -15,8 +15,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import scipy.ndimage
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from bootstrap.primitives.demonstration import Demonstration, shipped_data_path
@@ -87,6 +85,8 @@ def _autocorrelation_period(velocity: NDArray[np.float64], dt: float, min_lag_s:
     lo, hi = max(2, int(min_lag_s / dt)), n // 2
     if hi <= lo + 2:
         raise ValueError("segment_demonstration: the recording is too short to find a period")
+    import scipy.signal  # here, not at the top: its import costs more than many commands
+
     peaks, _ = scipy.signal.find_peaks(acf[lo:hi])
     if peaks.size == 0:
         raise ValueError("segment_demonstration: no periodicity found in the second half of the recording")
@@ -167,6 +167,8 @@ def _transient_end(
     lag = int(round(period / dt))
     template = _periodic_template(t[reference], state[reference], period, dt)
     distance = _template_distance(t, state, template, period, slack=max(1, int(round(0.05 * period / dt))))
+    import scipy.ndimage  # here, not at the top
+
     distance = scipy.ndimage.median_filter(distance, size=max(3, int(0.1 * period / dt)) | 1, mode="nearest")
     extent = float(np.max(np.ptp(template, axis=0)))
     typical = float(np.median(distance[reference]))
@@ -228,6 +230,8 @@ def segment_demonstration(
     """
     t, xy, dt = _check_uniform(t_s, xy_m)
     window = max(5, int(round(smoothing_window_s / dt)) | 1)
+    import scipy.signal  # here, not at the top
+
     smooth = scipy.signal.savgol_filter(xy, window, 3, axis=0)
     velocity = scipy.signal.savgol_filter(xy, window, 3, deriv=1, delta=dt, axis=0)
     periodic = slice(t.size // 2, t.size)

@@ -19,7 +19,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from bootstrap.primitives.parameters import DMPParameters
@@ -90,6 +89,8 @@ def discretize_transformation(params: DMPParameters, step_s: float) -> Discretiz
     augmented[:2, :2] = a * step_s
     augmented[:2, 2] = b * step_s
     augmented[2, 3] = 1.0
+    import scipy.linalg  # here, not at the top: its import costs more than many commands
+
     e = scipy.linalg.expm(augmented)
     gamma_hold, gamma_ramp = e[:2, 2], e[:2, 3]
     return Discretization(step_s=step_s, phi=e[:2, :2].copy(), gamma0=gamma_hold - gamma_ramp, gamma1=gamma_ramp.copy())

@@ -18,7 +18,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from bootstrap.catalog import REFERENCE_OBJECT  # noqa: E402
-from bootstrap.cycle.engine import experiment_config, object_results  # noqa: E402
+from bootstrap.cycle.engine import experiment_config  # noqa: E402
+from bootstrap.cycle.results import object_results  # noqa: E402
 from bootstrap.cycle.records import ExecutionRecord, ExperimentRecord, GroundActionRecord, PeriodSummary  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 

@@ -1,11 +1,14 @@
-"""The results table (the paper's Table I and more) in Markdown, CSV, LaTeX or JSON."""
+"""The results table (the paper's Table I and more) in Markdown, CSV, LaTeX or JSON.
+
+Markdown goes straight through tabulate (what pandas' ``to_markdown`` calls, with the
+same arguments: the same text), so that ``bootstrap table`` need not import pandas;
+CSV and LaTeX use pandas.
+"""
 
 from __future__ import annotations
 
 import json
 from typing import Any, Sequence
-
-import pandas as pd
 
 from bootstrap.errors import BadInput
 
@@ -18,11 +21,15 @@ def format_table(rows: Sequence[dict[str, Any]], columns: Sequence[str], fmt: st
         raise BadInput(f"--format {fmt}: must be one of {', '.join(FORMATS)}")
     if fmt == "json":
         return json.dumps([{column: row.get(column) for column in columns} for row in rows])
-    frame = pd.DataFrame([{column: row.get(column) for column in columns} for row in rows], columns=list(columns))
     if fmt == "markdown":
-        # Empty cells, not "nan", where no model existed yet.
-        cells = frame.astype(object).where(frame.notna(), "")
-        return cells.to_markdown(index=False, floatfmt=".4g")
+        from tabulate import tabulate
+
+        # Empty cells, not "nan" or "None", where no model existed yet.
+        cells = [["" if row.get(column) is None else row.get(column) for column in columns] for row in rows]
+        return tabulate(cells, headers=list(columns), tablefmt="pipe", floatfmt=".4g", showindex=False)
+    import pandas as pd
+
+    frame = pd.DataFrame([{column: row.get(column) for column in columns} for row in rows], columns=list(columns))
     if fmt == "csv":
         return frame.to_csv(index=False)
     return frame.to_latex(index=False, float_format="%.4g", na_rep="")

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol, Sequence
+from typing import Callable, Protocol, Sequence
 
 import numpy as np
 
@@ -31,6 +31,7 @@ from bootstrap.primitives.demonstration import load_demonstration
 from bootstrap.primitives.fitting import fit_dimension, learn_from_demonstration
 from bootstrap.primitives.integrator import DMPIntegrator
 from bootstrap.primitives.learned import LearnedDMP
+from bootstrap.skills.action import GroundedAction
 from bootstrap.skills.force_adaptation import amplitude_update, fraction_in_band, surface_velocity
 from bootstrap.sim.world import World
 
@@ -64,48 +65,6 @@ class WipeParameters:
     adaptation_band_fraction: float = 0.8
     adaptation_correction_m: float = 0.002
     contact_threshold_n: float = 5.0
-
-
-@dataclass(frozen=True)
-class GroundedAction:
-    """The wiping DMP grounded on the table with the reference object (world frame, m)."""
-
-    dmp: LearnedDMP
-    reference_object: str
-    reference_height_m: float
-    approach_z_m: float
-    reproductions: int
-
-    @property
-    def transient_s(self) -> float:
-        """Duration of the transient (approach) part (s)."""
-        return float(self.dmp.parameters.transient_s)
-
-    @property
-    def period_s(self) -> float:
-        """Period of the wiping pattern (s)."""
-        return float(self.dmp.parameters.period_s)
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain JSON-able form (for the run log)."""
-        return {
-            "dmp": self.dmp.to_dict(),
-            "reference_object": self.reference_object,
-            "reference_height_m": self.reference_height_m,
-            "approach_z_m": self.approach_z_m,
-            "reproductions": self.reproductions,
-        }
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "GroundedAction":
-        """Inverse of `to_dict`."""
-        return cls(
-            dmp=LearnedDMP.from_dict(data["dmp"]),
-            reference_object=str(data["reference_object"]),
-            reference_height_m=float(data["reference_height_m"]),
-            approach_z_m=float(data["approach_z_m"]),
-            reproductions=int(data["reproductions"]),
-        )
 
 
 @dataclass
