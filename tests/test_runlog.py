@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import socket
 import sqlite3
 import subprocess
 import sys
@@ -56,20 +57,18 @@ def run_python(
     )
 
 
-def start_lease_holder(run_dir: Path, stale_after_s: float, heartbeat_s: float) -> subprocess.Popen:
+def start_lease_holder(run_dir: Path) -> subprocess.Popen:
     """A second process that takes the run's lease and holds it until its stdin closes."""
     code = """
         import sys
         from bootstrap.runlog import acquire
-        lease = acquire(sys.argv[1], stale_after_s=float(sys.argv[2]),
-                        heartbeat_interval_s=float(sys.argv[3]))
+        lease = acquire(sys.argv[1])
         print("held", flush=True)
         sys.stdin.readline()
         lease.release()
     """
     process = subprocess.Popen(
-        [sys.executable, "-c", textwrap.dedent(code), str(run_dir)]
-        + [str(stale_after_s), str(heartbeat_s)],
+        [sys.executable, "-c", textwrap.dedent(code), str(run_dir)],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         text=True,
@@ -102,7 +101,7 @@ def run_dir(tmp_path: Path) -> Path:
 @pytest.fixture
 def live_holder(run_dir: Path) -> Iterator[subprocess.Popen]:
     run_dir.mkdir(parents=True)
-    process = start_lease_holder(run_dir, stale_after_s=120.0, heartbeat_s=60.0)
+    process = start_lease_holder(run_dir)
     yield process
     stop(process)
 
@@ -239,7 +238,7 @@ def test_sigkill_mid_stage_loses_only_that_stage(run_dir: Path) -> None:
     assert "not reached" not in child.stdout
     orphan = run_dir / "telemetry" / "sponge_s_1_ground.npz"
     assert orphan.exists()  # written before the commit that never came; kept
-    with RunLog.open(run_dir, make_config(), stale_after_s=0.5, heartbeat_interval_s=0.1) as log:
+    with RunLog.open(run_dir, make_config()) as log:
         assert log.has_stage("sponge_s", 1, "experiment")
         np.testing.assert_array_equal(
             log.load_telemetry("sponge_s", 1, "experiment")["force_n"], np.arange(50.0)
@@ -263,39 +262,149 @@ def test_live_lease_is_refused_with_its_pid(run_dir: Path, live_holder: subproce
     assert str(error.value) == expected
 
 
-def test_live_pid_with_an_old_heartbeat_is_still_refused(
-    run_dir: Path, live_holder: subprocess.Popen
+@pytest.mark.parametrize(
+    "tamper",
+    ["UPDATE lease SET heartbeat_at = 0, acquired_at = 0", "UPDATE lease SET pid = 999999999", "DELETE FROM lease"],
+    ids=["old-heartbeat", "dead-pid", "no-row"],
+)
+def test_a_live_holder_keeps_the_run_whatever_its_row_says(
+    run_dir: Path, live_holder: subprocess.Popen, tamper: str
 ) -> None:
-    """Staleness needs both an old heartbeat and a dead pid: a live pid keeps its lease."""
-    sql(run_dir, "UPDATE lease SET heartbeat_at = ?", time.time() - 1000.0)
-    with pytest.raises(BadInput, match=f"in use by pid {live_holder.pid}$"):
-        acquire(run_dir, stale_after_s=1.0, heartbeat_interval_s=0.1)
+    """The kernel lock, not the lease row, decides: a live holder is refused however its row was altered."""
+    sql(run_dir, tamper)
+    with pytest.raises(BadInput, match=f"^run {run_dir} is in use by "):
+        acquire(run_dir)
 
 
-def test_stale_lease_of_a_killed_process_is_taken_over(run_dir: Path) -> None:
-    """A lease left by a SIGKILLed process is taken once its heartbeat is stale."""
+def test_a_killed_holder_is_taken_over_at_once(run_dir: Path) -> None:
+    """A lease left by a SIGKILLed process is taken at once (the kernel released its lock), and its row replaced."""
     run_dir.mkdir(parents=True)
-    holder = start_lease_holder(run_dir, stale_after_s=1.0, heartbeat_s=0.1)
+    holder = start_lease_holder(run_dir)
     stop(holder, kill=True)
+    assert sql(run_dir, "SELECT pid FROM lease") == [(holder.pid,)]
     started = time.monotonic()
-    with acquire(run_dir, stale_after_s=0.5, heartbeat_interval_s=0.1) as lease:
-        assert time.monotonic() - started < 5.0
+    with acquire(run_dir) as lease:
+        assert time.monotonic() - started < 2.0
         assert sql(run_dir, "SELECT pid, token FROM lease") == [(os.getpid(), lease.token)]
         assert lease.took_over is not None and lease.took_over.pid == holder.pid
 
 
-def test_lease_heartbeat_and_release(run_dir: Path) -> None:
-    """The holder's heartbeat advances; releasing it frees the run for the next writer."""
+@pytest.mark.parametrize("pid", ["self", 1], ids=["own-pid", "pid-1"])
+def test_a_left_row_naming_a_live_pid_does_not_block_the_run(run_dir: Path, pid: object) -> None:
+    """A crashed holder's row naming a pid that is alive now (its own restart as pid 1 in a container) is taken over."""
+    RunLog.open(run_dir, make_config()).close()
+    pid = os.getpid() if pid == "self" else pid
+    sql(
+        run_dir,
+        "INSERT INTO lease (id, pid, hostname, token, acquired_at, heartbeat_at) VALUES (1, ?, ?, 'old', 0, 0)",
+        pid, socket.gethostname(),
+    )
+    with RunLog.open(run_dir, make_config()) as log:
+        assert log.writable
+
+
+def test_release_frees_the_run_and_a_second_open_in_the_same_process_is_refused(run_dir: Path) -> None:
+    """While held, even this process cannot take the run twice; after release the next writer gets it."""
     run_dir.mkdir(parents=True)
-    lease = acquire(run_dir, stale_after_s=1.0, heartbeat_interval_s=0.05)
-    first = sql(run_dir, "SELECT heartbeat_at FROM lease")[0][0]
-    time.sleep(0.3)
-    later = sql(run_dir, "SELECT heartbeat_at FROM lease")[0][0]
-    assert later > first
+    lease = acquire(run_dir)
+    assert sql(run_dir, "SELECT pid, token FROM lease") == [(os.getpid(), lease.token)]
     with pytest.raises(BadInput, match=f"in use by pid {os.getpid()}"):
         acquire(run_dir)
     lease.release()
+    assert sql(run_dir, "SELECT pid FROM lease") == []
     acquire(run_dir).release()
+
+
+def _empty_log(run: Path) -> None:
+    run.mkdir(parents=True)
+    (run / "log.sqlite").write_bytes(b"")
+
+
+def _telemetry_without_log(run: Path) -> None:
+    (run / "telemetry").mkdir(parents=True)
+    (run / "telemetry" / "sponge_s_1_experiment.npz").write_bytes(b"an old run's arrays")
+
+
+def _wal_without_log(run: Path) -> None:
+    run.mkdir(parents=True)
+    (run / "log.sqlite-wal").write_bytes(b"committed pages")
+
+
+def _unrelated_files(run: Path) -> None:
+    (run / "thesis").mkdir(parents=True)
+    (run / "thesis" / "chapter1.tex").write_text("\\section{Wiping}")
+    (run / "notes.txt").write_text("mine")
+
+
+def _symlinked_log(run: Path) -> None:
+    run.mkdir(parents=True)
+    other = run.parent / "other"
+    RunLog.open(other, make_config()).close()
+    (run / "log.sqlite").symlink_to(other / "log.sqlite")
+
+
+def _symlinked_telemetry(run: Path) -> None:
+    RunLog.open(run, make_config()).close()
+    (run / "telemetry").rmdir()
+    (run.parent / "victims").mkdir()
+    (run / "telemetry").symlink_to(run.parent / "victims")
+
+
+@pytest.mark.parametrize(
+    "make, fragment",
+    [
+        (_empty_log, "log.sqlite: not a usable run log (empty file"),
+        (_telemetry_without_log, "telemetry"),
+        (_wal_without_log, "log.sqlite-wal"),
+        (_unrelated_files, "notes.txt"),
+        (_symlinked_log, "log.sqlite: not a usable run log (a symbolic link"),
+        (_symlinked_telemetry, "telemetry: a symbolic link"),
+    ],
+    ids=["empty-log", "telemetry-without-log", "wal-without-log", "unrelated-files", "symlinked-log", "symlinked-telemetry"],
+)
+def test_a_folder_that_is_neither_a_run_nor_new_is_refused_and_kept(
+    run_dir: Path, make, fragment: str
+) -> None:
+    """A writer opens a valid run or an empty/new folder; anything else is BadInput and stays byte for byte."""
+    make(run_dir)
+    snapshot = _tree(run_dir.parent)
+    with pytest.raises(BadInput) as error:
+        RunLog.open(run_dir, make_config())
+    assert fragment in str(error.value)
+    assert "\n" not in str(error.value)
+    assert _tree(run_dir.parent) == snapshot
+
+
+def _tree(folder: Path) -> dict[str, object]:
+    return {
+        str(p.relative_to(folder)): ("link", os.readlink(p)) if p.is_symlink() else "dir" if p.is_dir() else p.read_bytes()
+        for p in sorted(folder.rglob("*"))
+    }
+
+
+def test_telemetry_never_follows_a_symlink_planted_at_the_old_temporary_name(run_dir: Path) -> None:
+    """A symlink at the predictable .NAME.PID.tmp of old is never written through; the victim keeps its bytes."""
+    RunLog.open(run_dir, make_config()).close()
+    victim = run_dir.parent / "victim"
+    victim.write_bytes(b"precious")
+    (run_dir / "telemetry" / f".foam_1_experiment.npz.{os.getpid()}.tmp").symlink_to(victim)
+    with RunLog.open(run_dir, make_config()) as log:
+        log.record_stage("foam", 1, "experiment", {"a": 1.0}, {"force_n": np.arange(5.0)})
+        np.testing.assert_array_equal(log.load_telemetry("foam", 1, "experiment")["force_n"], np.arange(5.0))
+    assert victim.read_bytes() == b"precious"
+
+
+def test_a_symlink_at_a_telemetry_file_is_refused_and_its_victim_untouched(run_dir: Path) -> None:
+    """A symlink planted where a stage's telemetry goes is BadInput naming it; the stage is not recorded."""
+    RunLog.open(run_dir, make_config()).close()
+    victim = run_dir.parent / "victim"
+    victim.write_bytes(b"precious")
+    (run_dir / "telemetry" / "foam_1_experiment.npz").symlink_to(victim)
+    with RunLog.open(run_dir, make_config()) as log:
+        with pytest.raises(BadInput, match="foam_1_experiment.npz.*symbolic link"):
+            log.record_stage("foam", 1, "experiment", {"a": 1.0}, {"force_n": np.arange(5.0)})
+        assert not log.has_stage("foam", 1, "experiment")
+    assert victim.read_bytes() == b"precious"
 
 
 def test_truncated_telemetry_is_bad_input_and_kept(run_dir: Path) -> None:

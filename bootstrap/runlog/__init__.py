@@ -9,22 +9,12 @@ its key (`bootstrap.seeding`).  See `bootstrap.runlog.log` for the guarantees an
 
 from bootstrap.runlog.config import RunConfig, compare
 from bootstrap.runlog.database import DATABASE_NAME, SCHEMA_VERSION, TELEMETRY_DIR_NAME
-from bootstrap.runlog.lease import (
-    HEARTBEAT_INTERVAL_S,
-    STALE_AFTER_S,
-    Lease,
-    LeaseHolder,
-    LeaseLost,
-    acquire,
-    pid_alive,
-)
+from bootstrap.runlog.lease import Lease, LeaseHolder, LeaseLost, acquire
 from bootstrap.runlog.log import RunLog, StageAlreadyRecorded, StageRecord
 
 __all__ = [
     "DATABASE_NAME",
-    "HEARTBEAT_INTERVAL_S",
     "SCHEMA_VERSION",
-    "STALE_AFTER_S",
     "TELEMETRY_DIR_NAME",
     "Lease",
     "LeaseHolder",
@@ -35,5 +25,4 @@ __all__ = [
     "StageRecord",
     "acquire",
     "compare",
-    "pid_alive",
 ]

@@ -11,18 +11,28 @@ and ``telemetry/``.  Schema (version 1)::
             recorded_at REAL
 
 Times are wall-clock seconds since the epoch (`time.time`), shared by processes.
-A file that is not SQLite, or lacks these tables, is reported as `BadInput` naming
-the file; nothing here ever deletes or rewrites an existing file.
+
+A folder is either a run (its ``log.sqlite`` is a regular file holding this schema)
+or new (empty, or holding only the temporaries of a creation that crashed), and
+`prepare_folder` refuses anything else with `BadInput` naming what it found: a 0-byte
+or foreign ``log.sqlite``, a symlink, telemetry without its log, unrelated files.  A
+new run's database is written whole under a temporary name and renamed into place,
+so ``log.sqlite`` never exists without its schema.  Readers open it read-only
+(`connect_read_only`).  Nothing here ever deletes or rewrites an existing file.
 """
 
 from __future__ import annotations
 
+import os
+import re
 import sqlite3
+import stat
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 from bootstrap.errors import BadInput
+from bootstrap.files import temporary_name
 
 DATABASE_NAME: str = "log.sqlite"
 """File name of a run's database inside its folder."""
@@ -116,7 +126,10 @@ def reported_as_damage(db_path: Path) -> Iterator[None]:
 
 
 def connect(db_path: Path) -> sqlite3.Connection:
-    """Open (creating if absent) a run database: autocommit, fsync on every commit.
+    """Open a run database for writing: autocommit, fsync on every commit.
+
+    SQLite creates the file if it is absent: call it on a database that exists
+    (`prepare_folder` creates a new run's).
 
     The connection runs in autocommit mode (``isolation_level=None``): callers open
     their own ``BEGIN IMMEDIATE`` ... ``COMMIT`` transactions.  ``synchronous=FULL``
@@ -142,42 +155,123 @@ def _tables(connection: sqlite3.Connection) -> set[str]:
     }
 
 
-def ensure_schema(connection: sqlite3.Connection, db_path: Path) -> None:
-    """Create the schema in an empty database (one transaction); check it otherwise.
+_CREATION_TEMPORARY = re.compile(rf"\.{re.escape(DATABASE_NAME)}\.[0-9a-f]+\.tmp(-journal)?")
+"""A new run's database while it is written (`_create`); left behind only by a crash then."""
 
-    Everything is read and checked before the first write, so a file that is not a
-    run log is left byte for byte as it was.
+
+def prepare_folder(folder: Path) -> None:
+    """Make ``folder`` ready for its writer: check the run it holds, or create a new run's database.
+
+    Call it holding the run's lease.  An existing ``log.sqlite`` must be a regular,
+    non-empty file with the run-log schema, and ``telemetry/`` (if present) a real
+    folder; it is then switched to the WAL journal.  A folder without ``log.sqlite``
+    must be empty (but for crashed creations' temporaries): then the schema is
+    written to a temporary file, fsynced and renamed to ``log.sqlite``.
 
     Raises
     ------
     BadInput
-        The file is not SQLite, lacks some of the tables or columns, or was written
-        by a newer schema version.
+        The folder is neither a run nor new; nothing in it was changed.
     """
-    with reported_as_damage(db_path):
-        tables = _tables(connection)
-        if tables:
-            _check_tables(connection, db_path, tables)
-        mode = connection.execute("PRAGMA journal_mode=WAL").fetchone()[0]
+    db_path = database_path(folder)
+    entries = sorted(os.listdir(folder))
+    if DATABASE_NAME not in entries:
+        foreign = [name for name in entries if not _CREATION_TEMPORARY.fullmatch(name)]
+        if foreign:
+            shown = ", ".join(foreign[:4]) + (f" and {len(foreign) - 4} more" if len(foreign) > 4 else "")
+            raise BadInput(
+                f"run {folder}: holds no {DATABASE_NAME} but is not empty ({shown}); refusing to "
+                "adopt it as a run, nothing was changed: give a new or empty --run DIR"
+            )
+        _create(db_path)
+        return
+    info = os.lstat(db_path)
+    if stat.S_ISLNK(info.st_mode):
+        raise damaged(db_path, "a symbolic link")
+    if not stat.S_ISREG(info.st_mode):
+        raise damaged(db_path, "not a file")
+    if info.st_size == 0:
+        raise damaged(db_path, "empty file, 0 bytes")
+    telemetry = folder / TELEMETRY_DIR_NAME
+    if telemetry.is_symlink() or (telemetry.exists() and not telemetry.is_dir()):
+        kind = "a symbolic link" if telemetry.is_symlink() else "not a folder"
+        raise BadInput(
+            f"{telemetry}: {kind}, not the run's own telemetry folder; nothing was changed: "
+            "restore it or start a new --run DIR"
+        )
+    connection = connect(db_path)
+    try:
+        with reported_as_damage(db_path):
+            _check_tables(connection, db_path, _tables(connection))
+            mode = connection.execute("PRAGMA journal_mode=WAL").fetchone()[0]
         if str(mode).lower() != "wal":
             raise damaged(db_path, f"journal mode {mode!r} could not be set to WAL")
-        connection.execute("BEGIN IMMEDIATE")
+    finally:
+        connection.close()
+
+
+def _create(db_path: Path) -> None:
+    """Write a new run database under a fresh temporary name, fsync it, rename it to ``db_path``."""
+    temporary = db_path.with_name(temporary_name(db_path.name))
+    os.close(os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o666))
+    try:
+        connection = sqlite3.connect(str(temporary), isolation_level=None)
         try:
-            tables = _tables(connection)  # another process may have created it meanwhile
-            if not tables:
-                for statement in _SCHEMA:
-                    connection.execute(statement)
-                connection.execute(
-                    "INSERT INTO meta (key, value) VALUES ('schema_version', ?)",
-                    (str(SCHEMA_VERSION),),
-                )
-            else:
-                _check_tables(connection, db_path, tables)
+            connection.execute("BEGIN IMMEDIATE")
+            for statement in _SCHEMA:
+                connection.execute(statement)
+            connection.execute(
+                "INSERT INTO meta (key, value) VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),)
+            )
             connection.execute("COMMIT")
+        finally:
+            connection.close()
+        descriptor = os.open(temporary, os.O_RDONLY | os.O_NOFOLLOW)
+        try:
+            os.fsync(descriptor)
+        finally:
+            os.close(descriptor)
+        os.replace(temporary, db_path)  # under the lease: no other writer can create it
+    except BaseException:
+        temporary.unlink(missing_ok=True)
+        raise
+    folder = os.open(db_path.parent, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        os.fsync(folder)
+    finally:
+        os.close(folder)
+
+
+def connect_read_only(db_path: Path) -> sqlite3.Connection:
+    """Open a run database for reading only: it never writes or creates a file.
+
+    ``mode=ro`` first.  Where SQLite cannot open the WAL's shared-memory file (a
+    read-only mount, another user's run folder) it falls back to ``immutable=1``,
+    which reads the main file as it stands: there, stages still in the ``-wal`` of a
+    writer that crashed are not seen.
+
+    Raises
+    ------
+    BadInput
+        The file is not SQLite.
+    """
+    uri = Path(db_path).absolute().as_uri()
+    first_error: sqlite3.OperationalError | None = None
+    for query in ("mode=ro", "immutable=1"):
+        connection = sqlite3.connect(
+            f"{uri}?{query}", uri=True, timeout=BUSY_TIMEOUT_S, isolation_level=None
+        )
+        try:
+            with reported_as_damage(db_path):
+                connection.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
+            return connection
+        except sqlite3.OperationalError as exc:
+            connection.close()
+            first_error = first_error or exc
         except BaseException:
-            if connection.in_transaction:
-                connection.execute("ROLLBACK")
+            connection.close()
             raise
+    raise first_error
 
 
 def check_schema(connection: sqlite3.Connection, db_path: Path) -> None:

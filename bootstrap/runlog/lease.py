@@ -1,88 +1,68 @@
-"""One writer per run: a lease row with a heartbeat in the run's database.
+"""One writer per run: a kernel lock on the run folder, and a lease row naming its holder.
 
-The writer holds the single row of table ``lease`` (pid, hostname, a random token,
-heartbeat time) and a daemon thread refreshes the heartbeat every
-`HEARTBEAT_INTERVAL_S`.  `acquire` takes the lease when the row is absent or
-*stale*: its heartbeat is older than `STALE_AFTER_S` **and** its pid is not alive on
-this host (``os.kill(pid, 0)``; zombies count as dead).  Both conditions are needed
-because each alone can mislead: a live holder's heartbeat stalls while it is
-suspended or stuck in a long call that holds the GIL, and a live holder in another
-pid namespace (a container with the same hostname) looks dead to ``os.kill``.  The
-price is that a dead holder whose pid was reused is refused until that pid ends.
-A holder on another host is judged by its heartbeat alone.
+The writer holds ``flock(LOCK_EX)`` on the run folder itself (an open descriptor of
+the directory) for as long as it writes.  The kernel releases the lock when the
+process ends in any way (a normal exit, SIGKILL, a segfault, a container's restart), so
+a run is never refused because of a dead holder and the next writer never waits.
+Liveness is the kernel's word, not a pid's: pids repeat (every start of a container is
+pid 1, pids are reused), so "is pid N alive?" cannot tell whether the holder is.  The
+lock is on the folder, not on a file in it, so there is no lock file to plant, to
+create on first use or to leave behind.  Run folders must be on a local filesystem,
+which SQLite's WAL journal requires anyway (its readers and writer share memory).
 
-When the holder's pid is dead but its heartbeat is still fresh (a resume right after
-a crash), `acquire` waits until the heartbeat goes stale, at most `STALE_AFTER_S`,
-instead of refusing.  A live holder is refused at once with
-``BadInput("run DIR is in use by pid N")`` (with " on HOST" when
-the holder runs on another host).
+The single row of table ``lease`` (pid, hostname, a random token, the time it was
+taken) is for people and for a second line of defence: a refused writer reads it to
+say ``run DIR is in use by pid N`` (" on HOST" when it is another host), it is replaced
+when a writer takes the lock (a row left by a crash is the ``took_over`` holder), and
+deleted on release.  The writer re-checks its token inside every write transaction
+(`Lease.check`), so even a lock defeated by hand (the folder renamed and recreated)
+can never let two writers interleave stages.
 
-The writer re-checks its token inside every write transaction
-(`Lease.check`), so even a lease lost to a takeover can never let two writers
-interleave stages.
+A forked child inherits the locked descriptor; only children started with ``spawn`` or
+``exec`` (which close it) may outlive their parent without holding the run.
 """
 
 from __future__ import annotations
 
 import atexit
+import fcntl
 import os
 import secrets
 import socket
 import sqlite3
-import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 
 from bootstrap.errors import BadInput, BootstrapError
-from bootstrap.runlog.database import connect, database_path, ensure_schema
-
-STALE_AFTER_S: float = 10.0
-"""A lease whose heartbeat is older than this (s) may be taken over if its pid is dead."""
-
-HEARTBEAT_INTERVAL_S: float = 2.0
-"""How often (s) the holder refreshes its heartbeat."""
-
-_POLL_S: float = 0.1
+from bootstrap.runlog.database import (
+    connect,
+    connect_read_only,
+    database_path,
+    prepare_folder,
+    reported_as_damage,
+)
 
 
 class LeaseLost(BootstrapError):
-    """This process's lease was taken over (its heartbeat stalled); it must stop writing."""
+    """This process's lease row was replaced or released; it must stop writing."""
 
 
 @dataclass(frozen=True)
 class LeaseHolder:
-    """Who holds a run's lease, as stored in its ``lease`` row."""
+    """Who holds (or last held) a run's lease, as stored in its ``lease`` row."""
 
     pid: int
     hostname: str
     token: str
     acquired_at: float
     heartbeat_at: float
-
-
-def pid_alive(pid: int) -> bool:
-    """Whether a process with this pid exists on this host and is not a zombie."""
-    if pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # exists, owned by another user
-        return True
-    try:
-        with open(f"/proc/{pid}/stat", encoding="ascii", errors="replace") as stat:
-            # Field 3 (after the parenthesised command name) is the state; Z = zombie.
-            state = stat.read().rsplit(")", 1)[1].split()[0]
-    except (OSError, IndexError):
-        return True
-    return state not in ("Z", "X")
+    """Equal to ``acquired_at``: schema version 1 keeps the column of the former heartbeat."""
 
 
 def read_holder(connection: sqlite3.Connection) -> LeaseHolder | None:
-    """The current lease row, or None when the run is free."""
+    """The current lease row, or None when there is none."""
     row = connection.execute(
         "SELECT pid, hostname, token, acquired_at, heartbeat_at FROM lease WHERE id = 1"
     ).fetchone()
@@ -93,80 +73,59 @@ class Lease:
     """A held lease on one run; release it with `release` or use it as a context manager."""
 
     def __init__(
-        self,
-        run_dir: Path,
-        holder: LeaseHolder,
-        heartbeat_interval_s: float,
-        took_over: LeaseHolder | None = None,
+        self, run_dir: Path, descriptor: int, holder: LeaseHolder, took_over: LeaseHolder | None
     ) -> None:
         self.run_dir = run_dir
         self.pid = holder.pid
         self.hostname = holder.hostname
         self.token = holder.token
         self.took_over = took_over
-        """The dead holder whose stale lease this one replaced, or None if it was free."""
+        """The row of an earlier holder (one that crashed) that this lease replaced, or None."""
         self._db_path = database_path(run_dir).absolute()  # immune to a later chdir
-        self._heartbeat_interval_s = heartbeat_interval_s
-        self._stop = threading.Event()
-        self._lost = threading.Event()
-        self._thread = threading.Thread(
-            target=self._beat, name=f"runlog-lease-{run_dir}", daemon=True
-        )
-        self._thread.start()
-        # A writer that forgets to close still frees the run at a normal exit, so
-        # the next one need not wait for the heartbeat to go stale.
+        self._descriptor: int | None = descriptor
+        # A writer that forgets to close still deletes its row at a normal exit.
         atexit.register(self.release)
 
     @property
     def held(self) -> bool:
-        """True until `release` is called or the lease is found taken over."""
-        return not self._stop.is_set() and not self._lost.is_set()
+        """True until `release` is called."""
+        return self._descriptor is not None
 
     def check(self, connection: sqlite3.Connection) -> None:
-        """Raise `LeaseLost` unless the lease row is still ours.
+        """Raise `LeaseLost` unless this lease is held and the lease row is still ours.
 
         Call it inside a write transaction, so the answer holds until its COMMIT.
         """
+        if not self.held:
+            raise LeaseLost(f"run {self.run_dir}: the lease was released; reopen the run")
         holder = read_holder(connection)
         if holder is None or holder.token != self.token:
-            self._lost.set()
             taker = "nobody" if holder is None else f"pid {holder.pid} on {holder.hostname}"
             raise LeaseLost(
-                f"run {self.run_dir}: this process (pid {self.pid}) lost its lease, now held "
-                f"by {taker}; its heartbeat stalled for more than the stale limit"
+                f"run {self.run_dir}: this process (pid {self.pid}) lost its lease row, now held "
+                f"by {taker}; was the run folder replaced while it ran?"
             )
-        if self._stop.is_set():
-            raise LeaseLost(f"run {self.run_dir}: the lease was released; reopen the run")
-
-    def _beat(self) -> None:
-        connection = connect(self._db_path)
-        try:
-            while not self._stop.wait(self._heartbeat_interval_s):
-                try:
-                    updated = connection.execute(
-                        "UPDATE lease SET heartbeat_at = ? WHERE id = 1 AND token = ?",
-                        (time.time(), self.token),
-                    ).rowcount
-                except sqlite3.OperationalError:
-                    continue  # locked for longer than the busy timeout: try next beat
-                if updated == 0:
-                    self._lost.set()
-                    return
-        finally:
-            connection.close()
 
     def release(self) -> None:
-        """Stop the heartbeat and delete the lease row if it is still ours (idempotent)."""
-        if self._stop.is_set():
+        """Delete the lease row if it is still ours, then unlock the folder (idempotent).
+
+        The row is deleted on a best-effort basis (a full disk may refuse it): the lock,
+        which is what keeps other writers out, is released in any case.
+        """
+        if self._descriptor is None:
             return
-        self._stop.set()
         atexit.unregister(self.release)
-        self._thread.join()
-        connection = connect(self._db_path)
         try:
-            connection.execute("DELETE FROM lease WHERE id = 1 AND token = ?", (self.token,))
+            connection = connect(self._db_path)
+            try:
+                connection.execute("DELETE FROM lease WHERE id = 1 AND token = ?", (self.token,))
+            finally:
+                connection.close()
+        except (sqlite3.Error, OSError):
+            pass  # the next writer replaces a row left behind
         finally:
-            connection.close()
+            descriptor, self._descriptor = self._descriptor, None
+            os.close(descriptor)  # releases the flock
 
     def __enter__(self) -> Lease:
         return self
@@ -180,95 +139,81 @@ class Lease:
         self.release()
 
 
-def _in_use(run_dir: Path | str, holder: LeaseHolder, hostname: str) -> BadInput:
-    where = "" if holder.hostname == hostname else f" on {holder.hostname}"
-    return BadInput(f"run {run_dir} is in use by pid {holder.pid}{where}")
-
-
-def acquire(
-    run_dir: Path | str,
-    *,
-    stale_after_s: float = STALE_AFTER_S,
-    heartbeat_interval_s: float = HEARTBEAT_INTERVAL_S,
-) -> Lease:
-    """Take the run's writer lease, creating the run's database schema if needed.
+def acquire(run_dir: Path | str) -> Lease:
+    """Take the run's writer lease; check the run, or create a new run's database.
 
     Parameters
     ----------
     run_dir
         The run folder (must exist); named as given in the refusal message.
-    stale_after_s
-        Heartbeat age (s) after which a lease whose pid is dead may be taken over.
-    heartbeat_interval_s
-        Period (s) of this holder's heartbeat; must be below ``stale_after_s``.
 
     Raises
     ------
     BadInput
-        ``run DIR is in use by pid N`` when a live process holds the lease; the run
-        folder does not exist; its database is damaged.
+        ``run DIR is in use by pid N`` when another process (or another `Lease` of this
+        one) holds it; the folder does not exist, is neither a run nor empty, or its
+        database is damaged (see `bootstrap.runlog.database.prepare_folder`).
     """
-    if not 0 < heartbeat_interval_s < stale_after_s:
-        raise ValueError(
-            f"heartbeat_interval_s = {heartbeat_interval_s}, stale_after_s = {stale_after_s}: "
-            "need 0 < heartbeat_interval_s < stale_after_s"
-        )
     folder = Path(run_dir)
     if not folder.is_dir():
         raise BadInput(f"run {run_dir}: no such folder")
-    db_path = database_path(folder)
-    connection = connect(db_path)
+    descriptor = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
     try:
-        ensure_schema(connection, db_path)
-        hostname = socket.gethostname()
-        first_seen: LeaseHolder | None = None
-        # A fresh heartbeat goes stale within stale_after_s; the margin covers polling.
-        deadline = time.monotonic() + stale_after_s + 10 * _POLL_S
-        while True:
-            taken, holder, previous = _take_if_free(connection, hostname, stale_after_s)
-            if taken:
-                return Lease(folder, holder, heartbeat_interval_s, took_over=previous)
-            # A dead pid with a fresh heartbeat: its process crashed moments ago, or it
-            # lives in another pid namespace.  Wait for the heartbeat to go stale; a
-            # heartbeat that moves meanwhile proves a live holder.
-            first_seen = first_seen or holder
-            dead_here = holder.hostname == hostname and not pid_alive(holder.pid)
-            moved = holder != first_seen
-            if not dead_here or moved or time.monotonic() > deadline:
-                raise _in_use(run_dir, holder, hostname)
-            time.sleep(_POLL_S)
-    finally:
-        connection.close()
+        try:
+            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise _in_use(run_dir, _holder_for_message(folder)) from None
+        prepare_folder(folder)
+        db_path = database_path(folder)
+        connection = connect(db_path)
+        try:
+            with reported_as_damage(db_path):
+                holder, previous = _write_row(connection)
+        finally:
+            connection.close()
+    except BaseException:
+        os.close(descriptor)
+        raise
+    return Lease(folder, descriptor, holder, took_over=previous)
 
 
-def _take_if_free(
-    connection: sqlite3.Connection, hostname: str, stale_after_s: float
-) -> tuple[bool, LeaseHolder, LeaseHolder | None]:
-    """One attempt in one transaction: (taken?, current holder, replaced stale holder)."""
+def _write_row(connection: sqlite3.Connection) -> tuple[LeaseHolder, LeaseHolder | None]:
+    """Replace the lease row by this process's (one transaction): (ours, the one replaced)."""
     connection.execute("BEGIN IMMEDIATE")
     try:
+        previous = read_holder(connection)
         now = time.time()
-        holder = read_holder(connection)
-        if holder is not None and not _stale(holder, now, hostname, stale_after_s):
-            connection.execute("ROLLBACK")
-            return False, holder, None
-        mine = LeaseHolder(os.getpid(), hostname, secrets.token_hex(16), now, now)
+        mine = LeaseHolder(os.getpid(), socket.gethostname(), secrets.token_hex(16), now, now)
         connection.execute(
             "INSERT OR REPLACE INTO lease"
             " (id, pid, hostname, token, acquired_at, heartbeat_at) VALUES (1, ?, ?, ?, ?, ?)",
             (mine.pid, mine.hostname, mine.token, mine.acquired_at, mine.heartbeat_at),
         )
         connection.execute("COMMIT")
-        return True, mine, holder
+        return mine, previous
     except BaseException:
         if connection.in_transaction:
             connection.execute("ROLLBACK")
         raise
 
 
-def _stale(holder: LeaseHolder, now: float, hostname: str, stale_after_s: float) -> bool:
-    if now - holder.heartbeat_at <= stale_after_s:
-        return False
-    if holder.hostname != hostname:
-        return True  # no way to ask another host; its heartbeat has stopped
-    return not pid_alive(holder.pid)
+def _holder_for_message(folder: Path) -> LeaseHolder | None:
+    """The lease row of a locked run, read-only, or None (not written yet, or unreadable)."""
+    db_path = database_path(folder)
+    if not db_path.is_file():
+        return None
+    try:
+        connection = connect_read_only(db_path)
+        try:
+            return read_holder(connection)
+        finally:
+            connection.close()
+    except (sqlite3.Error, BootstrapError):
+        return None
+
+
+def _in_use(run_dir: Path | str, holder: LeaseHolder | None) -> BadInput:
+    if holder is None:
+        return BadInput(f"run {run_dir} is in use by another process")
+    where = "" if holder.hostname == socket.gethostname() else f" on {holder.hostname}"
+    return BadInput(f"run {run_dir} is in use by pid {holder.pid}{where}")

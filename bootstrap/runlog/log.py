@@ -14,9 +14,13 @@ object's iteration as one transaction keyed by (object, iteration, stage), so
   resumed run draws the same numbers as an uninterrupted one.
 
 A stage's telemetry file is written to a temporary name and renamed into place
-before the row is committed, with its sha256 in the row.  A crash between the two
-leaves an unreferenced file that the next recording of that stage replaces.
+before the row is committed, with its sha256 in the row (`bootstrap.files.write_atomically`:
+never through a symlink).  A crash or a full disk between the two leaves an
+unreferenced file that the next recording of that stage replaces.
 `RunLog.load_telemetry` checks the hash; nothing in this module deletes a file.
+
+A writer opens only a valid run or an empty/new folder (`bootstrap.runlog.database`);
+readers (`RunLog.read`) open the database read-only and work on a read-only mount.
 """
 
 from __future__ import annotations
@@ -29,7 +33,8 @@ import os
 import re
 import sqlite3
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
@@ -38,16 +43,18 @@ from typing import Any
 import numpy as np
 
 from bootstrap.errors import BadInput, BootstrapError
+from bootstrap.files import write_atomically
 from bootstrap.runlog.config import ABSENT, RunConfig, compare
 from bootstrap.runlog.database import (
     TELEMETRY_DIR_NAME,
     check_schema,
     connect,
+    connect_read_only,
     damaged,
     database_path,
     reported_as_damage,
 )
-from bootstrap.runlog.lease import HEARTBEAT_INTERVAL_S, STALE_AFTER_S, Lease, acquire
+from bootstrap.runlog.lease import Lease, acquire
 from bootstrap.seeding import check_stage_key, stage_seed
 
 TELEMETRY_KEY_PATTERN: re.Pattern[str] = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,99}")
@@ -154,23 +161,19 @@ def _check_telemetry(
     return arrays
 
 
-def _write_atomically(path: Path, data: bytes) -> None:
-    """Write ``data`` to a temporary file beside ``path``, fsync, rename over ``path``."""
-    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+def _rollback(connection: sqlite3.Connection) -> None:
+    """Roll back an open transaction, if any; a failing rollback (a full disk) must not hide the first error."""
     try:
-        with open(temporary, "wb") as file:
-            file.write(data)
-            file.flush()
-            os.fsync(file.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        temporary.unlink(missing_ok=True)  # our own half-written file, never a stage's
-        raise
-    folder = os.open(path.parent, os.O_RDONLY)
-    try:
-        os.fsync(folder)  # make the rename itself durable before the row commits
-    finally:
-        os.close(folder)
+        if connection.in_transaction:
+            connection.execute("ROLLBACK")
+    except sqlite3.Error:
+        pass  # SQLite rolls back by itself when it cannot go on, and the connection is closed next
+
+
+def _reason(error: BaseException) -> str:
+    if isinstance(error, OSError) and error.strerror:
+        return f"{error.strerror} ({error.filename})" if error.filename else error.strerror
+    return str(error)
 
 
 def _describe(name: str, value: Any) -> str:
@@ -208,49 +211,45 @@ class RunLog:
     # -- opening -------------------------------------------------------------------
 
     @classmethod
-    def open(
-        cls,
-        run_dir: Path | str,
-        config: RunConfig,
-        *,
-        create: bool = True,
-        stale_after_s: float = STALE_AFTER_S,
-        heartbeat_interval_s: float = HEARTBEAT_INTERVAL_S,
-    ) -> RunLog:
+    def open(cls, run_dir: Path | str, config: RunConfig, *, create: bool = True) -> RunLog:
         """Open a run for writing: take its lease, create it or check its config.
 
         Parameters
         ----------
         run_dir
-            The run folder; created with its database on first use when ``create``.
+            The run folder; created (with its parents) on first use when ``create``.  An
+            existing folder must be a run or empty (`bootstrap.runlog.database.prepare_folder`).
         config
             The settings of this invocation.  Written once when the run is created;
             on every later open it must equal the stored config.
         create
             Whether a run that does not exist yet may be created.
-        stale_after_s, heartbeat_interval_s
-            Lease timing, see `bootstrap.runlog.lease.acquire`.
 
         Raises
         ------
         BadInput
             The run exists with other settings (each differing setting named with
             its stored and requested value), does not exist and ``create`` is False,
-            is in use by another live process, or its database is damaged.
+            cannot be created or written (a read-only mount, under a file), is in use by
+            another process, is neither a run nor empty, or its database is damaged.
         """
         folder = Path(run_dir)
         db_path = database_path(folder)
         if folder.exists() and not folder.is_dir():
             raise BadInput(f"run {folder}: not a folder")
-        if not db_path.exists():
-            if not create:
-                raise BadInput(f"run {folder} does not exist (no {db_path})")
-            folder.mkdir(parents=True, exist_ok=True)
-        elif not db_path.is_file():
-            raise damaged(db_path, "not a file")
-        lease = acquire(
-            folder, stale_after_s=stale_after_s, heartbeat_interval_s=heartbeat_interval_s
-        )
+        if not create and not db_path.exists():
+            raise BadInput(f"run {folder} does not exist (no {db_path})")
+        if not folder.exists():
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+            except OSError as error:
+                raise BadInput(f"run {folder}: cannot create the folder ({error.strerror or error})") from None
+        if not os.access(folder, os.W_OK | os.X_OK) or (db_path.exists() and not os.access(db_path, os.W_OK)):
+            raise BadInput(
+                f"run {folder}: cannot write into it (read-only or not permitted); "
+                "table and plot can still read it, or give another --run DIR"
+            )
+        lease = acquire(folder)
         connection: sqlite3.Connection | None = None
         try:
             connection = connect(db_path)
@@ -276,7 +275,7 @@ class RunLog:
         db_path = database_path(folder)
         if not db_path.is_file():
             raise BadInput(f"run {folder} does not exist (no {db_path})")
-        connection = connect(db_path)
+        connection = connect_read_only(db_path)
         try:
             check_schema(connection, db_path)
             with reported_as_damage(db_path):
@@ -290,6 +289,21 @@ class RunLog:
         return cls(folder, connection, stored, None)
 
     # -- reading -------------------------------------------------------------------
+
+    @contextmanager
+    def decoding(self) -> Iterator[None]:
+        """Report a stage payload of the wrong shape, met by a reader, as a damaged log.
+
+        Readers (the results table, the plots) take payloads apart by their schema; a
+        payload that is JSON but not of that shape (a list where a record belongs, a
+        missing key, a string for a number) surfaces as one of the errors caught here,
+        which become `BadInput` naming the log.
+        """
+        try:
+            yield
+        except (AttributeError, IndexError, KeyError, TypeError, ValueError) as exc:
+            reason = f"a stage payload has the wrong shape: {type(exc).__name__}: {exc}"
+            raise damaged(self._db_path, reason) from exc
 
     @property
     def writable(self) -> bool:
@@ -396,6 +410,11 @@ class RunLog:
             The key is already recorded (nothing is changed).
         LeaseLost
             Another process took the run over.
+        BootstrapError
+            The telemetry file or the row could not be written (a full disk, an I/O
+            error): the stage is not recorded, the log is as it was before the call.
+        BadInput
+            A symlink sits where the telemetry file goes.
         TypeError, ValueError
             A bad key, a payload that is not JSON, or telemetry that is not numeric arrays.
         """
@@ -407,6 +426,21 @@ class RunLog:
         payload_json = json.dumps(normalized, allow_nan=False)
         arrays = _check_telemetry(telemetry, where)
         lease = self._writer()
+        try:
+            recorded_at, seq, telemetry_file, sha256, size = self._insert(lease, key, where, payload_json, arrays)
+        except (OSError, sqlite3.OperationalError) as exc:
+            raise BootstrapError(
+                f"run {self.run_dir}: {where} was not recorded: {_reason(exc)}; the log is "
+                "consistent: fix the cause and run it again to resume"
+            ) from exc
+        return StageRecord(
+            seq, *key, json.loads(payload_json), telemetry_file, sha256, size, recorded_at
+        )
+
+    def _insert(
+        self, lease: Lease, key: tuple[str, int, str], where: str, payload_json: str, arrays: dict[str, np.ndarray]
+    ) -> tuple[float, int, str | None, str | None, int | None]:
+        """The transaction of `record_stage`: (recorded_at, seq, telemetry file, sha256, bytes)."""
         connection = self._connection
         with reported_as_damage(self._db_path):
             connection.execute("BEGIN IMMEDIATE")
@@ -431,12 +465,9 @@ class RunLog:
                 )
                 self._commit()
             except BaseException:
-                if connection.in_transaction:
-                    connection.execute("ROLLBACK")
+                _rollback(connection)
                 raise
-        return StageRecord(
-            seq, *key, json.loads(payload_json), telemetry_file, sha256, size, recorded_at
-        )
+        return recorded_at, seq, telemetry_file, sha256, size
 
     def _write_telemetry(
         self,
@@ -458,7 +489,7 @@ class RunLog:
         buffer = io.BytesIO()
         np.savez_compressed(buffer, **arrays)
         data = buffer.getvalue()
-        _write_atomically(self._root / relative, data)
+        write_atomically(self._root / relative, data, follow_folder_link=False)
         return relative, hashlib.sha256(data).hexdigest(), len(data)
 
     def _commit(self) -> None:
