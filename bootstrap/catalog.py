@@ -19,6 +19,7 @@ import difflib
 import hashlib
 import json
 import math
+import os
 import re
 import tomllib
 from dataclasses import dataclass
@@ -60,6 +61,23 @@ damage to the robot" (learn-to-wipe, Sec. V) without giving numbers; these are o
 MAX_MASS_KG: float = 1.0
 """Heaviest object the arm may hold (kg, inclusive); see `SAFE_HEIGHT_MM`."""
 
+MAX_SIZE_MM: float = 300.0
+"""Largest extent of an object along any axis (mm, inclusive): what the arm's hand can hold.
+
+Table I's objects measure at most 125 mm; the bound keeps the geometry the simulator
+derives from sizes (areas, volumes, meshes) finite and meaningful.
+"""
+
+MAX_YOUNGS_MODULUS_PA: float = 1e12
+"""Stiffest effective Young's modulus accepted (Pa, inclusive): diamond's, about 1.05e12 Pa.
+
+Room for everything from foam (about 1e4 Pa) to glass (7e10 Pa); above it no solid
+exists, and PyBullet's contact and FEM solvers crash on such values (1e308 segfaulted).
+"""
+
+MAX_FILE_BYTES: int = 64 * 1024
+"""Largest catalog file read (bytes); an object's file is a few hundred bytes."""
+
 SHAPES: tuple[str, ...] = tuple(Shape)
 """Allowed values of ``shape`` (`bootstrap.shapes.Shape`)."""
 
@@ -78,6 +96,9 @@ REQUIRED_KEYS: tuple[str, ...] = (
 _NUMBER_KEYS: tuple[str, ...] = REQUIRED_KEYS[3:]
 
 _ID_PATTERN = re.compile(r"[a-z0-9_]+")
+
+_CONTROL_CHARACTER = re.compile(r"[\x00-\x1f\x7f-\x9f]")
+"""C0 and C1 control characters (newline, tab, the ESC of terminal codes), refused in names."""
 
 _MAX_PARSE_MESSAGE_CHARS = 120
 
@@ -217,14 +238,13 @@ def load_object(path: str | Path) -> ObjectSpec:
             f"{where}: object id {object_id!r} (the file's stem) must consist of "
             "lowercase letters, digits and underscores"
         )
-    try:
-        raw = path.read_bytes()
-    except OSError as error:
-        raise BadInput(f"{where}: cannot read the object file: {error.strerror or error}") from None
+    raw = _read_bounded(path, where)
     try:
         data = tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:
         raise BadInput(f"{where}: not valid TOML: the file is not UTF-8 text") from None
+    except RecursionError:
+        raise BadInput(f"{where}: not valid TOML: nested too deeply (an object file is flat)") from None
     except tomllib.TOMLDecodeError as error:
         detail = str(error).splitlines()[0] if str(error) else "parse error"
         if len(detail) > _MAX_PARSE_MESSAGE_CHARS:
@@ -234,7 +254,39 @@ def load_object(path: str | Path) -> ObjectSpec:
             keep = max(_MAX_PARSE_MESSAGE_CHARS - len(tail) - 3, 20)
             detail = detail[:keep] + "..." + tail
         raise BadInput(f"{where}: not valid TOML: {detail}") from None
-    return _spec_from_table(data, object_id, path, where)
+    try:
+        return _spec_from_table(data, object_id, path, where)
+    except RecursionError:  # rendering a deeply nested value for the message
+        raise BadInput(f"{where}: a value is nested too deeply (an object file is flat)") from None
+
+
+def _read_bounded(path: Path, where: str) -> bytes:
+    """The file's bytes, reading at most `MAX_FILE_BYTES` + 1 of them (a huge or endless file is refused)."""
+    try:
+        with open(path, "rb") as file:
+            raw = file.read(MAX_FILE_BYTES + 1)
+            size = os.fstat(file.fileno()).st_size
+    except OSError as error:
+        raise BadInput(f"{where}: cannot read the object file: {error.strerror or error}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        shown = f"{size} bytes" if size > MAX_FILE_BYTES else "endless"
+        raise BadInput(f"{where}: {shown}, more than {MAX_FILE_BYTES} bytes: not an object file")
+    return raw
+
+
+def check_reference(catalog: Mapping[str, ObjectSpec], directory: str | Path | None = None) -> ObjectSpec:
+    """The reference object's spec; `BadInput` before any work when the catalog lacks it.
+
+    Every wiping experiment and every run grounds its action with `REFERENCE_OBJECT`
+    first (learn-to-wipe, iteration 1).
+    """
+    if REFERENCE_OBJECT in catalog:
+        return catalog[REFERENCE_OBJECT]
+    where = "the catalog" if directory is None else f"--catalog {_display(Path(directory))}"
+    raise BadInput(
+        f"{where} lacks the reference object {REFERENCE_OBJECT} ({REFERENCE_OBJECT}.toml), "
+        "with which every wiping action is grounded; add it"
+    )
 
 
 def load_catalog(directory: str | Path = DEFAULT_CATALOG_DIR) -> dict[str, ObjectSpec]:
@@ -332,6 +384,11 @@ def _spec_from_table(data: dict[str, Any], object_id: str, path: Path, where: st
         raise BadInput(f"{where}: name = {_show(name)}: must be a string")
     if not name.strip():
         raise BadInput(f"{where}: name = {_show(name)}: must not be empty")
+    if _CONTROL_CHARACTER.search(name):
+        raise BadInput(
+            f"{where}: name = {_show(name)}: must not hold a control character (newline, tab, "
+            "terminal escape code)"
+        )
 
     shape = data["shape"]
     if not isinstance(shape, str):
@@ -356,6 +413,10 @@ def _spec_from_table(data: dict[str, Any], object_id: str, path: Path, where: st
 
     for i, value in enumerate(size):
         _require(where, f"size_mm[{i}]", value, value > 0, "must be > 0")
+        _require(
+            where, f"size_mm[{i}]", value, value <= MAX_SIZE_MM,
+            f"must be <= {_show(MAX_SIZE_MM)} mm, the largest object the hand can hold",
+        )
     if shape is Shape.TUBE:
         outer, inner = size[0], size[1]
         _require(
@@ -370,6 +431,10 @@ def _spec_from_table(data: dict[str, Any], object_id: str, path: Path, where: st
     )
     modulus = numbers["youngs_modulus_pa"]
     _require(where, "youngs_modulus_pa", modulus, modulus > 0, "must be > 0")
+    _require(
+        where, "youngs_modulus_pa", modulus, modulus <= MAX_YOUNGS_MODULUS_PA,
+        f"must be <= {MAX_YOUNGS_MODULUS_PA:g} Pa (diamond; glass is 7e10 Pa, foam 1e4 Pa)",
+    )
     nu = numbers["poisson_ratio"]
     _require(where, "poisson_ratio", nu, 0.0 <= nu < 0.5, "must be in [0, 0.5)")
     friction = numbers["friction"]
@@ -415,14 +480,22 @@ def _require(where: str, key: str, value: float, ok: bool, allowed: str) -> None
         raise BadInput(f"{where}: {key} = {_show(value)}: {allowed}")
 
 
+_MAX_SHOWN_CHARS = 80
+
+
 def _show(value: Any) -> str:
-    """Render a value as TOML spells it (strings in double quotes, true/false, arrays)."""
+    """Render a value as TOML spells it (strings in double quotes, true/false, arrays), cut at 80 characters."""
+    text = _render(value)
+    return text if len(text) <= _MAX_SHOWN_CHARS else text[: _MAX_SHOWN_CHARS - 3] + "..."
+
+
+def _render(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
         return json.dumps(value, ensure_ascii=False)  # escapes newlines: one line
     if isinstance(value, list):
-        return "[" + ", ".join(_show(item) for item in value) + "]"
+        return "[" + ", ".join(_render(item) for item in value) + "]"
     if isinstance(value, dict):
         return "{...}"
     return repr(value)

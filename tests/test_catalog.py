@@ -215,6 +215,12 @@ BAD_CASES = [
     bad("height-high-box", {"shape": BOX, "size_mm": "[90, 60, 200]"}, "size_mm[2] = 200.0", SAFE),
     bad("height-high-sphere", {"shape": SPHERE, "size_mm": "[160]"}, "size_mm[0] = 160.0", SAFE),
     bad("height-low-tube", {"shape": TUBE, "size_mm": "[110, 45, 20]"}, "size_mm[2] = 20.0", SAFE),
+    bad("modulus-stiffer-than-diamond", {"youngs_modulus_pa": "1e13"}, "youngs_modulus_pa = 10000000000000.0", "<= 1e+12 Pa"),
+    bad("modulus-huge", {"youngs_modulus_pa": "1e308"}, "youngs_modulus_pa = 1e+308", "<= 1e+12 Pa"),
+    bad("size-huge", {"size_mm": "[1e308, 86]"}, "size_mm[0] = 1e+308", "<= 300.0 mm"),
+    bad("size-wider-than-the-hand", {"shape": BOX, "size_mm": "[400, 60, 79]"}, "size_mm[0] = 400.0", "<= 300.0 mm"),
+    bad("name-escape-code", {"name": '"can\\u001b[31m"'}, "name = ", "control character"),
+    bad("name-newline", {"name": '"can\\nred"'}, "name = ", "control character"),
 ]
 
 
@@ -321,3 +327,39 @@ def test_catalog_hash_changes_when_a_file_changes(tmp_path, shipped):
 def test_shapes_constant_lists_the_four_shapes():
     """SHAPES names exactly the four supported shapes."""
     assert SHAPES == ("box", "cylinder", "sphere", "tube")
+
+
+@pytest.mark.parametrize(
+    "lines",
+    [{"youngs_modulus_pa": "1e4"}, {"youngs_modulus_pa": "7e10"}, {"youngs_modulus_pa": "1e12"},
+     {"shape": BOX, "size_mm": "[300, 300, 79]"}, {"name": '"[/] [bold]can[/bold]"'}],
+    ids=["foam", "glass", "diamond", "hand-sized", "markup-name"],
+)
+def test_physical_extremes_and_any_printable_name_load(in_tmp, lines):
+    """Foam to diamond moduli, a 300 mm object and a name with Rich markup characters are valid."""
+    spec = load_object(write_object(in_tmp / "objects", lines))
+    assert spec.name == lines.get("name", VALID_LINES["name"]).strip('"')
+
+
+def test_deeply_nested_toml_is_one_line_bad_input(in_tmp):
+    """TOML nested thousands deep is BadInput naming the file, not a RecursionError."""
+    path = in_tmp / "objects" / "can.toml"
+    path.parent.mkdir()
+    path.write_text("name = " + "[" * 20000 + "]" * 20000 + "\n")
+    with pytest.raises(BadInput, match=r"^objects/can\.toml: not valid TOML: nested too deeply"):
+        load_object(path)
+
+
+def test_an_oversized_file_is_refused_before_it_is_read(in_tmp):
+    """A file above the size cap is BadInput naming the file, its size and the cap; a 2 GB sparse file is refused at once."""
+    from bootstrap.catalog import MAX_FILE_BYTES
+
+    path = in_tmp / "objects" / "can.toml"
+    path.parent.mkdir()
+    path.write_text("# " + "x" * MAX_FILE_BYTES + "\n")
+    with pytest.raises(BadInput, match=rf"^objects/can\.toml: .* bytes, more than {MAX_FILE_BYTES}"):
+        load_object(path)
+    with open(path, "wb") as huge:
+        huge.truncate(2 * 1024**3)
+    with pytest.raises(BadInput, match="more than"):
+        load_object(path)

@@ -8,17 +8,18 @@ from contextlib import contextmanager
 from typing import Callable, Iterator
 
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 
 def print_objects(rows: Sequence[dict[str, Any]]) -> None:
-    """Print the catalog as a table: id, name, shape, height (mm)."""
+    """Print the catalog as a table: id, name, shape, height (mm); names are shown as written (no Rich markup)."""
     table = Table(title="Object catalog")
     for column in ("id", "name", "shape", "height (mm)"):
         table.add_column(column, justify="right" if column.startswith("height") else "left")
     for row in rows:
-        table.add_row(row["id"], row["name"], row["shape"], f"{row['height_mm']:.0f}")
+        table.add_row(row["id"], escape(row["name"]), row["shape"], f"{row['height_mm']:.0f}")
     Console().print(table)
 
 
