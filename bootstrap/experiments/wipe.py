@@ -10,11 +10,12 @@ same result.
 from __future__ import annotations
 
 import time
+from contextlib import ExitStack
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping
 
-from bootstrap.catalog import ObjectSpec
+from bootstrap.catalog import ObjectSpec, check_reference
 from bootstrap.experiments.trial import ground_reference, run_trial
 from bootstrap.seeding import stage_rng
 from bootstrap.sensors.camera import CameraDirtSensor
@@ -125,28 +126,28 @@ def run_wipe(
     config: WorldConfig = WorldConfig(),
     params: WipeParameters = WipeParameters(),
 ) -> WipeResult:
-    """Ground the action with the reference object, then run one wiping trial with ``spec``."""
+    """Ground the action with the reference object, then run one wiping trial with ``spec``.
+
+    The frames folder and the video file are opened before the first simulated step,
+    so an output that cannot be written fails at once (`BadInput`).
+    """
     started = time.perf_counter()
     config = replace(config, surface=options.surface)
-    action, grounding_steps = ground_reference(catalog, options.seed, config, params)
-    noise = stage_rng(options.seed, spec.id, "wipe")
-    recorder = None
-    observers = []
-    if options.frames_dir is not None or options.video_path is not None:
-        recorder = MediaRecorder(options.frames_dir, options.video_path)
-        observers.append(recorder)
-    camera = CameraDirtSensor(action.period_s) if options.camera_on else None
-    haptic = HapticDirtSensor(stage_rng(options.seed, spec.id, "haptic"), options.surface)
-    sensors = [haptic] if camera is None else [haptic, camera]
-    with World(spec, config, noise, gui=options.gui, dirt_rng=stage_rng(options.seed, "table", "dirt_patch")) as world:
-        try:
+    check_reference(catalog)
+    with ExitStack() as outputs:
+        observers = []
+        if options.frames_dir is not None or options.video_path is not None:
+            observers.append(outputs.enter_context(MediaRecorder(options.frames_dir, options.video_path)))
+        action, grounding_steps = ground_reference(catalog, options.seed, config, params)
+        noise = stage_rng(options.seed, spec.id, "wipe")
+        camera = CameraDirtSensor(action.period_s) if options.camera_on else None
+        haptic = HapticDirtSensor(stage_rng(options.seed, spec.id, "haptic"), options.surface)
+        sensors = [haptic] if camera is None else [haptic, camera]
+        with World(spec, config, noise, gui=options.gui, dirt_rng=stage_rng(options.seed, "table", "dirt_patch")) as world:
             trial = run_trial(
                 world, action, sensors, options.amplitude_start, options.adapt, options.periods, params,
                 stop_on=camera, observers=observers,
             )
-        finally:
-            if recorder is not None:
-                recorder.close()
     return WipeResult(
         camera=camera,
         haptic=haptic,

@@ -17,8 +17,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from bootstrap.files import check_output_dir
+from bootstrap.files import make_output_dir
 from bootstrap.haptic import SampleLabel
+from bootstrap.report.figures import save_figure
 
 GREEN, RED, GREY = "#2ca02c", "#d62728", "#9a9a9a"
 
@@ -86,9 +87,7 @@ def plot_force_height(result: Any, path: Path) -> Path:
         f"{_fmt(result.disturbed_precision)}, recall {_fmt(result.disturbed_recall)}"
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def _fmt(value: float | None) -> str:
@@ -161,15 +160,12 @@ def plot_particles(result: Any, path: Path) -> Path:
         ax.set_ylabel("y (m)")
     fig.suptitle(f"{result.task} with {result.tool}, {result.pushes} push(es): remaining share (truth / estimate)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def plot_haptic(result: Any, directory: Path) -> list[Path]:
     """Write both figures of ``result`` (a `bootstrap.experiments.haptic_scenarios.HapticResult`) into ``directory``."""
-    directory = check_output_dir("--plot", directory)
-    directory.mkdir(parents=True, exist_ok=True)
+    directory = make_output_dir("--plot", directory)
     return [
         plot_force_height(result, directory / f"{result.task}_force_height.png"),
         plot_particles(result, directory / f"{result.task}_particles.png"),

@@ -20,6 +20,8 @@ import numpy as np  # noqa: E402
 from bootstrap.catalog import REFERENCE_OBJECT  # noqa: E402
 from bootstrap.cycle.engine import experiment_config, object_results  # noqa: E402
 from bootstrap.cycle.records import ExecutionRecord, ExperimentRecord, GroundActionRecord, PeriodSummary  # noqa: E402
+from bootstrap.files import make_output_dir  # noqa: E402
+from bootstrap.report.figures import save_figure  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 
 SENSOR_MARKERS = {"camera": "o-", "haptic": "s-"}
@@ -49,10 +51,9 @@ def _phase(
 def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
     """Write the run's figures into ``out_dir``; returns the files written."""
     written: list[Path] = []
-    log = RunLog.read(run_dir)
-    try:
-        # Read (and verify) everything before writing anything: a damaged file stops
-        # the command with nothing written.
+    # Read (and verify) everything before writing anything: a damaged file stops
+    # the command with nothing written.
+    with RunLog.read(run_dir) as log, log.decoding():
         force_target_n = experiment_config(log).wipe.force_target_n
         results = object_results(log)
         learning = log.load_telemetry(REFERENCE_OBJECT, 1, GroundActionRecord.STAGE) or {}
@@ -61,9 +62,7 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
             arrays = log.load_telemetry(result.object, result.iteration, ExperimentRecord.STAGE) or {}
             arrays.update(log.load_telemetry(result.object, result.iteration, ExecutionRecord.STAGE) or {})
             data.append((result.object, arrays, result.experiment, result.execution))
-    finally:
-        log.close()
-    out_dir.mkdir(parents=True, exist_ok=True)
+    make_output_dir("--out", out_dir)
     for obj, arrays, experiment, execution in data:
         fig, (ax_force, ax_dirt) = plt.subplots(1, 2, figsize=(11, 3.8))
         t0 = 0.0
@@ -77,20 +76,14 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
         ax_force.legend(fontsize=7)
         ax_dirt.legend(fontsize=7)
         fig.tight_layout()
-        path = out_dir / f"phases_{obj}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(save_figure(fig, out_dir / f"phases_{obj}.png", dpi=110))
         if "main_dirt_before" in arrays:
             fig, axes = plt.subplots(1, 2, figsize=(8, 3.8))
             for ax, key, title in zip(axes, ("main_dirt_before", "main_dirt_after"), ("before", "after")):
                 ax.imshow(arrays[key], origin="lower", cmap="RdPu", vmin=0, vmax=1)
                 ax.set(title=f"{obj}: dirt {title}", xticks=[], yticks=[])
             fig.tight_layout()
-            path = out_dir / f"dirt_{obj}.png"
-            fig.savefig(path, dpi=110)
-            plt.close(fig)
-            written.append(path)
+            written.append(save_figure(fig, out_dir / f"dirt_{obj}.png", dpi=110))
     fig, (ax_a, ax_d) = plt.subplots(1, 2, figsize=(10, 4.2))
     amplitudes = [(e.amplitude_hat, e.main.amplitude, obj) for obj, _, e, _ in data]
     dirt = [(e.dirt_level_hat, e.main.dirt_level, obj) for obj, _, e, _ in data]
@@ -106,8 +99,5 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
         ax.plot([lo, hi], [lo, hi], "k:", lw=0.8)
         ax.set(xlabel=f"predicted {name} ({hat})", ylabel=f"measured {name} ({actual})", title=f"{hat} against {actual}")
     fig.tight_layout()
-    path = out_dir / "predictions.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    written.append(path)
+    written.append(save_figure(fig, out_dir / "predictions.png", dpi=110))
     return written
