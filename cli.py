@@ -2,14 +2,21 @@
 
 Thin by design: parse, call one library function, print.  Exit codes: 0 success,
 2 bad input (one line on stderr naming the file or option, the value and what is
-allowed; nothing written), 1 anything else.
+allowed; nothing written), 130 interrupted (SIGINT or SIGTERM: the run's lease is
+released on the way out), 1 anything else.  Every failure is one line on stderr with
+control characters escaped; ``bootstrap --debug ...`` prints the traceback before it.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import signal
+import sqlite3
 import sys
+import threading
+import traceback
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
@@ -36,6 +43,27 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
+
+@dataclass
+class _Session:
+    """What `main` needs to know about the invocation once a command has failed or been interrupted."""
+
+    debug: bool = False
+    resumable: bool = False
+    """A run is being written: an interrupt says it can be resumed."""
+
+
+_session = _Session()
+
+
+@app.callback()
+def _options(
+    debug: bool = typer.Option(False, "--debug", help="On a failure, print the full traceback before the one-line message."),
+) -> None:
+    """Structural bootstrapping of robotic wiping in PyBullet."""
+    _session.debug = debug
+
+
 CATALOG_HELP = "Directory of object TOML files (default: the shipped objects/)."
 SENSOR_HELP = "Effect sensor the cycle learns from: camera (head camera) or haptic (force and pose)."
 SURFACE_HELP = "Table surface: wood (the kitchen table) or glass (the dirt is a faint film the camera barely sees)."
@@ -47,10 +75,22 @@ def _surface(value: str) -> str:
     return get_surface(value).name
 
 
-def _catalog(catalog: Optional[Path]):
-    from bootstrap.catalog import DEFAULT_CATALOG_DIR, load_catalog
+def _catalog(catalog: Optional[Path], *, reference: bool = False):
+    """The catalog; with ``reference``, checked to hold the object every action is grounded with."""
+    from bootstrap.catalog import DEFAULT_CATALOG_DIR, check_reference, load_catalog
 
-    return load_catalog(catalog if catalog is not None else DEFAULT_CATALOG_DIR)
+    directory = catalog if catalog is not None else DEFAULT_CATALOG_DIR
+    objects = load_catalog(directory)
+    if reference:
+        check_reference(objects, directory)
+    return objects
+
+
+def _run_dir(text: str) -> Path:
+    """``--run``: a folder path; an empty one would silently mean the current directory."""
+    if not text:
+        raise BadInput("--run '': must name a run folder (use --run . for the current directory)")
+    return Path(text)
 
 
 @app.command("objects")
@@ -101,6 +141,11 @@ def probe_command(
         )
 
 
+MAX_PERIODS = 50
+"""Most wiping periods of one `wipe` (about 110 s simulated): the haptic sensor re-estimates the
+whole record every period, so the cost grows with the square of the periods."""
+
+
 def _positive_amplitude(value: Optional[float]) -> Optional[float]:
     if value is not None and (not math.isfinite(value) or value <= 0):
         raise BadInput(f"--amplitude = {value}: must be a finite number > 0")
@@ -116,7 +161,10 @@ def wipe_command(
     adapt: bool = typer.Option(
         True, "--adapt/--no-adapt", help="Explore the amplitude online by the force rule, eq. (5)."
     ),
-    periods: int = typer.Option(6, "--periods", help="Number of wiping periods (at least 1); with the camera, the most: eq. (1) may stop earlier."),
+    periods: int = typer.Option(
+        6, "--periods",
+        help=f"Number of wiping periods, 1 to {MAX_PERIODS}; with the camera, the most: eq. (1) may stop earlier.",
+    ),
     seed: int = typer.Option(0, "--seed", help="Seed of everything random (dirt patch, sensor noise)."),
     gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
     frames: Optional[Path] = typer.Option(
@@ -143,12 +191,12 @@ def wipe_command(
     from bootstrap.report.console import print_wipe
 
     _positive_amplitude(amplitude)
-    if periods < 1:
-        raise BadInput(f"--periods = {periods}: must be an integer >= 1")
+    if not 1 <= periods <= MAX_PERIODS:
+        raise BadInput(f"--periods = {periods}: must be an integer >= 1 and <= {MAX_PERIODS}")
     if seed < 0:
         raise BadInput(f"--seed = {seed}: must be an integer >= 0")
     _surface(surface)
-    objects = _catalog(catalog)
+    objects = _catalog(catalog, reference=True)
     spec = get_object(objects, object_id)
     if gui:
         from bootstrap.sim.bullet import check_gui_available
@@ -208,7 +256,7 @@ def _object_list(text: Optional[str], catalog) -> list[str]:
 @app.command("cycle")
 def cycle_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object of this iteration."),
-    run: Path = typer.Option(..., "--run", help=RUN_HELP),
+    run: str = typer.Option(..., "--run", help=RUN_HELP),
     sensor: str = typer.Option("camera", "--sensor", help=SENSOR_HELP),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
@@ -225,16 +273,18 @@ def cycle_command(
 
     if seed < 0:
         raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    run_dir = _run_dir(run)
     config = _experiment(sensor, surface)
-    objects = _catalog(catalog)
+    objects = _catalog(catalog, reference=True)
     spec = get_object(objects, object_id)
-    row = run_objects(run, objects, [spec.id], seed, config)[0]
+    _session.resumable = True
+    row = run_objects(run_dir, objects, [spec.id], seed, config)[0]
     print(json.dumps(row) if as_json else format_table([row], TABLE_COLUMNS, "markdown"))
 
 
 @app.command("campaign")
 def campaign_command(
-    run: Path = typer.Option(..., "--run", help=RUN_HELP),
+    run: str = typer.Option(..., "--run", help=RUN_HELP),
     objects_text: Optional[str] = typer.Option(
         None, "--objects", help="Comma-separated catalog ids, in order (default: the 12 of Table I, sponge_s first)."
     ),
@@ -253,56 +303,57 @@ def campaign_command(
 
     if seed < 0:
         raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    run_dir = _run_dir(run)
     config = _experiment(sensor, surface)
-    objects = _catalog(catalog)
+    objects = _catalog(catalog, reference=True)
     ids = _object_list(objects_text, objects)
     started = time.perf_counter()
-    with open_cycle(run, objects, seed, config) as cycle:
+    _session.resumable = True
+    with open_cycle(run_dir, objects, seed, config) as cycle:
         with campaign_progress(len(ids), enabled=not as_json) as progress:
             cycle.ctx.progress = progress
             rows = [cycle.run_object(object_id) for object_id in ids]
     wall = time.perf_counter() - started
     if as_json:
-        print(json.dumps(campaign_summary(run, rows, wall)))
+        print(json.dumps(campaign_summary(run_dir, rows, wall)))
     else:
         print(format_table(rows, TABLE_COLUMNS, "markdown"))
 
 
 @app.command("table")
 def table_command(
-    run: Path = typer.Option(..., "--run", help="Run directory to read (not modified)."),
+    run: str = typer.Option(..., "--run", help="Run directory to read (not modified; may be read-only)."),
     fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
 ) -> None:
     """Print the results table (Table I and more) of a run from its log."""
+    run_dir = _run_dir(run)
     from bootstrap.cycle.engine import TABLE_COLUMNS, table_rows
     from bootstrap.report.table import FORMATS, format_table
     from bootstrap.runlog import RunLog
 
     if fmt not in FORMATS:
         raise BadInput(f"--format {fmt}: must be one of {', '.join(FORMATS)}")
-    if not (run / "log.sqlite").is_file():
-        raise BadInput(f"--run {run}: no run log there (expected {run / 'log.sqlite'})")
-    log = RunLog.read(run)
-    try:
-        print(format_table(table_rows(log), TABLE_COLUMNS, fmt))
-    finally:
-        log.close()
+    if not (run_dir / "log.sqlite").is_file():
+        raise BadInput(f"--run {run_dir}: no run log there (expected {run_dir / 'log.sqlite'})")
+    with RunLog.read(run_dir) as log, log.decoding():
+        rows = table_rows(log)
+    print(format_table(rows, TABLE_COLUMNS, fmt))
 
 
 @app.command("plot")
 def plot_command(
-    run: Path = typer.Option(..., "--run", help="Run directory to read (not modified)."),
+    run: str = typer.Option(..., "--run", help="Run directory to read (not modified; may be read-only)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Directory for the PNGs (default: DIR/plots)."),
 ) -> None:
     """Write the run's figures: force and dirt per phase (Fig. 5), predictions against measurements, dirt fields."""
+    run_dir = _run_dir(run)
+    if not (run_dir / "log.sqlite").is_file():
+        raise BadInput(f"--run {run_dir}: no run log there (expected {run_dir / 'log.sqlite'})")
+    from bootstrap.files import check_output_dir
     from bootstrap.report.plots import plot_run
 
-    if not (run / "log.sqlite").is_file():
-        raise BadInput(f"--run {run}: no run log there (expected {run / 'log.sqlite'})")
-    from bootstrap.files import check_output_dir
-
-    target = check_output_dir("--out", out if out is not None else run / "plots")
-    for path in plot_run(run, target):
+    target = check_output_dir("--out", out if out is not None else run_dir / "plots")
+    for path in plot_run(run_dir, target):
         print(path)
 
 
@@ -325,13 +376,15 @@ def haptic_command(
     """
     from bootstrap.catalog import get_object
     from bootstrap.experiments.haptic_scenarios import HapticOptions, check_options, run_haptic_task
-    from bootstrap.files import check_output_dir
+    from bootstrap.files import check_output_dir, make_output_dir
     from bootstrap.report.haptic_plots import plot_haptic, print_haptic
 
     options = HapticOptions(task=task, pushes=push, seed=seed)
     check_options(options)
     plot_dir = None if plot is None else check_output_dir("--plot", plot)
     spec = get_object(_catalog(catalog), tool)
+    if plot_dir is not None:
+        make_output_dir("--plot", plot_dir)  # a folder that cannot be made fails before the scenario
     result = run_haptic_task(spec, options)
     plots = [] if plot_dir is None else plot_haptic(result, plot_dir)
     if as_json:
@@ -351,11 +404,48 @@ def _offending_value(args: list[str], param: object) -> Optional[str]:
     return None
 
 
+def _one_line(text: str) -> str:
+    """``text`` on one line: newlines, escape codes and other control characters shown escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def _message(error: BaseException) -> str:
+    """The one line a failure gives (after ``bootstrap: ``)."""
+    if isinstance(error, BootstrapError):
+        return str(error)
+    if isinstance(error, OSError) and error.strerror:
+        return f"{error.filename}: {error.strerror}" if error.filename else error.strerror
+    if isinstance(error, sqlite3.Error):
+        return f"SQLite: {error}"
+    if isinstance(error, MemoryError):
+        return "out of memory"
+    return f"internal error: {type(error).__name__}: {error} (bootstrap --debug ... shows the traceback)"
+
+
+def _fail(error: BaseException, code: int) -> None:
+    if _session.debug:
+        traceback.print_exception(error)
+    print(f"bootstrap: {_one_line(_message(error))}", file=sys.stderr)
+    sys.exit(code)
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    """SIGTERM as SIGINT: unwind (closing the run and releasing its lease), then exit 130.
+
+    A second SIGTERM while unwinding kills at once (the kernel still frees the run).
+    """
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    raise KeyboardInterrupt
+
+
 def main(argv: Optional[list[str]] = None) -> None:
-    """Entry point: run the app and map failures to exit codes 2 (bad input) and 1."""
+    """Entry point: run the app and map every outcome to its exit code (0, 1, 2, 130) and one line."""
     args = sys.argv[1:] if argv is None else argv
+    _session.debug = _session.resumable = False
+    handles_signals = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _interrupt) if handles_signals else None
     try:
-        app(args=args, prog_name="bootstrap", standalone_mode=False)
+        code = app(args=args, prog_name="bootstrap", standalone_mode=False)
     except NoArgsIsHelpError:
         sys.exit(2)  # Typer has printed the help already
     except UsageError as error:
@@ -363,17 +453,21 @@ def main(argv: Optional[list[str]] = None) -> None:
         value = _offending_value(args, getattr(error, "param", None))
         if value is not None and repr(value) not in message:
             message = f"{message} (got {value!r})"
-        print(f"bootstrap: {message}", file=sys.stderr)
-        sys.exit(2)
-    except BadInput as error:
-        print(f"bootstrap: {error}", file=sys.stderr)
+        print(f"bootstrap: {_one_line(message)}", file=sys.stderr)
         sys.exit(2)
     except (Abort, KeyboardInterrupt):
-        print("bootstrap: interrupted", file=sys.stderr)
-        sys.exit(130)
-    except BootstrapError as error:
-        print(f"bootstrap: {error}", file=sys.stderr)
-        sys.exit(1)
+        code = 130
+    except BadInput as error:
+        _fail(error, 2)
+    except Exception as error:  # one line for everything, never a traceback (see --debug)
+        _fail(error, 1)
+    finally:
+        if handles_signals:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
+    if code == 130:  # Typer turns KeyboardInterrupt into this return value
+        resume = "; run it again to resume" if _session.resumable else ""
+        print(f"bootstrap: interrupted{resume}", file=sys.stderr)
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":

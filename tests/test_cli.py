@@ -210,3 +210,45 @@ def test_bad_cycle_and_campaign_options(tmp_path, run, args, fragments):
     """A bad sensor or surface exits 2 with one line, and no run folder is created."""
     assert_bad_input(run([*args, "--run", str(tmp_path / "r")], tmp_path), *fragments)
     assert not (tmp_path / "r").exists()
+
+
+def _raise(error: BaseException):
+    def fail(*args, **kwargs):
+        raise error
+
+    return fail
+
+
+@pytest.mark.parametrize(
+    "error, code, fragment",
+    [
+        (RuntimeError("stage failed"), 1, "RuntimeError: stage failed"),
+        (ValueError("bad shape"), 1, "ValueError: bad shape"),
+        (OSError(28, "No space left on device", "/runs/a/x.npz"), 1, "/runs/a/x.npz: No space left on device"),
+        (__import__("sqlite3").OperationalError("database or disk is full"), 1, "database or disk is full"),
+        (__import__("bootstrap.errors").errors.BadInput("--thing 3: must be 2"), 2, "bootstrap: --thing 3: must be 2"),
+        (RuntimeError("two\nlines"), 1, "two\\nlines"),
+    ],
+    ids=["RuntimeError", "ValueError", "OSError", "sqlite3", "BadInput", "newline"],
+)
+def test_every_failure_is_one_line_and_debug_shows_the_traceback(tmp_path, run, monkeypatch, error, code, fragment):
+    """Any exception reaches the user as one line (exit 2 bad input, 1 otherwise); `--debug` adds the traceback."""
+    import bootstrap.catalog
+
+    monkeypatch.setattr(bootstrap.catalog, "load_catalog", _raise(error))
+    result = run(["objects"], tmp_path)
+    assert result.returncode == code
+    assert "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("bootstrap: ") and fragment in lines[0], result.stderr
+    debug = run(["--debug", "objects"], tmp_path)
+    assert debug.returncode == code
+    assert "Traceback" in debug.stderr and debug.stderr.strip().splitlines()[-1] == lines[0]
+
+
+def test_names_with_markup_are_printed_as_written(tmp_path, run):
+    """An object name holding Rich markup ("[/]", "[bold]") is printed literally, not interpreted."""
+    catalog = _catalog_with(tmp_path, GOOD.replace('"test can"', '"[/] [bold]can[/bold]"'))
+    result = run(["objects", "--catalog", str(catalog)], tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "[/]" in result.stdout and "[bold]can[/bold]" in result.stdout
