@@ -447,11 +447,13 @@ def test_plot_refuses_to_write_through_a_planted_symlink(tmp_path, reference, ru
 @pytest.mark.parametrize("command", ["table", "plot"])
 def test_a_payload_of_the_wrong_shape_is_a_damaged_log(tmp_path, run, command):
     """A stage payload that is JSON of the wrong structure makes `table`/`plot` exit 2 naming the log, not crash."""
-    from bootstrap.runlog import RunConfig, RunLog
+    from bootstrap.catalog import load_catalog
+    from bootstrap.cycle.config import ExperimentConfig
+    from bootstrap.cycle.engine import run_config
+    from bootstrap.runlog import RunLog
 
     invoke, run = run, tmp_path / "run"
-    config = RunConfig(0, "0" * 64, "camera", {}, "0.0.0")
-    with RunLog.open(run, config) as log:
+    with RunLog.open(run, run_config(load_catalog(), 0, ExperimentConfig())) as log:
         log.record_stage("sponge_s", 1, "explore", {"softness_m": 0.03})
         log.record_stage("sponge_s", 1, "experiment", {"main": [1, 2, 3], "exploration": 7})
         log.record_stage("sponge_s", 1, "execution", {"execution": "none"})
