@@ -267,6 +267,7 @@ def cycle_command(
 
     If OBJECT is already done in the run, print its row and do nothing.
     """
+    _session.resumable = True  # an interrupt from here on: running it again resumes
     from bootstrap.catalog import get_object
     from bootstrap.cycle.engine import TABLE_COLUMNS, run_objects
     from bootstrap.report.table import format_table
@@ -277,7 +278,6 @@ def cycle_command(
     config = _experiment(sensor, surface)
     objects = _catalog(catalog, reference=True)
     spec = get_object(objects, object_id)
-    _session.resumable = True
     row = run_objects(run_dir, objects, [spec.id], seed, config)[0]
     print(json.dumps(row) if as_json else format_table([row], TABLE_COLUMNS, "markdown"))
 
@@ -295,6 +295,7 @@ def campaign_command(
     as_json: bool = typer.Option(False, "--json", help="Print run, rows, wall_s as one JSON object."),
 ) -> None:
     """Run the learning cycle over a list of objects; running it again on the same --run resumes."""
+    _session.resumable = True  # an interrupt from here on: running it again resumes
     import time
 
     from bootstrap.report.console import campaign_progress
@@ -308,7 +309,6 @@ def campaign_command(
     objects = _catalog(catalog, reference=True)
     ids = _object_list(objects_text, objects)
     started = time.perf_counter()
-    _session.resumable = True
     with open_cycle(run_dir, objects, seed, config) as cycle:
         with campaign_progress(len(ids), enabled=not as_json) as progress:
             cycle.ctx.progress = progress
