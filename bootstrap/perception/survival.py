@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import sklearn
 from sklearn.isotonic import IsotonicRegression
 
 SURVIVAL_BIN_M = 0.001
@@ -58,9 +59,13 @@ class SurvivalCurve:
         if occupied.size == 0 or work.size == 0:
             return np.ones_like(work)
         if self._knots is None:
-            fit = IsotonicRegression(increasing=False, y_min=0.0, y_max=1.0, out_of_bounds="clip").fit(
-                (occupied + 0.5) * self.bin_m, self._dirty[occupied] / self._total[occupied], sample_weight=self._total[occupied]
-            )
+            # Refit once per frame: skip scikit-learn's input validation (the bins are finite by construction).
+            with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+                fit = IsotonicRegression(increasing=False, y_min=0.0, y_max=1.0, out_of_bounds="clip").fit(
+                    (occupied + 0.5) * self.bin_m,
+                    self._dirty[occupied] / self._total[occupied],
+                    sample_weight=self._total[occupied],
+                )
             self._knots = (fit.X_thresholds_, fit.y_thresholds_)
         # The fitted curve is linear between its thresholds; `IsotonicRegression.predict`
         # evaluates it with this np.interp (through scipy's interp1d) after validating its
