@@ -12,14 +12,24 @@ Targets (issue 2): >= 15x real time and a ratio <= 2, for the trial's physics an
 (no perception).  The command is timed twice: with ``--no-camera`` and with the head
 camera, the CLI's default since issue 3.
 
+Then the whole ``bootstrap wipe OBJECT --periods 6 --json`` command as a process, with the
+camera on (issue 14's target: >= 15x real time, process start excluded, i.e. the
+command's own ``wall_s``): with the grounding cached (the default after the first
+command), with the cache off (grounding included), and with the render server off
+(frames drawn in the command's own process), interleaved, medians.
+
     python bench/wipe.py [--repeats 5] [--object sponge_s]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -69,6 +79,36 @@ def main() -> None:
     print(f"command real-time factor   median {statistics.median(command_rt):.1f}x  (grounding + trial, --no-camera, process start excluded)")
     print(f"  with the head camera     median {statistics.median(camera_rt):.1f}x  (the default: 12 frames a period, eq. 1 may stop it early)")
     print(f"ratio trial / bare physics median {statistics.median(ratios):.2f}   (target <= 2)")
+    command_variants(args.object, args.repeats)
+
+
+def command_variants(object_id: str, repeats: int) -> None:
+    """The whole command as a process: its own wall_s and the process's, per variant (medians)."""
+    root = Path(__file__).resolve().parent.parent
+    cache = tempfile.mkdtemp(prefix="bench-wipe-cache-")
+    variants = {
+        "camera, grounding cached": {"WIPE_BOOTSTRAP_CACHE": cache},
+        "camera, grounding included": {"WIPE_BOOTSTRAP_CACHE": "off"},
+        "camera, no render server": {"WIPE_BOOTSTRAP_CACHE": cache, "WIPE_BOOTSTRAP_RENDER_SERVER": "0"},
+    }
+    command = [sys.executable, str(root / "cli.py"), "wipe", object_id, "--periods", "6", "--json"]
+    subprocess.run(command, env={**os.environ, "WIPE_BOOTSTRAP_CACHE": cache}, capture_output=True, check=True)  # fills the cache
+    factors: dict[str, list[float]] = {name: [] for name in variants}
+    process: dict[str, list[float]] = {name: [] for name in variants}
+    for _ in range(repeats):
+        for name, env in variants.items():
+            started = time.perf_counter()
+            out = subprocess.run(command, env={**os.environ, **env}, capture_output=True, text=True, check=True)
+            process[name].append(time.perf_counter() - started)
+            data = json.loads(out.stdout)
+            factors[name].append((data["sim_s"] + data["grounding_sim_s"]) / data["wall_s"])
+    print(f"whole `bootstrap wipe {object_id} --periods 6` as a process, {repeats} repeats (medians):")
+    for name in variants:
+        print(
+            f"  {name:28s} {statistics.median(factors[name]):5.1f}x real time (its wall_s)   "
+            f"process {statistics.median(process[name]):5.2f} s"
+        )
+    print("  (target >= 15x with the camera on; simulated time includes the grounding's, cached or not)")
 
 
 if __name__ == "__main__":
