@@ -5,7 +5,7 @@ seconds, simulated seconds and physics steps of the wiping worlds, the ratio of 
 campaign's wall time to bare ``stepSimulation`` of the wiping scene for the same number
 of steps (measured in the same run, right after), and the process's peak memory.
 
-Targets (issue 4): <= 120 s wall for the 12 objects (aim 60) and <= 1 GiB peak memory.
+Targets (issue 14): <= 60 s wall for the 12 objects (aim 45) and <= 1 GiB peak memory.
 
     python bench/campaign.py [--objects a,b,...] [--seed 0]
 """
@@ -42,7 +42,12 @@ def main() -> None:
         rows = run_objects(run, catalog, objects, args.seed)
         wall = time.perf_counter() - started
         summary = campaign_summary(run, rows, wall)
+    from bootstrap.sim import render_server as rs
+
+    if rs._SERVER is not None:
+        rs._SERVER.close()  # so that its peak memory is counted among the children
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    server_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0  # the render server, once it has exited
     bare = bare_stepping_s(catalog["sponge_s"], WorldConfig(), summary["physics_steps"])
     print(f"campaign of {len(objects)} objects, seed {args.seed}")
     print(f"wall time                 {wall:7.1f} s   (target <= 120 s, aim 60)")
@@ -50,7 +55,7 @@ def main() -> None:
     print(f"physics steps             {summary['physics_steps']:7d}")
     print(f"bare stepSimulation       {bare:7.1f} s   for the same steps (sponge_s pressing)")
     print(f"ratio wall / bare physics {wall / bare:7.2f}   (includes probes, camera frames, model fits)")
-    print(f"peak memory               {peak_mib:7.0f} MiB (target <= 1024)")
+    print(f"peak memory               {peak_mib:7.0f} MiB (target <= 1024), render server {server_mib:.0f} MiB")
 
 
 if __name__ == "__main__":
