@@ -50,7 +50,7 @@ def main() -> None:
     server_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0  # the render server, once it has exited
     bare = bare_stepping_s(catalog["sponge_s"], WorldConfig(), summary["physics_steps"])
     print(f"campaign of {len(objects)} objects, seed {args.seed}")
-    print(f"wall time                 {wall:7.1f} s   (target <= 120 s, aim 60)")
+    print(f"wall time                 {wall:7.1f} s   (target <= 60 s, aim 45)")
     print(f"simulated time            {summary['sim_s']:7.1f} s   ({summary['sim_s'] / wall:.1f}x real time)")
     print(f"physics steps             {summary['physics_steps']:7d}")
     print(f"bare stepSimulation       {bare:7.1f} s   for the same steps (sponge_s pressing)")

@@ -399,9 +399,9 @@ def test_survival_curve_is_the_non_increasing_share_still_dirty():
         SurvivalCurve(bin_m=0.0)
 
 
-@pytest.mark.parametrize("events", [1, 30, 20000])
+@pytest.mark.parametrize("events", [1, 2, 30, 400, 20000])
 def test_survival_curve_equals_isotonic_predict_bit_for_bit(events):
-    """SurvivalCurve evaluates its fit exactly as IsotonicRegression.predict does (the oracle), inside and beyond the events."""
+    """SurvivalCurve fits and evaluates exactly as IsotonicRegression.fit and predict do (the oracle), inside and beyond the events."""
     from sklearn.isotonic import IsotonicRegression
 
     rng = np.random.default_rng(events)

@@ -5,8 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import sklearn
-from sklearn.isotonic import IsotonicRegression
+from scipy.optimize import isotonic_regression
 
 SURVIVAL_BIN_M = 0.001
 """Bin width (m of the tool's sliding) of `SurvivalCurve`."""
@@ -20,8 +19,10 @@ class SurvivalCurve:
     visibility threshold, so the survival is close to a step; it is fitted without a
     shape.  The events (`add`) are binned in work (``bin_m``) and a non-increasing
     function of the work is fitted to the share still dirty per bin, weighted by the
-    bin's events (scikit-learn's `IsotonicRegression`).  Beyond the events' range it is
-    held at the nearest fitted value; with no event it is 1 (nothing known to have gone).
+    bin's events (pool adjacent violators, scipy's `isotonic_regression`, the same
+    computation as scikit-learn's `IsotonicRegression.fit`, which a test holds it to bit
+    for bit, without its per-call input validation).  Beyond the events' range it is held
+    at the nearest fitted value; with no event it is 1 (nothing known to have gone).
     """
 
     def __init__(self, bin_m: float = SURVIVAL_BIN_M) -> None:
@@ -59,16 +60,25 @@ class SurvivalCurve:
         if occupied.size == 0 or work.size == 0:
             return np.ones_like(work)
         if self._knots is None:
-            # Refit once per frame: skip scikit-learn's input validation (the bins are finite by construction).
-            with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
-                fit = IsotonicRegression(increasing=False, y_min=0.0, y_max=1.0, out_of_bounds="clip").fit(
-                    (occupied + 0.5) * self.bin_m,
-                    self._dirty[occupied] / self._total[occupied],
-                    sample_weight=self._total[occupied],
-                )
-            self._knots = (fit.X_thresholds_, fit.y_thresholds_)
+            self._knots = _decreasing_fit((occupied + 0.5) * self.bin_m, self._dirty[occupied] / self._total[occupied],
+                                          self._total[occupied])
         # The fitted curve is linear between its thresholds; `IsotonicRegression.predict`
         # evaluates it with this np.interp (through scipy's interp1d) after validating its
         # input, and np.interp's end values are its clip.
         survival = np.interp(work, *self._knots)
         return np.where(work > 0.0, survival, 1.0)
+
+
+def _decreasing_fit(x: np.ndarray, share: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Knots (x, y) of the weighted non-increasing least-squares fit to ``share`` in [0, 1] at sorted unique ``x``.
+
+    The steps of `IsotonicRegression(increasing=False, y_min=0, y_max=1).fit` on unique,
+    sorted inputs with positive weights: each point's weighted mean (y w) / w, pool
+    adjacent violators, the clip, and only the knots where the fit changes.
+    """
+    y = (share * weight) / weight
+    fitted = np.asarray(isotonic_regression(y, weights=weight, increasing=False).x, dtype=float)
+    np.clip(fitted, 0.0, 1.0, fitted)
+    keep = np.ones(len(fitted), dtype=bool)
+    keep[1:-1] = np.not_equal(fitted[1:-1], fitted[:-2]) | np.not_equal(fitted[1:-1], fitted[2:])
+    return x[keep], fitted[keep]
