@@ -406,6 +406,92 @@ def haptic_command(
         print_haptic(result, plots)
 
 
+# ---------------------------------------------------------------- mtrnn (paper 3)
+# The learned policy for wiping 3D objects: CAE + MTRNN from image, touch and joints.
+
+mtrnn_app = typer.Typer(
+    help="Wipe 3D objects with a learned policy (CAE + MTRNN, paper 3): collect, train, experiments 1 and 2.",
+    no_args_is_help=True,
+)
+app.add_typer(mtrnn_app, name="mtrnn")
+
+TORCH_INSTALL = "pip install torch==2.13.0 && pip install -e '.[learned]'"
+TARGETS_HELP = "Directory of 3D target TOML files (default: the shipped objects/targets/)."
+
+
+def _need_torch() -> None:
+    import importlib.util
+
+    if importlib.util.find_spec("torch") is None:
+        raise BadInput(f"mtrnn: PyTorch is not installed; install the learned extra: {TORCH_INSTALL}")
+
+
+def _run_log(run: Path):
+    from bootstrap.runlog import RunLog
+
+    if not (run / "log.sqlite").is_file():
+        raise BadInput(f"--run {run}: no run log there (expected {run / 'log.sqlite'})")
+    return RunLog.read(run)
+
+
+@mtrnn_app.command("run")
+def mtrnn_run_command(
+    run: Path = typer.Option(..., "--run", help=RUN_HELP),
+    targets: Optional[Path] = typer.Option(None, "--targets", help=TARGETS_HELP),
+    seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
+    preset: str = typer.Option("paper", "--preset", help="paper (8 demonstrations per object, 3 and 6 trials) or quick."),
+    as_json: bool = typer.Option(False, "--json", help="Print stage times, peak memory and both tables as one JSON object."),
+) -> None:
+    """Collect demonstrations, train the CAE and the three MTRNNs, run experiments 1 and 2; running it again resumes."""
+    _need_torch()
+    from bootstrap.report.mtrnn_report import mtrnn_run
+    from bootstrap.targets import DEFAULT_TARGETS_DIR, load_targets
+
+    specs = load_targets(targets if targets is not None else DEFAULT_TARGETS_DIR)
+    print(mtrnn_run(run, specs, seed, preset, as_json))
+
+
+@mtrnn_app.command("table")
+def mtrnn_table_command(
+    run: Path = typer.Option(..., "--run", help="Run directory to read (not modified)."),
+    fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
+) -> None:
+    """Print Table IV (experiment 1) and Table V (experiment 2): success rates per side, beside the paper's."""
+    _need_torch()
+    from bootstrap.report.mtrnn_report import mtrnn_tables
+    from bootstrap.report.table import FORMATS
+
+    if fmt not in FORMATS:
+        raise BadInput(f"--format {fmt}: must be one of {', '.join(FORMATS)}")
+    log = _run_log(run)
+    try:
+        print(mtrnn_tables(log, fmt))
+    finally:
+        log.close()
+
+
+@mtrnn_app.command("plot")
+def mtrnn_plot_command(
+    run: Path = typer.Option(..., "--run", help="Run directory to read (not modified)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Directory for the figures (default: DIR/plots)."),
+    video: bool = typer.Option(False, "--video", help="Also write a short video of one trial (experiment 1, untrained 1)."),
+) -> None:
+    """Write the figures: Cs PCA at step 20 (Fig. 8), joints against the nearest demonstration (Fig. 10), tactile traces (Fig. 11), loss curves."""
+    _need_torch()
+    from bootstrap.files import check_output_dir
+    from bootstrap.report.mtrnn_plots import plot_mtrnn_run
+
+    log = _run_log(run)
+    try:
+        target = check_output_dir("--out", out if out is not None else run / "plots")
+        for path in plot_mtrnn_run(log, target, video):
+            print(path)
+    finally:
+        log.close()
+
+# ------------------------------------------------------------ end of mtrnn
+
+
 def _offending_value(args: list[str], param: object) -> Optional[str]:
     """The command-line token given for ``param`` (for messages that do not quote it)."""
     for name in getattr(param, "opts", None) or []:

@@ -1,0 +1,116 @@
+"""Tables IV and V from a run's log (no torch needed): success rates per side, ours beside the paper's.
+
+Table IV: experiment 1, per untrained target and method (the learned policy with image,
+tactile and joint input; the teacher; the nearest-demonstration replay), the share of
+trials whose left, upper and right side were wiped.  Table V: experiment 2, per method
+(the three input sets and the two baselines), the same per training target and side, and
+the mean over the 12 sides.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from bootstrap.runlog import RunLog
+from bootstrap.targets import SIDES
+
+PAPER_TABLE_IV: dict[str, tuple[float, float, float]] = {
+    "untrained_1": (100.0, 100.0, 100.0),
+    "untrained_2": (100.0, 0.0, 100.0),
+    "untrained_3": (100.0, 100.0, 100.0),
+    "untrained_4": (100.0, 100.0, 100.0),
+}
+"""The paper's Table IV (%, left, upper, right)."""
+
+PAPER_TABLE_V: dict[str, dict[str, tuple[float, float, float]]] = {
+    "image_tactile_joint": {"big_cube": (100, 100, 100), "small_cube": (50, 83.3, 100), "big_bowl": (100, 100, 50), "small_bowl": (100, 100, 100)},
+    "image_joint": {"big_cube": (50, 16.7, 0), "small_cube": (50, 33.3, 33.3), "big_bowl": (100, 33.3, 16.7), "small_bowl": (100, 33.3, 0)},
+    "tactile_joint": {"big_cube": (0, 0, 0), "small_cube": (0, 0, 0), "big_bowl": (100, 16.7, 100), "small_bowl": (100, 16.7, 0)},
+}
+"""The paper's Table V (%, left, upper, right per training object)."""
+
+PAPER_TARGETS = ("big_cube", "small_cube", "big_bowl", "small_bowl")
+
+
+def _trials(log: RunLog, experiment: str) -> dict[tuple[str, str], list[dict[str, Any]]]:
+    """Logged trial payloads by (target, method)."""
+    out: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for record in log.stages():
+        if record.stage.startswith(f"{experiment}_"):
+            method = record.stage.split("_", 1)[1]
+            out.setdefault((record.object, method), []).append(record.payload)
+    return out
+
+
+def _rates(trials: list[dict[str, Any]]) -> dict[str, float | None]:
+    """Percentage of trials whose side succeeded (None for a side the target lacks)."""
+    rates: dict[str, float | None] = {}
+    for side in SIDES:
+        values = [t["success"][side] for t in trials if t["success"][side] is not None]
+        rates[side] = 100.0 * sum(values) / len(values) if values else None
+    return rates
+
+
+def table_iv_rows(log: RunLog, with_paper: bool = True) -> list[dict[str, Any]]:
+    """Rows ``object, method, trials, left, upper, right`` (%), then the paper's."""
+    rows = []
+    trials = _trials(log, "exp1")
+    for (target, method), payloads in trials.items():
+        rows.append({"object": target, "method": method, "trials": len(payloads), **_rates(payloads)})
+    rows.sort(key=lambda row: (row["object"], _method_order(row["method"])))
+    if with_paper and {row["object"] for row in rows} <= set(PAPER_TABLE_IV):
+        for target, (left, upper, right) in PAPER_TABLE_IV.items():
+            rows.append({"object": target, "method": "paper", "trials": 3, "left": left, "upper": upper, "right": right})
+    return rows
+
+
+TABLE_IV_COLUMNS = ("object", "method", "trials", "left", "upper", "right")
+
+
+def table_v_columns(targets: list[str]) -> tuple[str, ...]:
+    """``method, trials``, then ``<target> L|U|R`` per target, then ``mean``."""
+    sides = [f"{t} {side[0].upper()}" for t in targets for side in SIDES]
+    return ("method", "trials", *sides, "mean")
+
+
+def table_v_rows(log: RunLog, with_paper: bool = True) -> tuple[list[dict[str, Any]], tuple[str, ...]]:
+    """Rows per method of experiment 2 (%), then the paper's; and the columns."""
+    trials = _trials(log, "exp2")
+    targets = sorted({target for target, _ in trials}, key=lambda t: (PAPER_TARGETS.index(t) if t in PAPER_TARGETS else 99, t))
+    methods = sorted({method for _, method in trials}, key=_method_order)
+    rows = []
+    for method in methods:
+        row: dict[str, Any] = {"method": method, "trials": min(len(trials.get((t, method), [])) for t in targets)}
+        values = []
+        for target in targets:
+            for side, rate in _rates(trials.get((target, method), [])).items():
+                row[f"{target} {side[0].upper()}"] = rate
+                if rate is not None:
+                    values.append(rate)
+        row["mean"] = sum(values) / len(values) if values else None
+        rows.append(row)
+    if with_paper and set(targets) == set(PAPER_TARGETS):
+        for method, per_target in PAPER_TABLE_V.items():
+            row = {"method": f"paper {method}", "trials": 6}
+            values = []
+            for target in targets:
+                for side, rate in zip(SIDES, per_target[target]):
+                    row[f"{target} {side[0].upper()}"] = float(rate)
+                    values.append(float(rate))
+            row["mean"] = sum(values) / len(values)
+            rows.append(row)
+    return rows, table_v_columns(targets)
+
+
+def stage_times(log: RunLog) -> dict[str, float]:
+    """Wall time (s) the logged stages took, summed per kind (demonstration, cae, mtrnn, exp1, exp2)."""
+    times: dict[str, float] = {}
+    for record in log.stages():
+        kind = record.stage.split("_")[0] if record.stage.startswith("exp") else record.stage
+        times[kind] = times.get(kind, 0.0) + float(record.payload.get("wall_s", 0.0))
+    return times
+
+
+def _method_order(method: str) -> int:
+    order = ["image_tactile_joint", "image_joint", "tactile_joint", "teacher", "replay"]
+    return order.index(method) if method in order else len(order)

@@ -1,0 +1,328 @@
+"""The resumable run of paper 3 on the project's run log: collect, train, experiment 1 and 2.
+
+``run_mtrnn(run_dir, targets, seed, preset)`` runs the stages that are not logged yet, in
+order, each one transaction of `bootstrap.runlog.RunLog` seeded from its key
+(`bootstrap.seeding.stage_seed`), so a killed run resumes where it stopped and ends with
+the same tables as an uninterrupted one (a stage in flight, e.g. the MTRNN training, is
+redone from its start with the same seed).
+
+Stages and keys (object, iteration, stage):
+
+* ``(<training target>, k, "demonstration")``, k = 1..n: the teacher plans the task with a
+  seeded style, the replay records it (joints, tactile, frames; telemetry);
+* ``("models", 1, "cae")``: the CAE trained on every replay frame (weights file + sha256);
+* ``("models", 1, "mtrnn")``: the three input sets' MTRNNs trained side by side;
+* ``(<untrained target>, k, "exp1_<method>")``: experiment 1, k = 1..3, methods the learned
+  policy (image + tactile + joint), the teacher and the nearest-demonstration replay;
+* ``(<training target>, k, "exp2_<method>")``: experiment 2, k = 1..6, methods the three
+  input sets, the teacher and the replay.
+
+Every trial of one (target, k) shares its placement jitter, drawn from the key
+(target, k, "<experiment>_placement"), so the methods meet the same placements.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import numpy as np
+import torch
+
+from bootstrap import __version__
+from bootstrap.errors import BadInput
+from bootstrap.learned.cae import CAE, encode, reconstruction_error
+from bootstrap.learned.episode import Episode, ReplayCommander, run_episode
+from bootstrap.learned.mtrnn import INPUT_SETS, IO, MODALITY_SLICES, MTRNN, generation_alpha, io_mask
+from bootstrap.learned.normalise import feature_ranges, joint_ranges, tactile_ranges
+from bootstrap.learned.policy import MTRNNPolicy, NearestReplay, Scalers, single_model
+from bootstrap.learned.teacher import STEPS, TeachingStyle, home_pose, placement_jitter, plan_joints, sample_style
+from bootstrap.learned.training import deterministic, load_weights, save_weights, train_cae, train_mtrnn
+from bootstrap.learned.wipe_rule import side_coverage, side_success
+from bootstrap.runlog import RunConfig, RunLog
+from bootstrap.sim.target_scene import TargetScene, TargetSceneConfig
+from bootstrap.targets import SIDES, targets_hash
+
+MODELS = "models"
+"""The object name of the training stages."""
+
+BASELINES: tuple[str, ...] = ("teacher", "replay")
+EXP1_METHODS: tuple[str, ...] = ("image_tactile_joint", *BASELINES)
+EXP2_METHODS: tuple[str, ...] = (*INPUT_SETS, *BASELINES)
+WEIGHTS_DIR = "weights"
+CAE_THREADS = 1
+"""Torch threads of every stage: on this 2-core machine a second thread made the CAE 7x slower (docs/decisions.md)."""
+
+
+@dataclass(frozen=True)
+class Preset:
+    """How much of everything a run does (written into the run's config)."""
+
+    name: str
+    demos_per_target: int
+    cae_iterations: int
+    mtrnn_iterations: int
+    exp1_trials: int
+    exp2_trials: int
+    jitter_m: float = 0.005
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+PRESETS: dict[str, Preset] = {
+    "paper": Preset("paper", demos_per_target=8, cae_iterations=1000, mtrnn_iterations=6000, exp1_trials=3, exp2_trials=6),
+    "quick": Preset("quick", demos_per_target=2, cae_iterations=120, mtrnn_iterations=250, exp1_trials=1, exp2_trials=1),
+}
+"""``paper``: the paper's 8 demonstrations per object, 3 and 6 trials, and the iterations that
+converge here (docs/decisions.md); ``quick``: a small run for the test suite."""
+
+
+def preset(name: str) -> Preset:
+    """The preset named ``name`` (BadInput for another)."""
+    if name not in PRESETS:
+        raise BadInput(f"--preset {name}: must be one of {', '.join(PRESETS)}")
+    return PRESETS[name]
+
+
+def run_config(targets: Mapping[str, Any], seed: int, chosen: Preset) -> RunConfig:
+    """The settings a run is started with and must be resumed with."""
+    scene = TargetSceneConfig()
+    parameters = {
+        "preset": chosen.to_dict(),
+        "scene": {"shoulder_xyz_m": list(scene.shoulder_xyz_m), "target_xy_m": list(scene.target_xy_m)},
+    }
+    return RunConfig(seed, targets_hash(targets), "mtrnn", parameters, __version__)
+
+
+def training_ids(targets: Mapping[str, Any]) -> list[str]:
+    return [t for t, spec in targets.items() if spec.role == "training"]
+
+
+def untrained_ids(targets: Mapping[str, Any]) -> list[str]:
+    return [t for t, spec in targets.items() if spec.role == "untrained"]
+
+
+@dataclass
+class MtrnnRun:
+    """Runs the stages of one open run log."""
+
+    log: RunLog
+    targets: Mapping[str, Any]
+    preset: Preset
+    progress: Callable[..., None] | None = None
+    scene: TargetSceneConfig = TargetSceneConfig()
+
+    def __post_init__(self) -> None:
+        self._models: tuple[CAE, MTRNN, Scalers] | None = None
+        self._demos: dict[str, Any] | None = None
+
+    # ---------------------------------------------------------------- driver
+    def plan(self) -> list[tuple[str, int, str]]:
+        """Every stage key of the run, in the order it runs them."""
+        keys = [(t, k, "demonstration") for t in training_ids(self.targets) for k in range(1, self.preset.demos_per_target + 1)]
+        keys += [(MODELS, 1, "cae"), (MODELS, 1, "mtrnn")]
+        keys += [(t, k, f"exp1_{m}") for t in untrained_ids(self.targets) for k in range(1, self.preset.exp1_trials + 1) for m in EXP1_METHODS]
+        keys += [(t, k, f"exp2_{m}") for t in training_ids(self.targets) for k in range(1, self.preset.exp2_trials + 1) for m in EXP2_METHODS]
+        return keys
+
+    def run(self) -> dict[str, float]:
+        """Run every missing stage; returns the wall time (s) this call spent per stage kind."""
+        spent: dict[str, float] = {}
+        keys = self.plan()
+        for index, (obj, k, stage) in enumerate(keys):
+            if self.log.has_stage(obj, k, stage):
+                continue
+            self._report(stage=stage, object=obj, trial=k, done=index, total=len(keys))
+            started = time.perf_counter()
+            payload, telemetry = self._stage(obj, k, stage)
+            payload["wall_s"] = time.perf_counter() - started
+            self.log.record_stage(obj, k, stage, payload, telemetry)
+            kind = stage.split("_")[0] if stage.startswith("exp") else stage
+            spent[kind] = spent.get(kind, 0.0) + payload["wall_s"]
+        self._report(stage="done", object="", trial=0, done=len(keys), total=len(keys))
+        return spent
+
+    def _report(self, **fields: Any) -> None:
+        if self.progress is not None:
+            self.progress(**fields)
+
+    def _rng(self, obj: str, k: int, stage: str) -> np.random.Generator:
+        return np.random.default_rng(self.log.stage_seed(obj, k, stage))
+
+    def _stage(self, obj: str, k: int, stage: str) -> tuple[dict[str, Any], dict[str, np.ndarray] | None]:
+        if stage == "demonstration":
+            return self._demonstration(obj, k)
+        if stage == "cae":
+            return self._train_cae()
+        if stage == "mtrnn":
+            return self._train_mtrnn()
+        experiment, method = stage.split("_", 1)
+        return self._trial(obj, k, experiment, method)
+
+    # ---------------------------------------------------------------- stages
+    def _demonstration(self, target: str, k: int):
+        rng = self._rng(target, k, "demonstration")
+        style = sample_style(rng, self.preset.jitter_m)
+        with TargetScene(self.targets[target], self.scene, rng, style.offset_xy_m) as scene:
+            waypoints, _, _ = plan_joints(scene, style)
+            episode = run_episode(scene, home_pose(scene), ReplayCommander(waypoints))
+        return {"style": style.to_dict(), **self._scores(target, episode)}, episode.arrays("demo")
+
+    def _demo_arrays(self) -> dict[str, Any]:
+        """Every demonstration's arrays, stacked in plan order (read from the log once)."""
+        if self._demos is None:
+            keys = [key for key in self.plan() if key[2] == "demonstration"]
+            episodes = [Episode.from_arrays(self.log.load_telemetry(*key), "demo") for key in keys]
+            self._demos = {
+                "names": [f"{key[0]}_{key[1]}" for key in keys],
+                "targets": [key[0] for key in keys],
+                "joints": np.array([e.joints for e in episodes]),
+                "tactile": np.array([e.tactile for e in episodes]),
+                "commands": np.array([e.commands for e in episodes]),
+                "images": np.array([e.images for e in episodes]),
+            }
+        return self._demos
+
+    def _train_cae(self):
+        deterministic(CAE_THREADS)
+        images = self._demo_arrays()["images"]
+        frames = images.reshape(-1, *images.shape[2:])
+        seed = self.log.stage_seed(MODELS, 1, "cae")
+        total = self.preset.cae_iterations
+        model, losses = train_cae(frames, total, seed, lambda **f: self._report(object=MODELS, trial=0, **f))
+        path = self._weights_path("cae.npz")
+        sha = save_weights(path, model)
+        features = encode(model, frames).reshape(*images.shape[:2], -1)
+        check = frames[:: max(1, len(frames) // 400)]
+        mean_error = float(((check / 255.0 - (frames / 255.0).mean(axis=0)) ** 2).mean())
+        payload = {
+            "weights": path.name, "sha256": sha, "iterations": total, "final_loss": float(losses[-1]),
+            "reconstruction_error": reconstruction_error(model, check), "mean_image_error": mean_error,
+            "threads": CAE_THREADS,
+        }
+        return payload, {"loss": losses, "features": features}
+
+    def _train_mtrnn(self):
+        deterministic(1)
+        demos = self._demo_arrays()
+        features = self.log.load_telemetry(MODELS, 1, "cae")["features"]
+        scalers = Scalers(joint_ranges(demos["joints"]), tactile_ranges(demos["tactile"]), feature_ranges(features))
+        data = scalers.scale(demos["joints"], demos["tactile"], features)
+        masks = np.array([io_mask(modalities) for modalities in INPUT_SETS.values()])
+        seed = self.log.stage_seed(MODELS, 1, "mtrnn")
+        model, losses = train_mtrnn(
+            data, masks, self.preset.mtrnn_iterations, seed, lambda **f: self._report(object=MODELS, trial=0, **f)
+        )
+        path = self._weights_path("mtrnn.npz")
+        sha = save_weights(path, model)
+        with torch.no_grad():
+            batch = torch.from_numpy(data.astype(np.float32)).unsqueeze(0).expand(len(masks), -1, -1, -1).contiguous()
+            _, slow = model.teacher_forced(batch)
+        errors = generation_errors(model, data)
+        payload = {
+            "weights": path.name, "sha256": sha, "iterations": self.preset.mtrnn_iterations,
+            "input_sets": list(INPUT_SETS), "scalers": scalers.to_dict(),
+            "final_loss": {name: float(losses[-1, m]) for m, name in enumerate(INPUT_SETS)},
+            "generation_joint_rmse": {name: float(errors[m]) for m, name in enumerate(INPUT_SETS)},
+            "demonstrations": demos["names"], "demonstration_targets": demos["targets"],
+        }
+        return payload, {"loss": losses, "cs": slow.numpy()}
+
+    def models(self) -> tuple[CAE, MTRNN, Scalers]:
+        """The trained CAE, MTRNNs and scalers, loaded from their hash-checked weight files."""
+        if self._models is None:
+            cae_payload = self.log.get_stage(MODELS, 1, "cae")
+            mtrnn_payload = self.log.get_stage(MODELS, 1, "mtrnn")
+            cae = load_weights(self._weights_path(cae_payload["weights"]), cae_payload["sha256"], CAE())
+            masks = np.array([io_mask(INPUT_SETS[name]) for name in mtrnn_payload["input_sets"]])
+            mtrnn = load_weights(
+                self._weights_path(mtrnn_payload["weights"]), mtrnn_payload["sha256"], MTRNN(masks, torch.Generator().manual_seed(0))
+            )
+            self._models = (cae, mtrnn, Scalers.from_dict(mtrnn_payload["scalers"]))
+        return self._models
+
+    def _trial(self, target: str, k: int, experiment: str, method: str):
+        deterministic(1)
+        cae, mtrnn, scalers = self.models()
+        offset = placement_jitter(self._rng(target, k, f"{experiment}_placement"), self.preset.jitter_m)
+        rng = self._rng(target, k, f"{experiment}_{method}")
+        extra: dict[str, Any] = {}
+        records: dict[str, np.ndarray] = {}
+        keep_images = experiment == "exp1" and k == 1 and method == EXP1_METHODS[0]
+        with TargetScene(self.targets[target], self.scene, rng, offset) as scene:
+            home = home_pose(scene)
+            if method == "teacher":
+                waypoints, _, _ = plan_joints(scene, TeachingStyle(offset_xy_m=offset))
+                commander: Any = ReplayCommander(waypoints)
+            elif method == "replay":
+                demos = self._demo_arrays()
+                first = self.log.load_telemetry(MODELS, 1, "cae")["features"][:, 0]
+                commander = NearestReplay(cae, first, demos["commands"], demos["names"])
+            else:
+                index = list(self.log.get_stage(MODELS, 1, "mtrnn")["input_sets"]).index(method)
+                commander = MTRNNPolicy(cae, single_model(mtrnn, index), scalers)
+            episode = run_episode(scene, home, commander, keep_images=keep_images)
+        if isinstance(commander, NearestReplay):
+            extra["nearest_demonstration"] = commander.names[commander.chosen]
+        if isinstance(commander, MTRNNPolicy):
+            records = {f"policy_{name}": value for name, value in commander.records().items()}
+            extra["cs_step20"] = records["policy_cs"][min(20, STEPS - 1)].tolist()
+        payload = {"offset_xy_m": list(offset), "method": method, **extra, **self._scores(target, episode)}
+        return payload, {**episode.arrays("trial"), **records}
+
+    # --------------------------------------------------------------- helpers
+    def _scores(self, target: str, episode: Episode) -> dict[str, Any]:
+        coverage = side_coverage(self.targets[target].profile_path, episode.sample_force, episode.sample_tcp_xz, episode.sample_normal_xz)
+        pressed = episode.sample_force > 0.1
+        return {
+            "coverage": coverage,
+            "success": side_success(coverage),
+            "force_max_n": float(episode.sample_force.max()),
+            "force_mean_in_contact_n": float(episode.sample_force[pressed].mean()) if pressed.any() else 0.0,
+            "contact_share": float(pressed.mean()),
+        }
+
+    def _weights_path(self, name: str) -> Path:
+        folder = Path(self.log.run_dir) / WEIGHTS_DIR
+        folder.mkdir(exist_ok=True)
+        return folder / name
+
+
+def generation_errors(model: MTRNN, data: np.ndarray) -> np.ndarray:
+    """Closed-loop joint error (M,) of each model on sequences (B, T, 34): RMS, scaled units.
+
+    Generation as in the loop (eq. 3 with alpha 1.0 for joints, 0.2 for the rest), the
+    recorded tactile and image data standing in for the live ones: the joints are the
+    model's own, so errors accumulate over the 107 steps.
+    """
+    alpha = torch.from_numpy(generation_alpha().astype(np.float32))
+    batch = torch.from_numpy(data.astype(np.float32)).unsqueeze(0).expand(model.n_models, -1, -1, -1)
+    joints = MODALITY_SLICES["joint"]
+    with torch.no_grad():
+        state = model.zero_state(batch.shape[1])
+        x = batch[:, :, 0]
+        squared = torch.zeros(model.n_models)
+        for t in range(batch.shape[2] - 1):
+            y, state = model.step(x, state)
+            squared += ((y[..., joints] - batch[:, :, t + 1, joints]) ** 2).mean(dim=(1, 2))
+            x = alpha * y + (1 - alpha) * batch[:, :, t + 1]
+    return np.sqrt(squared.numpy() / (batch.shape[2] - 1))
+
+
+def run_mtrnn(
+    run_dir: Path, targets: Mapping[str, Any], seed: int, preset_name: str, progress: Callable[..., None] | None = None
+) -> dict[str, float]:
+    """Open (create or resume) a run and run its missing stages; returns the wall time per stage kind."""
+    chosen = preset(preset_name)
+    if seed < 0:
+        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    if not training_ids(targets):
+        raise BadInput("--targets: no target has role = \"training\"")
+    with RunLog.open(run_dir, run_config(targets, seed, chosen)) as log:
+        return MtrnnRun(log, targets, chosen, progress).run()
+
+
+__all__ = ["IO", "MtrnnRun", "PRESETS", "Preset", "run_mtrnn", "SIDES"]

@@ -1,0 +1,147 @@
+"""Figures of a paper-3 run, from its log (matplotlib, Agg): `bootstrap mtrnn plot --run DIR`.
+
+* ``cs_pca.png``: PCA of the image + tactile + joint model's slow context (Cs) at step 20,
+  the training sequences as circles and the untrained objects' trials (experiment 1) as
+  stars, coloured by object (the paper's Fig. 8);
+* ``joints_<object>.png``: the joint angles (scaled to [-0.9, 0.9]) of experiment 1's first
+  trial on untrained objects 1 and 4 (solid) against the nearest training demonstration
+  (dotted; nearest by the mean squared distance of the joint trajectories), Fig. 10;
+* ``tactile_<object>.png``: the same trials' tactile modules (sum of each module's 4 taxels, N), Fig. 11;
+* ``loss.png``: the CAE's and the three MTRNNs' training loss per iteration;
+* ``trial_untrained_1.mp4`` (``--video``): experiment 1's first learned trial on untrained 1 as the camera saw it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import cv2  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from sklearn.decomposition import PCA  # noqa: E402
+
+from bootstrap.errors import BadInput, BootstrapError  # noqa: E402
+from bootstrap.learned.normalise import Ranges  # noqa: E402
+from bootstrap.runlog import RunLog  # noqa: E402
+
+CS_STEP = 20
+LEARNED = "exp1_image_tactile_joint"
+FIGURE_OBJECTS = ("untrained_1", "untrained_4")
+VIDEO_SCALE = 4
+VIDEO_FPS = 5.0
+
+
+def plot_mtrnn_run(log: RunLog, out_dir: Path, video: bool = False) -> list[Path]:
+    """Write the figures into ``out_dir`` (created); returns their paths."""
+    mtrnn = log.get_stage("models", 1, "mtrnn")
+    if mtrnn is None:
+        raise BadInput(f"--run {log.run_dir}: the MTRNNs are not trained yet; run `bootstrap mtrnn run` first")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = [_loss(log, out_dir, mtrnn), _pca(log, out_dir, mtrnn)]
+    joints = Ranges.from_dict(mtrnn["scalers"]["joint"])
+    demos = {f"{r.object}_{r.iteration}": r for r in log.stages(stage="demonstration")}
+    for target in FIGURE_OBJECTS:
+        arrays = log.load_telemetry(target, 1, LEARNED)
+        if not arrays:
+            continue
+        paths += _trajectories(log, out_dir, target, arrays, joints, demos)
+    if video:
+        paths.append(_video(log, out_dir))
+    return paths
+
+
+def _loss(log: RunLog, out_dir: Path, mtrnn: dict) -> Path:
+    cae = log.load_telemetry("models", 1, "cae")["loss"]
+    losses = log.load_telemetry("models", 1, "mtrnn")["loss"]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.6))
+    left.semilogy(np.arange(1, len(cae) + 1), cae)
+    left.set(title="CAE", xlabel="iteration", ylabel="mean squared pixel error")
+    for m, name in enumerate(mtrnn["input_sets"]):
+        right.semilogy(np.arange(1, len(losses) + 1), losses[:, m], label=name.replace("_", " + "))
+    right.set(title="MTRNN, eq. (4)", xlabel="iteration", ylabel="loss per sequence and step")
+    right.legend()
+    fig.tight_layout()
+    path = out_dir / "loss.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _pca(log: RunLog, out_dir: Path, mtrnn: dict) -> Path:
+    cs = log.load_telemetry("models", 1, "mtrnn")["cs"][0, :, CS_STEP]
+    names = mtrnn["demonstration_targets"]
+    trials = [(r.object, r.payload["cs_step20"]) for r in log.stages(stage=LEARNED)]
+    pca = PCA(n_components=2).fit(cs)
+    fig, ax = plt.subplots(figsize=(6, 5))
+    colours = {}
+    for target in dict.fromkeys(names + [t for t, _ in trials]):
+        colours[target] = f"C{len(colours)}"
+    train = pca.transform(cs)
+    for target in dict.fromkeys(names):
+        mine = np.array([n == target for n in names])
+        ax.scatter(*train[mine].T, marker="o", color=colours[target], label=target)
+    if trials:
+        points = pca.transform(np.array([c for _, c in trials]))
+        for target in dict.fromkeys(t for t, _ in trials):
+            mine = np.array([t == target for t, _ in trials])
+            ax.scatter(*points[mine].T, marker="*", s=160, color=colours[target], edgecolor="k", label=target)
+    ax.set(title=f"Cs at step {CS_STEP}: training (o), untrained (*)", xlabel="PC 1", ylabel="PC 2")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = out_dir / "cs_pca.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _trajectories(log: RunLog, out_dir: Path, target: str, arrays: dict, joints: Ranges, demos: dict) -> list[Path]:
+    mine = joints.scale(arrays["trial_joints"])
+    best, best_name = None, None
+    for name, record in demos.items():
+        theirs = joints.scale(log.load_telemetry(record.object, record.iteration, "demonstration")["demo_joints"])
+        distance = float(((theirs - mine) ** 2).mean())
+        if best is None or distance < best[0]:
+            best, best_name = (distance, theirs), name
+    steps = np.arange(len(mine))
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for j in range(mine.shape[1]):
+        ax.plot(steps, mine[:, j], color=f"C{j}", label=f"joint {j + 1}")
+        ax.plot(steps, best[1][:, j], ":", color=f"C{j}")
+    ax.set(title=f"{target}: generated (solid) and nearest training data {best_name} (dotted)", xlabel="step (0.2 s)", ylabel="scaled angle")
+    ax.legend(fontsize=7, ncol=4)
+    fig.tight_layout()
+    joint_path = out_dir / f"joints_{target}.png"
+    fig.savefig(joint_path, dpi=110)
+    plt.close(fig)
+    tactile = arrays["trial_tactile"]
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    for module in range(3):
+        ax.plot(steps, tactile[:, 4 * module:4 * module + 4].sum(axis=1), label=f"module {module + 1}")
+    ax.axhline(0.1, color="k", lw=0.7, ls="--", label="0.1 N (wipe rule)")
+    ax.set(title=f"{target}: tactile modules", xlabel="step (0.2 s)", ylabel="force (N)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    tactile_path = out_dir / f"tactile_{target}.png"
+    fig.savefig(tactile_path, dpi=110)
+    plt.close(fig)
+    return [joint_path, tactile_path]
+
+
+def _video(log: RunLog, out_dir: Path) -> Path:
+    arrays = log.load_telemetry(FIGURE_OBJECTS[0], 1, LEARNED)
+    if not arrays or "trial_images" not in arrays:
+        raise BadInput(f"--video: run {log.run_dir} has no frames of experiment 1's first trial on {FIGURE_OBJECTS[0]}")
+    frames = arrays["trial_images"]
+    path = out_dir / f"trial_{FIGURE_OBJECTS[0]}.mp4"
+    height, width = frames.shape[1:3]
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), VIDEO_FPS, (width * VIDEO_SCALE, height * VIDEO_SCALE))
+    if not writer.isOpened():
+        raise BootstrapError(f"--video {path}: OpenCV cannot open an MP4 writer here")
+    for frame in frames:
+        big = cv2.resize(frame, (width * VIDEO_SCALE, height * VIDEO_SCALE), interpolation=cv2.INTER_NEAREST)
+        writer.write(cv2.cvtColor(big, cv2.COLOR_RGB2BGR))
+    writer.release()
+    return path

@@ -1,0 +1,150 @@
+"""The learned room's pure parts: the MTRNN against eqs. (1)-(3) by hand, masks, scaling, weights, the wipe rule."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from bootstrap.errors import BadInput  # noqa: E402
+from bootstrap.learned.mtrnn import CF, CS, INPUT_SETS, IO, MTRNN, connectivity, generation_alpha, io_mask  # noqa: E402
+from bootstrap.learned.normalise import Ranges, joint_ranges, tactile_ranges  # noqa: E402
+from bootstrap.learned.policy import single_model  # noqa: E402
+from bootstrap.learned.training import fit_mtrnn, load_weights, save_weights, train_mtrnn  # noqa: E402
+from bootstrap.learned.wipe_rule import side_coverage, side_success  # noqa: E402
+from bootstrap.targets import load_targets  # noqa: E402
+
+
+def _model(masks) -> MTRNN:
+    return MTRNN(np.asarray(masks), torch.Generator().manual_seed(3))
+
+
+def test_one_step_equals_eqs_1_to_3_by_hand():
+    """Two steps of the MTRNN equal eq. (1), (2) and the feedback of eq. (3) computed with numpy."""
+    model = _model([io_mask(INPUT_SETS["image_tactile_joint"])])
+    with torch.no_grad():
+        model.bias.normal_(0, 0.1, generator=torch.Generator().manual_seed(4))
+    rng = np.random.default_rng(0)
+    data = rng.uniform(-0.9, 0.9, (1, 2, 3, IO)).astype(np.float32)
+    out, slow = model.teacher_forced(torch.from_numpy(data), alpha=0.9)
+    w = (model.weight * model.connections)[0].detach().numpy().astype(float)
+    b = model.bias[0, 0].detach().numpy().astype(float)
+    tau = np.r_[np.full(IO, 2.0), np.full(CF, 5.0), np.full(CS, 50.0)]
+    u = np.zeros((2, IO + CF + CS))
+    y = np.tanh(u)
+    x_io = data[0, :, 0].astype(float)
+    for t in range(2):
+        x = np.concatenate((x_io, y[:, IO:]), axis=1)
+        u = (1 - 1 / tau) * u + (1 / tau) * (x @ w.T + b)
+        y = np.tanh(u)
+        np.testing.assert_allclose(out[0, :, t].detach().numpy(), y[:, :IO], atol=1e-5)
+        np.testing.assert_allclose(slow[0, :, t].detach().numpy(), y[:, IO + CF:], atol=1e-5)
+        x_io = 0.9 * y[:, :IO] + 0.1 * data[0, :, t + 1]
+
+
+def test_connections_are_the_classic_mtrnns():
+    """IO talks only to Cf; Cs only to Cf and itself."""
+    mask = connectivity().numpy()
+    io, cf, cs = slice(0, IO), slice(IO, IO + CF), slice(IO + CF, IO + CF + CS)
+    assert mask[io, io].sum() == 0 and mask[io, cs].sum() == 0 and mask[cs, io].sum() == 0
+    assert mask[io, cf].all() and mask[cf, cf].all() and mask[cs, cs].all() and mask[cf, cs].all()
+
+
+def test_generation_alpha_is_table_ii():
+    """1.0 for the 7 joints, 0.2 for the 12 taxels and 15 image features."""
+    alpha = generation_alpha()
+    assert np.all(alpha[:7] == 1.0) and np.all(alpha[7:] == 0.2)
+
+
+def test_a_missing_modality_has_no_effect_and_no_gradient():
+    """A model without image nodes gives the same outputs whatever the image data, and its image weights get no gradient."""
+    model = _model([io_mask(INPUT_SETS["tactile_joint"])])
+    rng = np.random.default_rng(1)
+    data = torch.from_numpy(rng.uniform(-0.9, 0.9, (1, 2, 5, IO)).astype(np.float32))
+    other = data.clone()
+    other[..., 19:] = torch.from_numpy(rng.uniform(-0.9, 0.9, (1, 2, 5, 15)).astype(np.float32))
+    out_a, _ = model.teacher_forced(data)
+    out_b, _ = model.teacher_forced(other)
+    torch.testing.assert_close(out_a[..., :19], out_b[..., :19])
+    model.loss(data).sum().backward()
+    assert float(model.weight.grad[0, :, 19:IO].abs().max()) == 0.0
+
+
+def test_models_side_by_side_equal_models_alone():
+    """Training three input sets in one batched computation gives each the weights it gets when trained alone."""
+    rng = np.random.default_rng(2)
+    data = rng.uniform(-0.9, 0.9, (3, 6, IO))
+    masks = np.array([io_mask(m) for m in INPUT_SETS.values()])
+    together = MTRNN(masks, torch.Generator().manual_seed(5))
+    alone = single_model(together, 1)
+    fit_mtrnn(together, data, 3)
+    fit_mtrnn(alone, data, 3)
+    torch.testing.assert_close(together.weight[1:2], alone.weight, rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(together.bias[1:2], alone.bias, rtol=1e-5, atol=1e-6)
+
+
+def test_training_is_deterministic():
+    """The same seed gives the same MTRNN weights, bit for bit."""
+    rng = np.random.default_rng(3)
+    data = rng.uniform(-0.9, 0.9, (4, 8, IO))
+    masks = np.array([io_mask(INPUT_SETS["image_joint"])])
+    a, _ = train_mtrnn(data, masks, 5, np.random.SeedSequence(9))
+    b, _ = train_mtrnn(data, masks, 5, np.random.SeedSequence(9))
+    assert torch.equal(a.weight, b.weight)
+
+
+def test_weights_round_trip_and_a_changed_file_is_refused(tmp_path):
+    """Saved weights load back equal; a file whose sha256 differs from the log's is refused with BadInput."""
+    model = _model([io_mask(INPUT_SETS["image_joint"])])
+    path = tmp_path / "m.npz"
+    sha = save_weights(path, model)
+    other = load_weights(path, sha, _model([io_mask(INPUT_SETS["image_joint"])]))
+    assert torch.equal(other.weight, model.weight)
+    path.write_bytes(path.read_bytes()[:-1] + b"x")
+    with pytest.raises(BadInput, match="sha256 differs"):
+        load_weights(path, sha, model)
+
+
+def test_scaling_round_trip_and_ranges():
+    """Scaled data lie in [-0.9, 0.9] and unscale back; the taxels share one range from 0."""
+    rng = np.random.default_rng(4)
+    joints = rng.normal(0, 0.5, (10, 7))
+    ranges = joint_ranges(joints)
+    scaled = ranges.scale(joints)
+    assert scaled.min() >= -0.9 and scaled.max() <= 0.9
+    np.testing.assert_allclose(ranges.unscale(scaled), joints)
+    tactile = tactile_ranges(np.abs(rng.normal(0, 1, (10, 12))))
+    assert np.all(tactile.low == 0) and np.all(tactile.high == tactile.high[0])
+    assert Ranges.from_dict(ranges.to_dict()).to_dict() == ranges.to_dict()
+
+
+def _sweep(spec, side: str, share: float, force: float):
+    """Pad poses pressing on ``side`` of the profile over the first ``share`` of its length."""
+    path = spec.profile_path
+    on = np.flatnonzero(path.side == ["left", "upper", "right"].index(side))
+    chosen = on[: max(1, int(len(on) * share))]
+    tcp = path.points_m[chosen] - 0.003 * path.normals[chosen]
+    return np.full(len(chosen), force), tcp, path.normals[chosen]
+
+
+def test_wipe_rule_on_a_known_sweep():
+    """Pressing along 80 % of the big cube's top wipes it (the pad's width adds its half at the end); 0.05 N wipes nothing."""
+    spec = load_targets()["big_cube"]
+    force, tcp, normal = _sweep(spec, "upper", 0.8, 2.0)
+    coverage = side_coverage(spec.profile_path, force, tcp, normal)
+    upper = spec.upper_width_mm / 1000
+    assert coverage["upper"] == pytest.approx(min(1.0, 0.8 + 0.03 / upper), abs=0.02)
+    assert coverage["left"] < 0.3 and coverage["right"] == 0.0
+    assert side_success(coverage) == {"left": False, "upper": True, "right": False}
+    weak = side_coverage(spec.profile_path, force * 0 + 0.05, tcp, normal)
+    assert weak == {"left": 0.0, "upper": 0.0, "right": 0.0}
+
+
+def test_wipe_rule_half_a_side_fails():
+    """Wiping half of a dome's left side is not more than 2/3 of it."""
+    spec = load_targets()["big_bowl"]
+    force, tcp, normal = _sweep(spec, "left", 0.45, 1.0)
+    coverage = side_coverage(spec.profile_path, force, tcp, normal)
+    assert 0.4 < coverage["left"] < 2 / 3
+    assert side_success(coverage)["left"] is False

@@ -1,0 +1,32 @@
+"""The `mtrnn` commands' boundary: the missing extra and bad options exit 2 with one line (no torch needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_without_torch_a_mtrnn_command_exits_2(run, monkeypatch, tmp_path):
+    """With no PyTorch installed, `mtrnn run` exits 2 with one line naming the install command."""
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "torch" else real(name, *a))
+    result = run(["mtrnn", "run", "--run", str(tmp_path / "r")], ROOT)
+    assert result.returncode == 2
+    assert result.stderr.count("\n") == 1
+    assert "pip install torch==2.13.0 && pip install -e '.[learned]'" in result.stderr
+    assert not (tmp_path / "r").exists()
+
+
+def test_unknown_preset_and_missing_run_exit_2(run, tmp_path):
+    """An unknown --preset and a --run without a log exit 2 naming the option."""
+    pytest.importorskip("torch")  # without it the missing extra answers first (tested above)
+    result = run(["mtrnn", "run", "--run", str(tmp_path / "r"), "--preset", "huge"], ROOT)
+    assert result.returncode == 2 and "--preset huge: must be one of paper, quick" in result.stderr
+    assert not (tmp_path / "r").exists()
+    result = run(["mtrnn", "table", "--run", str(tmp_path / "none")], ROOT)
+    assert result.returncode == 2 and "no run log there" in result.stderr

@@ -1,0 +1,161 @@
+"""The paper-3 run with the quick preset: real physics, frames, CAE and MTRNN; tables, plots, kill and resume (slow)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("torch")
+
+from bootstrap.learned.results import TABLE_IV_COLUMNS, table_iv_rows, table_v_rows  # noqa: E402
+from bootstrap.learned.run import MODELS, run_mtrnn  # noqa: E402
+from bootstrap.runlog import RunLog  # noqa: E402
+from bootstrap.targets import load_targets  # noqa: E402
+
+pytestmark = pytest.mark.slow
+
+ROOT = Path(__file__).resolve().parent.parent
+TARGETS = load_targets()
+GENERATION_BOUND = 0.35
+"""Closed-loop joint RMS error (scaled units, range 1.8) the quick preset's full model stays below."""
+
+
+def _keys(run: Path) -> list[tuple]:
+    with sqlite3.connect(run / "log.sqlite") as db:
+        return db.execute("SELECT object, iteration, stage FROM stages ORDER BY seq").fetchall()
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    """A quick-preset run from start to end."""
+    run = tmp_path_factory.mktemp("mtrnn") / "q"
+    started = time.perf_counter()
+    run_mtrnn(run, TARGETS, 0, "quick")
+    return run, time.perf_counter() - started
+
+
+def test_quick_run_is_quick(quick):
+    """The quick preset runs within 2 minutes here."""
+    assert quick[1] < 120
+
+
+def test_cae_reconstructs_better_than_the_mean_image(quick):
+    """The CAE's reconstruction error on the replay frames is below that of the mean frame."""
+    log = RunLog.read(quick[0])
+    try:
+        cae = log.get_stage(MODELS, 1, "cae")
+    finally:
+        log.close()
+    assert cae["reconstruction_error"] < cae["mean_image_error"]
+
+
+def test_mtrnn_learns_and_its_closed_loop_error_is_bounded(quick):
+    """Each MTRNN's loss falls by more than half, and the full model's closed-loop joint error is below the bound."""
+    log = RunLog.read(quick[0])
+    try:
+        mtrnn = log.get_stage(MODELS, 1, "mtrnn")
+        losses = log.load_telemetry(MODELS, 1, "mtrnn")["loss"]
+    finally:
+        log.close()
+    assert np.all(losses[-1] < 0.5 * losses[0])
+    assert mtrnn["generation_joint_rmse"]["image_tactile_joint"] < GENERATION_BOUND
+
+
+def test_a_generated_trial_touches_the_target(quick):
+    """The learned policy, alone in the loop, presses the pad on the target (tactile above the 0.1 N rule)."""
+    log = RunLog.read(quick[0])
+    try:
+        trials = [r.payload for r in log.stages() if r.stage == "exp2_image_tactile_joint"]
+    finally:
+        log.close()
+    assert trials and max(t["contact_share"] for t in trials) > 0.05
+    assert max(t["force_max_n"] for t in trials) > 0.1
+
+
+def test_demonstrations_wipe_every_side(quick):
+    """Every replayed demonstration wipes all three sides (the training data show the task)."""
+    log = RunLog.read(quick[0])
+    try:
+        demos = [r.payload for r in log.stages(stage="demonstration")]
+    finally:
+        log.close()
+    assert len(demos) == 8
+    assert all(all(d["success"].values()) for d in demos)
+
+
+def test_tables_have_every_trial(quick, run):
+    """Table IV has each untrained target x method plus the paper's rows; Table V each method; every format renders."""
+    log = RunLog.read(quick[0])
+    try:
+        rows_iv = table_iv_rows(log)
+        rows_v, columns = table_v_rows(log)
+    finally:
+        log.close()
+    ours = [r for r in rows_iv if r["method"] != "paper"]
+    assert len(ours) == 4 * 3 and set(TABLE_IV_COLUMNS) <= set(ours[0])
+    assert [r["method"] for r in rows_v][:5] == ["image_tactile_joint", "image_joint", "tactile_joint", "teacher", "replay"]
+    assert len(columns) == 2 + 12 + 1
+    for fmt in ("markdown", "csv", "latex", "json"):
+        result = run(["mtrnn", "table", "--run", str(quick[0]), "--format", fmt], ROOT)
+        assert result.returncode == 0, result.stderr
+    parsed = json.loads(run(["mtrnn", "table", "--run", str(quick[0]), "--format", "json"], ROOT).stdout)
+    assert set(parsed) == {"table_iv", "table_v"}
+
+
+def test_plot_writes_the_figures(quick, run, tmp_path):
+    """`mtrnn plot --video` writes the PCA, trajectory, tactile and loss figures and the video."""
+    result = run(["mtrnn", "plot", "--run", str(quick[0]), "--out", str(tmp_path), "--video"], ROOT)
+    assert result.returncode == 0, result.stderr
+    names = {Path(line).name for line in result.stdout.split()}
+    assert {"loss.png", "cs_pca.png", "joints_untrained_1.png", "tactile_untrained_4.png", "trial_untrained_1.mp4"} <= names
+    assert all((tmp_path / name).stat().st_size > 1000 for name in names)
+
+
+def test_killed_in_training_and_in_an_experiment_then_resumed_equals_uninterrupted(quick, tmp_path):
+    """SIGKILL while the MTRNNs train and during experiment 2, then resume: the same tables and stage keys."""
+    reference = quick[0]
+    run = tmp_path / "k"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    command = [sys.executable, str(ROOT / "cli.py"), "mtrnn", "run", "--run", str(run), "--preset", "quick", "--json"]
+    demos = 8
+    for kill_after in (demos + 1, demos + 2 + 12 + 3):  # CAE logged: MTRNN in training; a few trials into experiment 2
+        process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.time() + 240
+        while time.time() < deadline and process.poll() is None:
+            try:
+                if (run / "log.sqlite").exists() and len(_keys(run)) >= kill_after:
+                    time.sleep(0.3 if kill_after == demos + 1 else 0.0)
+                    break
+            except sqlite3.OperationalError:
+                pass
+            time.sleep(0.05)
+        assert process.poll() is None, "the run ended before it could be killed"
+        process.send_signal(signal.SIGKILL)
+        process.wait()
+    result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    resumed = json.loads(result.stdout)
+    assert _keys(run) == _keys(reference)
+    log = RunLog.read(reference)
+    try:
+        assert resumed["table_iv"] == json.loads(json.dumps(table_iv_rows(log)))
+        assert resumed["table_v"] == json.loads(json.dumps(table_v_rows(log)[0]))
+        for obj, k, stage in _keys(reference):
+            if stage in ("cae", "mtrnn"):
+                a = RunLog.read(run)
+                try:
+                    assert a.get_stage(obj, k, stage)["sha256"] == log.get_stage(obj, k, stage)["sha256"]
+                finally:
+                    a.close()
+    finally:
+        log.close()
+
