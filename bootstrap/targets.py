@@ -26,7 +26,6 @@ reported as its upper side.
 from __future__ import annotations
 
 import difflib
-import re
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -34,7 +33,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from bootstrap.catalog import _display, _number, _require, _show, catalog_hash, read_toml
+from bootstrap.catalog import _display, _number, _require, _show, catalog_hash, read_catalog_file
 from bootstrap.errors import BadInput
 
 DEFAULT_TARGETS_DIR: Path = Path(__file__).resolve().parent.parent / "objects" / "targets"
@@ -70,7 +69,6 @@ DEPTH_RANGE_MM: tuple[float, float] = (100.0, 300.0)
 MIN_UPPER_WIDTH_MM: float = 60.0
 """The flat top must hold the hand's pad across it (60 mm wide), mm."""
 
-_ID_PATTERN = re.compile(r"[a-z0-9_]+")
 _ELLIPSE_SEGMENTS = 24
 
 
@@ -234,14 +232,7 @@ def load_target(path: str | Path) -> TargetSpec:
         One line naming the file, the key, the value and what is allowed.
     """
     path = Path(path)
-    where = _display(path)
-    target_id = path.stem
-    if not _ID_PATTERN.fullmatch(target_id):
-        raise BadInput(
-            f"{where}: target id {target_id!r} (the file's stem) must consist of "
-            "lowercase letters, digits and underscores"
-        )
-    data = read_toml(path, where, "target file")
+    target_id, where, data = read_catalog_file(path, "target")
     return _spec_from_table(data, target_id, path, where)
 
 

@@ -31,8 +31,9 @@ def test_taxels_bin_contacts_by_where_they_fall_and_read_zero_without():
     """A contact at a face point lands in its taxel (module along the hand, 2 x 2 within); no contact reads 0."""
     with _scene(taxel_noise_n=0.0, taxel_noise_share=0.0) as scene:
         assert np.all(scene.taxels(np.zeros((0, 2)), np.zeros(0)) == 0)
-        # Along -0.05 m (module 0, second row: -0.06..-0.04), across +0.02 m (column 1).
-        reading = scene.taxels(np.array([[-0.05, 0.02], [0.055, -0.02]]), np.array([1.5, 0.7]))
+        # Along -0.03 m: the second 20 mm bin (module 0, row 1); across +0.02 m: column 1.
+        # Along 0.055 m: the last bin (module 2, row 1); across -0.02 m: column 0.
+        reading = scene.taxels(np.array([[-0.03, 0.02], [0.055, -0.02]]), np.array([1.5, 0.7]))
     expected = np.zeros(12)
     expected[4 * 0 + 2 * 1 + 1] = 1.5
     expected[4 * 2 + 2 * 1 + 0] = 0.7

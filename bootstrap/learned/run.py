@@ -73,7 +73,7 @@ class Preset:
 
 
 PRESETS: dict[str, Preset] = {
-    "paper": Preset("paper", demos_per_target=8, cae_iterations=1000, mtrnn_iterations=6000, exp1_trials=3, exp2_trials=6),
+    "paper": Preset("paper", demos_per_target=8, cae_iterations=1000, mtrnn_iterations=5000, exp1_trials=3, exp2_trials=6),
     "quick": Preset("quick", demos_per_target=2, cae_iterations=120, mtrnn_iterations=250, exp1_trials=1, exp2_trials=1),
 }
 """``paper``: the paper's 8 demonstrations per object, 3 and 6 trials, and the iterations that
