@@ -448,6 +448,7 @@ def mtrnn_run_command(
     from bootstrap.targets import DEFAULT_TARGETS_DIR, load_targets
 
     specs = load_targets(targets if targets is not None else DEFAULT_TARGETS_DIR)
+    _session.resumable = True  # an interrupt from here on: running it again resumes
     print(mtrnn_run(run, specs, seed, preset, as_json))
 
 

@@ -231,20 +231,37 @@ def load_object(path: str | Path) -> ObjectSpec:
         One line naming the file, the key, the value and what is allowed.
     """
     path = Path(path)
+    object_id, where, data = read_catalog_file(path, "object")
+    try:
+        return _spec_from_table(data, object_id, path, where)
+    except RecursionError:  # rendering a deeply nested value for the message
+        raise BadInput(f"{where}: a value is nested too deeply (an object file is flat)") from None
+
+
+def read_catalog_file(path: Path, what: str) -> tuple[str, str, dict[str, Any]]:
+    """A catalog file's id (its stem, checked), its name for messages and its parsed TOML table.
+
+    ``what`` names the kind of entry in messages ("object", "target").
+
+    Raises
+    ------
+    BadInput
+        A malformed id, an unreadable, huge or endless file, or invalid TOML, in one line naming the file.
+    """
     where = _display(path)
-    object_id = path.stem
-    if not _ID_PATTERN.fullmatch(object_id):
+    entry_id = path.stem
+    if not _ID_PATTERN.fullmatch(entry_id):
         raise BadInput(
-            f"{where}: object id {object_id!r} (the file's stem) must consist of "
+            f"{where}: {what} id {entry_id!r} (the file's stem) must consist of "
             "lowercase letters, digits and underscores"
         )
-    raw = _read_bounded(path, where)
+    raw = _read_bounded(path, where, what)
     try:
         data = tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:
         raise BadInput(f"{where}: not valid TOML: the file is not UTF-8 text") from None
     except RecursionError:
-        raise BadInput(f"{where}: not valid TOML: nested too deeply (an object file is flat)") from None
+        raise BadInput(f"{where}: not valid TOML: nested too deeply ({_article(what)} {what} file is flat)") from None
     except tomllib.TOMLDecodeError as error:
         detail = str(error).splitlines()[0] if str(error) else "parse error"
         if len(detail) > _MAX_PARSE_MESSAGE_CHARS:
@@ -254,23 +271,23 @@ def load_object(path: str | Path) -> ObjectSpec:
             keep = max(_MAX_PARSE_MESSAGE_CHARS - len(tail) - 3, 20)
             detail = detail[:keep] + "..." + tail
         raise BadInput(f"{where}: not valid TOML: {detail}") from None
-    try:
-        return _spec_from_table(data, object_id, path, where)
-    except RecursionError:  # rendering a deeply nested value for the message
-        raise BadInput(f"{where}: a value is nested too deeply (an object file is flat)") from None
+    return entry_id, where, data
+
+def _article(word: str) -> str:
+    return "an" if word[:1] in "aeiou" else "a"
 
 
-def _read_bounded(path: Path, where: str) -> bytes:
+def _read_bounded(path: Path, where: str, what: str = "object") -> bytes:
     """The file's bytes, reading at most `MAX_FILE_BYTES` + 1 of them (a huge or endless file is refused)."""
     try:
         with open(path, "rb") as file:
             raw = file.read(MAX_FILE_BYTES + 1)
             size = os.fstat(file.fileno()).st_size
     except OSError as error:
-        raise BadInput(f"{where}: cannot read the object file: {error.strerror or error}") from None
+        raise BadInput(f"{where}: cannot read the {what} file: {error.strerror or error}") from None
     if len(raw) > MAX_FILE_BYTES:
         shown = f"{size} bytes" if size > MAX_FILE_BYTES else "endless"
-        raise BadInput(f"{where}: {shown}, more than {MAX_FILE_BYTES} bytes: not an object file")
+        raise BadInput(f"{where}: {shown}, more than {MAX_FILE_BYTES} bytes: not {_article(what)} {what} file")
     return raw
 
 

@@ -33,7 +33,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from bootstrap.catalog import _display, _number, _require, _show, catalog_hash, read_catalog_file
+from bootstrap.catalog import _number, _require, _show, catalog_hash, read_catalog_file, _display
 from bootstrap.errors import BadInput
 
 DEFAULT_TARGETS_DIR: Path = Path(__file__).resolve().parent.parent / "objects" / "targets"

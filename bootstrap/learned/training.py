@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import hashlib
 import io
-import os
 from pathlib import Path
 from typing import Callable
 
@@ -22,6 +21,7 @@ import numpy as np
 import torch
 
 from bootstrap.errors import BadInput
+from bootstrap.files import write_atomically
 from bootstrap.learned.cae import CAE, to_tensor
 from bootstrap.learned.mtrnn import MTRNN, load_state_arrays, state_arrays
 
@@ -103,9 +103,7 @@ def save_weights(path: Path, module: torch.nn.Module) -> str:
     buffer = io.BytesIO()
     np.savez(buffer, **state_arrays(module))
     data = buffer.getvalue()
-    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    temporary.write_bytes(data)
-    os.replace(temporary, path)
+    write_atomically(path, data)
     return hashlib.sha256(data).hexdigest()
 
 

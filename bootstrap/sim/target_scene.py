@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bootstrap.shapes import Shape
 from bootstrap.sim.arm_model import LEVEL_FLANGE_MATRIX, ArmMount, arm_urdf, tool_in_flange
 from bootstrap.sim.bullet import connect, pybullet
 from bootstrap.sim.kinematics import KinematicModel, pose_error
@@ -62,7 +63,7 @@ forearm passes beside the edge when the pad wipes low on a side."""
 class PadSpec:
     """The wiping pad as the URDF writer's held object (a box, mm and kg)."""
 
-    shape: str = "box"
+    shape: Shape = Shape.BOX
     size_mm: tuple[float, float, float] = (120.0, 60.0, 10.0)
     mass_kg: float = 0.05
 
