@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from bootstrap.learned.cae import CAE, encode
-from bootstrap.learned.mtrnn import CF, IO, IMAGE, JOINTS, MODALITY_SLICES, MTRNN, generation_alpha
+from bootstrap.learned.mtrnn import CF, IO, MODALITY_SLICES, MTRNN, generation_alpha
 from bootstrap.learned.normalise import Ranges
 from bootstrap.sim.kinematics import LOWER_RAD, UPPER_RAD
 
@@ -102,5 +102,3 @@ class NearestReplay:
             self.chosen = int(np.argmin(np.linalg.norm(self.first_features - features, axis=1)))
         return self.commands[self.chosen][t]
 
-
-__all__ = ["MTRNNPolicy", "NearestReplay", "Scalers", "single_model", "JOINTS", "IMAGE"]

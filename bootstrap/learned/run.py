@@ -35,7 +35,7 @@ from bootstrap import __version__
 from bootstrap.errors import BadInput
 from bootstrap.learned.cae import CAE, encode, reconstruction_error
 from bootstrap.learned.episode import Episode, ReplayCommander, run_episode
-from bootstrap.learned.mtrnn import INPUT_SETS, IO, MODALITY_SLICES, MTRNN, generation_alpha, io_mask
+from bootstrap.learned.mtrnn import INPUT_SETS, MODALITY_SLICES, MTRNN, generation_alpha, io_mask
 from bootstrap.learned.normalise import feature_ranges, joint_ranges, tactile_ranges
 from bootstrap.learned.policy import MTRNNPolicy, NearestReplay, Scalers, single_model
 from bootstrap.learned.teacher import STEPS, TeachingStyle, home_pose, placement_jitter, plan_joints, sample_style
@@ -43,7 +43,7 @@ from bootstrap.learned.training import deterministic, load_weights, save_weights
 from bootstrap.learned.wipe_rule import side_coverage, side_success
 from bootstrap.runlog import RunConfig, RunLog
 from bootstrap.sim.target_scene import TargetScene, TargetSceneConfig
-from bootstrap.targets import SIDES, targets_hash
+from bootstrap.targets import targets_hash
 
 MODELS = "models"
 """The object name of the training stages."""
@@ -324,5 +324,3 @@ def run_mtrnn(
     with RunLog.open(run_dir, run_config(targets, seed, chosen)) as log:
         return MtrnnRun(log, targets, chosen, progress).run()
 
-
-__all__ = ["IO", "MtrnnRun", "PRESETS", "Preset", "run_mtrnn", "SIDES"]

@@ -26,7 +26,7 @@ import numpy as np
 
 from bootstrap.errors import ControlError
 from bootstrap.sim.kinematics import LOWER_RAD, UPPER_RAD
-from bootstrap.sim.target_scene import TargetScene, face_rotation
+from bootstrap.sim.target_scene import PadSpec, TargetScene, face_rotation
 
 STEPS: int = 108
 """Steps of one motion (the paper: 21.6 s at 5 Hz)."""
@@ -43,8 +43,8 @@ CORNER_DEG: float = 15.0
 APPROACH_STANDOFF_M: float = 0.04
 """Where the approach ends, off the start point along its normal, before pressing (m)."""
 
-PAD_HALF_WIDTH_M: float = 0.03
-"""Half the pad's width across the hand (along the profile), m (`bootstrap.sim.target_scene.PadSpec`)."""
+PAD_HALF_WIDTH_M: float = PadSpec().size_mm[1] / 2000.0
+"""Half the pad's width across the hand (along the profile), m."""
 
 TABLE_CLEARANCE_M: float = 0.008
 """The pad's lower edge stays this far above the table while it wipes (m)."""
@@ -87,10 +87,6 @@ class TeachingStyle:
     def to_dict(self) -> dict:
         """JSON form."""
         return {**asdict(self), "offset_xy_m": list(self.offset_xy_m)}
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "TeachingStyle":
-        return cls(**{**data, "offset_xy_m": tuple(data["offset_xy_m"])})
 
 
 def sample_style(rng: np.random.Generator, jitter_m: float) -> TeachingStyle:

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from bootstrap.learned.teacher import PAD_HALF_WIDTH_M
 from bootstrap.targets import SIDES, ProfilePath
 
 FORCE_THRESHOLD_N: float = 0.1
 SUCCESS_SHARE: float = 2.0 / 3.0
 FACE_CONFORM_M: float = 0.002
 """How far below the face's plane the soft cover still touches the surface (m)."""
-FACE_HALF_WIDTH_M: float = 0.03
-"""Half the pad's width along the profile (m), `bootstrap.sim.target_scene.PadSpec`."""
 
 
 def wiped_points(
@@ -40,7 +39,7 @@ def wiped_points(
     relative = profile.points_m[None, :, :] - centre[:, None, :]
     depth = np.einsum("spk,sk->sp", relative, normal)
     across = np.einsum("spk,sk->sp", relative, tangent)
-    return ((depth >= -FACE_CONFORM_M) & (np.abs(across) <= FACE_HALF_WIDTH_M)).any(axis=0)
+    return ((depth >= -FACE_CONFORM_M) & (np.abs(across) <= PAD_HALF_WIDTH_M)).any(axis=0)
 
 
 def side_coverage(

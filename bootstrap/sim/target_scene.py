@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from bootstrap.shapes import Shape
-from bootstrap.sim.arm_model import LEVEL_FLANGE_MATRIX, ArmMount, arm_urdf, tool_in_flange
+from bootstrap.sim.arm_model import ArmMount, arm_urdf, tool_in_flange
 from bootstrap.sim.bullet import connect, pybullet
 from bootstrap.sim.kinematics import KinematicModel, pose_error
 
