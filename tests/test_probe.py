@@ -13,6 +13,7 @@ import pytest
 from scipy.stats import spearmanr
 
 from bootstrap.catalog import TABLE_I_ORDER, load_catalog
+from bootstrap.errors import ControlError
 from bootstrap.sim.softbody_probe import ProbeSetup, SoftBodyProbeScene, lame_parameters
 from bootstrap.sim.tetmesh import boundary_faces, mesh_for, snap_levels, vtk_text
 from bootstrap.skills.probe import GRIP_FORCES_N, TABLE_I_SOFTNESS_M, ProbeResult, probe_object
@@ -188,3 +189,43 @@ def test_probe_result_is_json_ready(probes):
     assert set(out) == {"object", "softness_m", "height_mm", "grip_forces_n", "wall_s"}
     assert out["grip_forces_n"] == list(GRIP_FORCES_N)
     assert json.loads(json.dumps(out)) == out
+
+
+EXAMPLES = load_catalog(Path(__file__).resolve().parent.parent / "examples" / "objects")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("object_id", ["wooden_block", "glass_jar", "rubber_block"])
+def test_stiff_objects_measure_as_rigid(object_id):
+    """Wood, glass and rubber (1e10, 6e10, 2e6 Pa) are measured, not refused: s within 0.5 mm of a rigid body's 0, h exact."""
+    spec = EXAMPLES[object_id]
+    result = probe_object(spec)
+    assert 0.0 <= result.softness_m <= 0.0005
+    assert result.height_mm == pytest.approx(spec.height_mm, abs=0.01)
+
+
+@pytest.mark.slow
+def test_stiff_bodies_scale_as_one_over_youngs_modulus():
+    """Above the reference modulus the scaled squeeze is the same dynamic system: s halves when E doubles (2 %), and at 100 E it is s / 100 within 2 um."""
+    spec = CATALOG["cardboard_box"]
+    moduli = (1.0e6, 2.0e6, 1.0e8)
+    softness = [probe_object(dataclasses.replace(spec, youngs_modulus_pa=e)).softness_m for e in moduli]
+    assert softness[0] / softness[1] == pytest.approx(2.0, rel=0.02)
+    assert softness[2] == pytest.approx(softness[0] / 100.0, abs=2.0e-6)
+
+
+def test_the_stiffness_scale_leaves_the_catalog_alone():
+    """The catalog's moduli are below the reference modulus, so their probe numerics are unscaled (scale 1)."""
+    setup = ProbeSetup()
+    assert all(setup.stiffness_scale(spec.youngs_modulus_pa) == 1.0 for spec in CATALOG.values())
+    assert setup.stiffness_scale(4.0 * setup.reference_modulus_pa) == 4.0
+
+
+@pytest.mark.slow
+def test_a_body_squeezed_flat_is_a_one_line_error():
+    """A ball too soft for 25 N is a ControlError of one line naming the object and the moduli that work."""
+    spec = dataclasses.replace(CATALOG["styrofoam_ball"], youngs_modulus_pa=2.0e4)
+    with pytest.raises(ControlError) as error:
+        probe_object(spec)
+    message = str(error.value)
+    assert "\n" not in message and "styrofoam_ball" in message and "1e4 Pa" in message and "1e12 Pa" in message

@@ -23,6 +23,12 @@ Modelling (the reasons and their figures are in docs/decisions.md, "Simulation")
 * **No gravity**: the soft body is lightly damped, so its weight would make it ring.
 * **Numerics**: ``NeoHookeanDamping`` (`ProbeSetup.neo_hookean_damping`), the soft body's mass scaled
   by ``inertia_scale`` (quasi-static mass scaling), 1 ms steps.
+* **Stiff bodies** (E above `ProbeSetup.reference_modulus_pa`): the soft body's mass, the
+  pads' mass and the pads' viscous term are all multiplied by ``E / reference_modulus_pa``
+  (`ProbeSetup.stiffness_scale`).  With stiffness, inertia and damping scaled alike the
+  squeeze is the same dynamic system as that of a body at the reference modulus (same
+  time scales, so the same 1 ms steps and settling), whose displacements are
+  ``reference / E`` times as large: the FEM still measures the body, from foam to glass.
 * **Force control**: the pads run under ``TORQUE_CONTROL`` with a viscous term,
   ``f = f_grip - c v``, the grip force ramped over ``grip_ramp_s``; the pads count as
   stopped when the mean of their distance over a window moves less than a tolerance,
@@ -59,6 +65,13 @@ from bootstrap.sim.tetmesh import GripPatch, ShapeSpec, TetMesh, boundary_nodes,
 
 RIGID_COLLISION_MARGIN_M = 0.001
 """PyBullet's default collision margin of a created rigid shape (m); touch offset."""
+
+PROBE_MODULUS_RANGE_PA = (1.0e4, 1.0e12)
+"""About the Young's moduli (Pa) the probe measures at the catalog's sizes (docs/decisions.md,
+"Simulation"): much softer, 25 N squeezes a body flat (its mesh inverts)."""
+
+SPHERE_MIN_MODULUS_PA = 5.0e4
+"""The softest sphere of the catalog's size the probe measures (Pa): the pads pinch a soft ball through."""
 
 TOUCH_LATENCY_STEPS = 2
 """Steps between the palm crossing the contact distance and ``getContactPoints``
@@ -123,6 +136,10 @@ class ProbeSetup:
         Time over which the grip force ramps from its last value to a new one (s).
     inertia_scale : float
         Factor on the soft body's mass (module docstring: mass scaling).
+    reference_modulus_pa : float
+        The stiffest Young's modulus (Pa) the numerics above are set for (the shipped
+        catalog's moduli lie below it); a stiffer body is simulated with
+        `stiffness_scale` (module docstring: stiff bodies).
     """
 
     pad_size_mm: tuple[float, float] = (50.0, 50.0)
@@ -145,6 +162,11 @@ class ProbeSetup:
     max_squeeze_steps: int = 3000
     grip_ramp_s: float = 0.1
     inertia_scale: float = 10.0
+    reference_modulus_pa: float = 2.0e5
+
+    def stiffness_scale(self, youngs_modulus_pa: float) -> float:
+        """Factor on the body's mass and the pads' mass and damping for a body of this modulus (>= 1)."""
+        return max(1.0, youngs_modulus_pa / self.reference_modulus_pa)
 
     @property
     def patch(self) -> GripPatch:
@@ -169,6 +191,12 @@ def lame_parameters(youngs_modulus_pa: float, poisson_ratio: float) -> tuple[flo
     mu = youngs_modulus_pa / (2.0 * (1.0 + poisson_ratio))
     lam = youngs_modulus_pa * poisson_ratio / ((1.0 + poisson_ratio) * (1.0 - 2.0 * poisson_ratio))
     return mu, lam
+
+
+def _sci(value: float) -> str:
+    """A modulus for a message: ``1e4``, ``5e4``, ``1e12``."""
+    mantissa, exponent = f"{value:.0e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
 
 
 @contextlib.contextmanager
@@ -223,6 +251,7 @@ class SoftBodyProbeScene:
         self.setup = setup
         self.steps = 0
         self.mu_pa, self.lambda_pa = lame_parameters(spec.youngs_modulus_pa, spec.poisson_ratio)
+        self.scale = setup.stiffness_scale(spec.youngs_modulus_pa)
         self.mesh: TetMesh = mesh_for(spec, setup.max_nodes_per_axis, setup.patch)
         self._client = connect(gui, (0.35, 30, -25, (0.0, 0.0, 0.05)))
         self._pads: int | None = None
@@ -253,7 +282,7 @@ class SoftBodyProbeScene:
                     str(path),
                     basePosition=[0, 0, 0],
                     scale=1.0,
-                    mass=spec.mass_kg * setup.inertia_scale,
+                    mass=spec.mass_kg * setup.inertia_scale * self.scale,
                     useNeoHookean=1,
                     NeoHookeanMu=self.mu_pa,
                     NeoHookeanLambda=self.lambda_pa,
@@ -439,7 +468,7 @@ class SoftBodyProbeScene:
             -1,
             -1,
             basePosition=[0, 0, height_m],
-            linkMasses=[setup.pad_mass_kg, setup.pad_mass_kg],
+            linkMasses=[setup.pad_mass_kg * self.scale] * 2,
             linkCollisionShapeIndices=[-1, -1],
             linkVisualShapeIndices=[visual, visual],
             linkPositions=[[faces[0] - thickness / 2, 0, 0], [faces[1] + thickness / 2, 0, 0]],
@@ -485,7 +514,7 @@ class SoftBodyProbeScene:
         cid, setup = self._client, self.setup
         window = setup.settle_window_steps
         tolerance = setup.settle_speed_m_s * window * setup.timestep_s
-        damping = setup.pad_damping_n_s_m
+        damping = setup.pad_damping_n_s_m * self.scale
         ramp_steps = max(1, int(round(setup.grip_ramp_s / setup.timestep_s)))
         start_force = self._grip_force_n
         history: list[float] = []
@@ -501,9 +530,11 @@ class SoftBodyProbeScene:
             self.step()
             distance = self.pad_distance()
             if not math.isfinite(distance) or distance <= 0.0:
+                low, high = (_sci(e) for e in PROBE_MODULUS_RANGE_PA)
                 raise ControlError(
-                    f"probe of {self.spec.id}: the soft body collapsed under {grip_force_n} N "
-                    f"(pad distance {distance:.4g} m)"
+                    f"probe of {self.spec.id}: the soft body (E = {self.spec.youngs_modulus_pa:.3g} Pa) collapsed "
+                    f"under {grip_force_n:g} N (pad distance {distance:.3g} m): the probe measures moduli from about "
+                    f"{low} Pa (a sphere {_sci(SPHERE_MIN_MODULUS_PA)} Pa) to {high} Pa; a softer body is squeezed flat"
                 )
             history.append(distance)
             # Stopped: the mean distance over the last window moved less than the
