@@ -179,3 +179,17 @@ def atomic_path(path: Path) -> Iterator[Path]:
             raise
     finally:
         os.close(folder_fd)
+
+
+def check_output_file(option: str, path: Path) -> Path:
+    """``path`` for ``option`` if it can be written as a file (not a directory or a symlink) in an existing, writable directory."""
+    path = Path(path)
+    if path.is_symlink():
+        raise BadInput(f"{option} {path}: a symbolic link; refusing to write through it")
+    if path.is_dir():
+        raise BadInput(f"{option} {path}: is a directory")
+    if not path.parent.is_dir():
+        raise BadInput(f"{option} {path}: directory {path.parent} does not exist")
+    if not _writable(path.parent):
+        raise BadInput(f"{option} {path}: cannot write into {path.parent} (read-only or not permitted)")
+    return path

@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -47,7 +47,8 @@ from bootstrap.catalog import ObjectSpec
 from bootstrap.errors import BadInput, ControlError
 from bootstrap.geometry import Footprint, Region, footprint_half_extents
 from bootstrap.haptic import ParticleSet, SampleLabel, Task, estimate_effect, recovery_waypoints
-from bootstrap.haptic.calibration import absorb_calibration, contact_model_for
+from bootstrap.experiments.haptic_calibration import calibrate_object, calibration_for
+from bootstrap.haptic.calibration import AbsorbCalibration, absorb_calibration, contact_model_for
 from bootstrap.haptic.contact_model import ContactModel
 from bootstrap.seeding import stage_rng
 from bootstrap.sensors.haptic import tool_footprint
@@ -481,19 +482,47 @@ def _reach_of(world: World, params: StrokeParameters) -> Callable[[float, float]
     return reachable
 
 
-def run_haptic_task(spec: ObjectSpec, options: HapticOptions, config: WorldConfig = WorldConfig(), params: StrokeParameters = StrokeParameters()) -> HapticResult:
+def haptic_calibration_for(
+    spec: ObjectSpec,
+    catalog: Mapping[str, ObjectSpec],
+    options: HapticOptions,
+    calibration: AbsorbCalibration | None = None,
+    notify: Callable[[str], None] | None = None,
+    config: WorldConfig = WorldConfig(),
+) -> AbsorbCalibration:
+    """The contact models a scenario estimates with: ``calibration`` (default: shipped), with an absorb tool it
+    lacks calibrated first from camera-observed trials (`bootstrap.experiments.haptic_calibration.calibration_for`).
+
+    Collect and skim use the paper's sponge model, so they need no tool calibration.
+    """
+    base = absorb_calibration() if calibration is None else calibration
+    if Task(options.task) is not Task.ABSORB:
+        return base
+    return calibration_for(spec, base, config.surface, lambda: calibrate_object(spec, catalog, options.seed), notify=notify)
+
+
+def run_haptic_task(
+    spec: ObjectSpec,
+    options: HapticOptions,
+    config: WorldConfig = WorldConfig(),
+    params: StrokeParameters = StrokeParameters(),
+    calibration: AbsorbCalibration | None = None,
+) -> HapticResult:
     """Run one haptic scenario end to end (module docstring, steps 1-5).
 
     Seeds: one `numpy.random.SeedSequence` per purpose, keyed (seed, tool, purpose) as
     the run log keys stages; the dirt patch is the table's, as in `bootstrap wipe`.
+    ``calibration`` holds the absorb contact models (default: the shipped ones; see
+    `bootstrap.experiments.haptic_calibration.calibration_for` for a tool they lack).
     """
     check_options(options)
+    calibration = absorb_calibration() if calibration is None else calibration
     started = time.perf_counter()
     task = Task(options.task)
     seed, tool_id = options.seed, spec.id
     dirt_rng = stage_rng(seed, "table", "dirt_patch")
     with World(spec, config, stage_rng(seed, tool_id, f"haptic-{task.value}-sensor"), dirt_rng=dirt_rng) as world:
-        tool = tool_footprint(world.spec, absorb_calibration().sphere_indentation_share.get(world.spec.id))
+        tool = tool_footprint(world.spec, calibration.sphere_indentation_share.get(world.spec.id))
         scenario = build_scenario(task, config, tool, _reach_of(world, params))
         if scenario.board is not None:
             chippings = ChippingSpec(count=options.chippings, spawn_region=scenario.medium_region)
@@ -507,8 +536,8 @@ def run_haptic_task(spec: ObjectSpec, options: HapticOptions, config: WorldConfi
         truth_after = truth_remaining(world, scenario)
         truth_maps["after"] = _snapshot(world, scenario)
 
-        model = contact_model_for(tool_id, task, config.surface)
-        patch_fill = absorb_calibration().patch_fill if task is Task.ABSORB else 1.0
+        model = contact_model_for(tool_id, task, calibration)
+        patch_fill = calibration.patch_fill if task is Task.ABSORB else 1.0
         particle_rng = stage_rng(seed, tool_id, f"haptic-{task.value}-particles")
         if task is Task.ABSORB:
             centre, radii = scenario.medium_ellipse

@@ -13,10 +13,12 @@ import time
 from contextlib import ExitStack
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 from bootstrap.catalog import ObjectSpec, check_reference
+from bootstrap.experiments.haptic_calibration import calibrate_standalone, calibration_for
 from bootstrap.experiments.trial import ground_reference, run_trial
+from bootstrap.haptic.calibration import AbsorbCalibration
 from bootstrap.seeding import stage_rng
 from bootstrap.sensors.camera import CameraDirtSensor
 from bootstrap.sensors.haptic import HapticDirtSensor
@@ -126,11 +128,17 @@ def run_wipe(
     options: WipeOptions,
     config: WorldConfig = WorldConfig(),
     params: WipeParameters = WipeParameters(),
+    calibration: AbsorbCalibration | None = None,
+    notify: Callable[[str], None] | None = None,
 ) -> WipeResult:
     """Ground the action with the reference object, then run one wiping trial with ``spec``.
 
     The frames folder and the video file are opened before the first simulated step,
-    so an output that cannot be written fails at once (`BadInput`).
+    so an output that cannot be written fails at once (`BadInput`).  The haptic sensor
+    estimates with ``calibration`` (default: the shipped contact models); a tool they
+    lack is calibrated first from camera-observed trials on wood with this seed
+    (`bootstrap.experiments.haptic_calibration.calibration_for`, which tells
+    ``notify``), or refused with `BadInput` on a table where the camera cannot.
     """
     started = time.perf_counter()
     config = replace(config, surface=options.surface)
@@ -142,9 +150,14 @@ def run_wipe(
         if options.frames_dir is not None or options.video_path is not None:
             observers.append(outputs.enter_context(MediaRecorder(options.frames_dir, options.video_path)))
         action, grounding_steps = ground_reference(catalog, options.seed, config, params)
+        # Called only where the camera sees the dirt, i.e. on the table the action was grounded on.
+        calibration = calibration_for(
+            spec, calibration, options.surface,
+            lambda: calibrate_standalone(spec, action, options.seed, "bootstrap wipe", config), notify=notify,
+        )
         noise = stage_rng(options.seed, spec.id, "wipe")
         camera = CameraDirtSensor(action.period_s) if options.camera_on else None
-        haptic = HapticDirtSensor(stage_rng(options.seed, spec.id, "haptic"), options.surface)
+        haptic = HapticDirtSensor(stage_rng(options.seed, spec.id, "haptic"), options.surface, calibration=calibration)
         sensors = [haptic] if camera is None else [haptic, camera]
         with World(spec, config, noise, gui=options.gui, dirt_rng=stage_rng(options.seed, "table", "dirt_patch")) as world:
             trial = run_trial(

@@ -5,9 +5,15 @@ and a surface, as in the paper, where it was set empirically.  It is not a knob 
 against the ground truth.  For absorbing the pink sand (every wiping trial) we
 calibrate it per tool from trials the head camera can observe: wood table, arm
 parked out of view after 1, 3 and 6 wiping periods, the camera's dirt level against
-the estimator's (`bench/calibrate_haptic.py` writes `data/contact_models.json` and
-records the seeds it used, which differ from the seeds the estimator is judged on).
-The same file holds the share of its bounding box the sand heap covers, as the camera
+the estimator's.  This module is the pure part: `fit_absorb_model` (the grid search of
+mu, f_max and a sphere's indentation against the camera's d / d_start) and the
+calibration as data (`AbsorbCalibration`: JSON, digest, merging, the user's file).  The
+camera-observed trials that feed it are an application
+(`bootstrap.experiments.haptic_calibration`), run by `bootstrap calibrate-haptic`, by the
+learning cycle's own calibration stage for a tool without a model, and by
+`bench/calibrate_haptic.py`, which writes the shipped `data/contact_models.json` with
+the seeds it used (they differ from the seeds the estimator is judged on).  A
+calibration holds the share of its bounding box the sand heap covers, as the camera
 saw it: the estimator spreads its particles uniformly over the task's dirt ellipse and
 reports dirt levels on the same scale as the camera's (dirty share of the box).
 
@@ -23,18 +29,50 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
+import statistics
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
-from typing import Any
+from pathlib import Path
+from typing import Any, Mapping, Sequence
 
-from bootstrap.errors import BootstrapError
+import numpy as np
+
+from bootstrap.errors import BadInput, BootstrapError
+from bootstrap.geometry import Footprint
 from bootstrap.haptic.contact_model import PAPER_SPONGE, ContactModel
 from bootstrap.haptic.effects import Task
+from bootstrap.haptic.estimator import absorb_survivors, label_record
+from bootstrap.haptic.particles import ParticleSet
+from bootstrap.haptic.record import HapticRecord
+from bootstrap.haptic.surface import SampleLabel
 
 CALIBRATION_FILE = "contact_models.json"
 DEFAULT_SIGMA = 0.8
 """sigma of the calibrated absorb models: the paper's sponge value; only mu is fitted per tool."""
+
+SPHERE_INDENTATION_SHARE = 0.1
+"""Default share of its radius a sphere is taken to be pressed in, for its footprint (geometry
+only: the robot does not know the material); the calibration may set it per tool."""
+
+MU_GRID: tuple[float, ...] = tuple(float(mu) for mu in np.round(np.arange(-3.5, 1.5001, 0.1), 3))
+"""mu of eq. (6) searched by `fit_absorb_model`."""
+
+F_MAX_FACTORS: tuple[float, ...] = (1.0, 1.5, 2.0, 3.0)
+"""Saturation f_max of eq. (3) searched, as multiples of the desired force: above 1, the estimator
+sees that pressing harder than f0 (a trial starting from a0 = 1 with a stiff tool) cleans faster."""
+
+INDENTATION_GRID: tuple[float, ...] = (SPHERE_INDENTATION_SHARE, 0.15, 0.2, 0.3)
+"""A sphere's footprint searched: the share of its radius pressed in (flat tools touch with their face)."""
+
+
+class MissingCalibration(BootstrapError):
+    """A tool has no absorb contact model in the calibration at hand; ``tool`` names it."""
+
+    def __init__(self, tool: str, calibrated: Sequence[str]) -> None:
+        super().__init__(f"no haptic calibration for tool {tool!r} (calibrated: {', '.join(sorted(calibrated))})")
+        self.tool = tool
 
 
 @dataclass(frozen=True)
@@ -77,6 +115,34 @@ class AbsorbCalibration:
             sphere_indentation_share={k: float(v) for k, v in data.get("sphere_indentation_share", {}).items()},
         )
 
+    def covers(self, tool_id: str) -> bool:
+        """Whether the calibration has an absorb model for ``tool_id``."""
+        return tool_id in self.models
+
+    def model_for(self, tool_id: str) -> ContactModel:
+        """The absorb contact model of ``tool_id``; `MissingCalibration` if it has none."""
+        if tool_id not in self.models:
+            raise MissingCalibration(tool_id, list(self.models))
+        return self.models[tool_id]
+
+    def merged(self, other: "AbsorbCalibration") -> "AbsorbCalibration":
+        """This calibration with ``other``'s tools added (or replaced).
+
+        The heap's share of its box (``patch_fill``) stays this one's: it belongs to the
+        dirt and the camera, not to a tool, and this one's is the median of more trials.
+        ``other``'s provenance is kept per tool under ``provenance["tools_from"]``.
+        """
+        shares = {tool: share for tool, share in self.sphere_indentation_share.items() if tool not in other.models}
+        shares.update(other.sphere_indentation_share)
+        tools_from = dict(self.provenance.get("tools_from", {}))
+        tools_from.update({tool: other.provenance for tool in sorted(other.models)})
+        return AbsorbCalibration(
+            models={**self.models, **other.models},
+            patch_fill=self.patch_fill,
+            provenance={**self.provenance, "tools_from": tools_from},
+            sphere_indentation_share=shares,
+        )
+
 
 @lru_cache(maxsize=1)
 def absorb_calibration() -> AbsorbCalibration:
@@ -91,15 +157,168 @@ def absorb_calibration() -> AbsorbCalibration:
         ) from None
 
 
-def contact_model_for(tool_id: str, task: Task | str, surface: str = "wood") -> ContactModel:
-    """The contact model of ``tool_id`` doing ``task`` on ``surface`` (see the module docstring)."""
-    task = Task(task)
-    if task is not Task.ABSORB:
+def contact_model_for(tool_id: str, task: Task | str, calibration: AbsorbCalibration | None = None) -> ContactModel:
+    """The contact model of ``tool_id`` doing ``task`` (see the module docstring).
+
+    Absorb takes the tool's model from ``calibration`` (default: the shipped one; on any
+    surface, see the module docstring), collect and skim the paper's sponge.
+    `MissingCalibration` for an absorb tool the calibration lacks.
+    """
+    if Task(task) is not Task.ABSORB:
         return PAPER_SPONGE
-    models = absorb_calibration().models
-    if tool_id not in models:
-        raise BootstrapError(
-            f"no haptic calibration for tool {tool_id!r} (calibrated: {', '.join(sorted(models))}); "
-            "run python bench/calibrate_haptic.py"
-        )
-    return models[tool_id]
+    return (absorb_calibration() if calibration is None else calibration).model_for(tool_id)
+
+
+def load_calibration_file(path: str | Path, option: str = "--haptic-calibration") -> AbsorbCalibration:
+    """Read a calibration file a user gives (as `bootstrap calibrate-haptic --out` writes it).
+
+    Raises
+    ------
+    BadInput
+        One line naming the option, the file and what is wrong.
+    """
+    where = f"{option} {path}"
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as error:
+        raise BadInput(f"{where}: cannot read the file: {error.strerror or error}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise BadInput(f"{where}: not a JSON calibration file ({str(error).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise BadInput(f"{where}: expected a JSON object as bootstrap calibrate-haptic --out writes it")
+    for key, value in (("surface", "wood"), ("medium", "pink_sand"), ("task", "absorb")):
+        if data.get(key) != value:
+            raise BadInput(f"{where}: {key} = {data.get(key)!r}: must be {value!r} (a camera calibration of absorbing sand)")
+    models = data.get("models")
+    if not isinstance(models, dict) or not models:
+        raise BadInput(f"{where}: models must be an object with at least one tool")
+    try:
+        calibration = AbsorbCalibration.from_dict(data)
+    except (KeyError, TypeError, ValueError) as error:
+        raise BadInput(f"{where}: {str(error).splitlines()[0] if str(error) else type(error).__name__}") from None
+    if not (math.isfinite(calibration.patch_fill) and 0.0 < calibration.patch_fill <= 1.0):
+        raise BadInput(f"{where}: patch_fill = {calibration.patch_fill}: must be in (0, 1]")
+    for tool, share in calibration.sphere_indentation_share.items():
+        if not (math.isfinite(share) and 0.0 < share < 1.0):
+            raise BadInput(f"{where}: sphere_indentation_share.{tool} = {share}: must be in (0, 1)")
+    return calibration
+
+
+@dataclass(frozen=True)
+class CalibrationTrial:
+    """One camera-observed calibration trial of a tool (what `fit_absorb_model` needs).
+
+    Attributes
+    ----------
+    periods : wiping periods of the trial.
+    record : its telemetry (TCP positions and wrist forces), as the haptic sensor reads it.
+    camera_start, camera_end : the head camera's dirt level before the trial and after
+        it with the arm parked out of view.
+    centre_xy_m, radii_m : the task's dirt ellipse, where the particles start (m).
+    physics_steps : physics steps the trial took (for a run's totals).
+    """
+
+    periods: int
+    record: HapticRecord
+    camera_start: float
+    camera_end: float
+    centre_xy_m: tuple[float, float]
+    radii_m: tuple[float, float]
+    physics_steps: int = 0
+
+    @property
+    def observed_remaining(self) -> float:
+        """The camera's remaining share, d / d_start."""
+        return self.camera_end / self.camera_start
+
+
+@dataclass(frozen=True)
+class AbsorbFit:
+    """The result of `fit_absorb_model` for one tool."""
+
+    model: ContactModel
+    indentation_share: float | None
+    """The sphere's indentation share chosen (None for a flat tool)."""
+    rms_remaining: float
+    """RMS of the estimator's remaining share minus the camera's d / d_start over the trials."""
+
+
+def fit_absorb_model(
+    trials: Sequence[CalibrationTrial],
+    footprints: Mapping[float | None, Footprint],
+    seed: int,
+    particles: int,
+    force_target_n: float,
+    sigma: float = DEFAULT_SIGMA,
+    mu_grid: Sequence[float] = MU_GRID,
+    f_max_factors: Sequence[float] = F_MAX_FACTORS,
+) -> AbsorbFit:
+    """Grid search of (footprint, f_max, mu) for the absorb model closest to the camera.
+
+    For every candidate the per-grain absorb estimate (`bootstrap.haptic.estimate_effect`
+    with ``per_grain=True``) of each trial is compared with the camera's d / d_start; the
+    candidate with the smallest RMS over the trials wins (the first one on ties, in the
+    order footprints, then f_max, then mu).  Each trial's particles (``particles`` of
+    them, uniform over its dirt ellipse), RANSAC seed and grain draws come from
+    ``numpy.random.default_rng(seed)`` exactly as `estimate_effect` draws them, so a
+    candidate's estimate equals the sensor's; the records are labelled once per f_max
+    (mu does not change the labels).
+
+    Parameters
+    ----------
+    trials : the tool's calibration trials.
+    footprints : the candidate footprints by indentation share, in search order
+        (``{None: face}`` for a flat tool).
+    seed : the seed of the particles and draws.
+    particles : particles per estimate (the haptic sensor's count).
+    force_target_n : f_norm of eq. (3), the wiping force (N).
+    sigma, mu_grid, f_max_factors : the model's sigma and the grids searched.
+    """
+    if not trials:
+        raise ValueError("fit_absorb_model needs at least one trial")
+    observed = np.array([trial.observed_remaining for trial in trials])
+    prepared = []
+    for trial in trials:
+        rng = np.random.default_rng(seed)
+        start = ParticleSet.uniform_ellipse(rng, particles, trial.centre_xy_m, trial.radii_m)
+        ransac_seed = int(rng.integers(2**31 - 1))
+        prepared.append((trial.record, start, ransac_seed, rng.random(particles)))
+    best = (math.inf, 0.0, 0.0, None)
+    for share, footprint in footprints.items():
+        for factor in f_max_factors:
+            f_max = factor * force_target_n
+            labelling = ContactModel(mu=0.0, sigma=sigma, f_max_n=f_max, f_norm_n=force_target_n)
+            labelled = [label_record(record, labelling, ransac_seed) for record, _, ransac_seed, _ in prepared]
+            for mu in mu_grid:
+                model = ContactModel(mu=float(mu), sigma=sigma, f_max_n=f_max, f_norm_n=force_target_n)
+                predicted = np.empty(len(prepared))
+                for k, ((_, start, _, draws), labels) in enumerate(zip(prepared, labelled)):
+                    contact = labels.labels == SampleLabel.CONTACT
+                    probability = model.effect_probability(model.normalized_force(labels.normal_n))[contact]
+                    survivors = absorb_survivors(start.positions, labels.tcp_m[contact, :2], probability, footprint, draws)
+                    predicted[k] = np.count_nonzero(start.active & survivors) / len(start)
+                rms = float(np.sqrt(np.mean((predicted - observed) ** 2)))
+                if rms < best[0]:
+                    best = (rms, float(mu), f_max, share)
+    rms, mu, f_max, share = best
+    return AbsorbFit(ContactModel(mu=mu, sigma=sigma, f_max_n=f_max, f_norm_n=force_target_n), share, rms)
+
+
+def combine_calibrations(
+    tools: Sequence[tuple[str, AbsorbFit, Sequence[CalibrationTrial]]], provenance: Mapping[str, Any]
+) -> AbsorbCalibration:
+    """One calibration of several tools' fits; ``patch_fill`` is the median camera start of all their trials."""
+    starts = [trial.camera_start for _, _, trials in tools for trial in trials]
+    fits = {
+        tool: {
+            "rms_remaining": fit.rms_remaining,
+            "camera": [[trial.periods, trial.camera_start, trial.camera_end] for trial in trials],
+        }
+        for tool, fit, trials in tools
+    }
+    return AbsorbCalibration(
+        models={tool: fit.model for tool, fit, _ in tools},
+        patch_fill=float(statistics.median(starts)),
+        provenance={**provenance, "fits": fits},
+        sphere_indentation_share={tool: fit.indentation_share for tool, fit, _ in tools if fit.indentation_share is not None},
+    )

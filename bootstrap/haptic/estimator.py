@@ -127,23 +127,78 @@ def estimate_effect(
     check_footprint(tool)
     if task is Task.SKIM and surface_region is None:
         raise ValueError("skim needs surface_region (x_min, y_min, x_max, y_max): particles fall off beyond it")
-    valid = record.valid
-    tcp = np.where(valid[:, None], record.tcp_m, 0.0)
-    force = np.where(valid[:, None], record.force_n, 0.0)
-
     ransac_seed = int(rng.integers(2**31 - 1))
     # Per grain: one draw per particle, taken before anything that depends on the record's
     # length, so that re-estimating a growing record with the same seed keeps each
     # particle's draw (a particle once absorbed stays absorbed as the record grows).
     grain_draws = rng.random(len(particles)) if per_grain and task is Task.ABSORB else None
     draws = rng.random(len(record))
+    labelled = label_record(record, model, ransac_seed)
+    tcp, labels = labelled.tcp_m, labelled.labels
+    f_prime = model.normalized_force(labelled.normal_n)
+    probability = model.effect_probability(f_prime)
+    contact = labels == SampleLabel.CONTACT
+    acted = contact & (draws < probability)
+    centres = tcp[acted, :2]
+    if task is Task.ABSORB and per_grain:
+        positions = particles.positions
+        active = particles.active & absorb_survivors(positions, tcp[contact, :2], probability[contact], tool, grain_draws)
+    elif task is Task.ABSORB:
+        positions, active = particles.positions, particles.active.copy()
+        candidates = np.flatnonzero(active)
+        active[candidates[absorbed(positions[candidates], centres, tool)]] = False
+    else:
+        directions = motion_directions(tcp[:, :2], labelled.valid)[acted]
+        region = surface_region if task is Task.SKIM else None
+        positions, active = push(particles.positions, particles.active, centres, directions, tool, region)
+    after = ParticleSet(positions, active)
+    return HapticEstimate(
+        particles=after,
+        remaining_fraction=after.remaining_fraction(),
+        labels=labels,
+        plane=labelled.plane,
+        invalid_samples=int(np.count_nonzero(~labelled.valid)),
+        effect_samples=int(np.count_nonzero(acted)),
+        f_prime=f_prime,
+        acted=acted,
+    )
 
+
+@dataclass(frozen=True)
+class LabelledRecord:
+    """A record after steps 1-4 of the module docstring (what the contact model's mu and sigma do not change).
+
+    Attributes
+    ----------
+    tcp_m : (T, 3) TCP positions, invalid rows zeroed (world, m).
+    valid : (T,) bool, rows with finite data.
+    normal_n : (T,) normal force (N) along the fitted plane's normal (along -z without a plane), 0 on invalid rows.
+    labels : (T,) int8 `SampleLabel` per sample.
+    plane : the fitted surface, or None.
+    """
+
+    tcp_m: np.ndarray
+    valid: np.ndarray
+    normal_n: np.ndarray
+    labels: np.ndarray
+    plane: Plane | None
+
+
+def label_record(record: HapticRecord, model: ContactModel, ransac_seed: int) -> LabelledRecord:
+    """Steps 1-4 (module docstring): valid rows, normal force, surface plane(s) and sample labels.
+
+    They depend on the model's f_max, f_norm, eps and f_contact, not on mu and sigma, so a
+    calibration that searches mu labels each record once (`bootstrap.haptic.calibration`).
+    ``ransac_seed`` seeds both RANSAC fits.
+    """
+    valid = record.valid
+    tcp = np.where(valid[:, None], record.tcp_m, 0.0)
+    force = np.where(valid[:, None], record.force_n, 0.0)
     normal = np.where(valid, normal_force_n(force), 0.0)
     confident = high_confidence(model.normalized_force(normal), valid)
     plane = fit_plane(tcp[confident], model.plane_eps_m, ransac_seed)
     if plane is not None:
         normal = np.where(valid, normal_force_n(force, plane), 0.0)
-    f_prime = model.normalized_force(normal)
     pressed = None
     if plane is not None:
         pressing = valid & (normal >= model.f_contact_n)
@@ -155,32 +210,18 @@ def estimate_effect(
         if light_above.any():
             pressed = fit_pressed_surface(tcp, normal, pressing, plane, model.f_norm_n, model.plane_eps_m, ransac_seed)
     labels = label_samples(tcp, normal, valid, plane, model.plane_eps_m, model.f_contact_n, pressed)
+    return LabelledRecord(tcp, valid, normal, labels, plane)
 
-    probability = model.effect_probability(f_prime)
-    contact = labels == SampleLabel.CONTACT
-    acted = contact & (draws < probability)
-    centres = tcp[acted, :2]
-    if task is Task.ABSORB and per_grain:
-        positions, active = particles.positions, particles.active.copy()
-        weights = -np.log1p(-np.minimum(probability[contact], 1.0 - 1e-12))
-        survive = np.exp(-exposure(positions, tcp[contact, :2], weights, tool))
-        active &= grain_draws < survive
-    elif task is Task.ABSORB:
-        positions, active = particles.positions, particles.active.copy()
-        candidates = np.flatnonzero(active)
-        active[candidates[absorbed(positions[candidates], centres, tool)]] = False
-    else:
-        directions = motion_directions(tcp[:, :2], valid)[acted]
-        region = surface_region if task is Task.SKIM else None
-        positions, active = push(particles.positions, particles.active, centres, directions, tool, region)
-    after = ParticleSet(positions, active)
-    return HapticEstimate(
-        particles=after,
-        remaining_fraction=after.remaining_fraction(),
-        labels=labels,
-        plane=plane,
-        invalid_samples=int(np.count_nonzero(~valid)),
-        effect_samples=int(np.count_nonzero(acted)),
-        f_prime=f_prime,
-        acted=acted,
-    )
+
+def absorb_survivors(
+    positions_m: np.ndarray, centres_m: np.ndarray, probability: np.ndarray, tool: Footprint, grain_draws: np.ndarray
+) -> np.ndarray:
+    """(N,) bool: the particles a per-grain absorb leaves (`estimate_effect` with ``per_grain``).
+
+    ``centres_m`` (M, 2) are the contact samples' TCP x-y and ``probability`` (M,) their
+    P(effect); a particle survives with prod(1 - P_j) over the samples whose footprint
+    covered it, decided by its uniform draw in ``grain_draws`` (N,).
+    """
+    weights = -np.log1p(-np.minimum(probability, 1.0 - 1e-12))
+    survive = np.exp(-exposure(positions_m, centres_m, weights, tool))
+    return grain_draws < survive

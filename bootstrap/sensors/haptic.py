@@ -14,6 +14,9 @@ available) and its tool's geometry.  Particles start uniform over that ellipse
 visible").  The reading is on the camera's scale, the dirty share of the dirt's
 bounding box: ``dirt_haptic = patch_fill * remaining_fraction``, with ``patch_fill``
 the share of its box the heap covers as the camera saw it on the calibration trials.
+The contact model is the tool's in the sensor's `AbsorbCalibration` (default: the shipped
+one); a tool it lacks raises `bootstrap.haptic.calibration.MissingCalibration` when a trial
+starts (`localize` needs only the heap's share, so exploration runs before calibration).
 """
 
 from __future__ import annotations
@@ -25,14 +28,10 @@ import numpy as np
 
 from bootstrap.catalog import ObjectSpec
 from bootstrap.haptic import ContactModel, HapticEstimate, HapticRecord, ParticleSet, SampleLabel, Task, estimate_effect
-from bootstrap.haptic.calibration import absorb_calibration, contact_model_for
+from bootstrap.haptic.calibration import SPHERE_INDENTATION_SHARE, AbsorbCalibration, absorb_calibration
 from bootstrap.geometry import Footprint
 from bootstrap.sim.world import World
 from bootstrap.sensors.stopping import StopRule
-
-SPHERE_INDENTATION_SHARE = 0.1
-"""Default share of its radius a sphere is taken to be pressed in, for its footprint (geometry
-only: the robot does not know the material); the calibration may set it per tool."""
 
 
 def tool_footprint(spec: ObjectSpec, indentation_share: float | None = None) -> Footprint:
@@ -70,6 +69,8 @@ class HapticDirtSensor:
     surface: str = "wood"
     settings: HapticSensorSettings = HapticSensorSettings()
     stop: StopRule = StopRule()
+    calibration: AbsorbCalibration | None = None
+    """The contact models to estimate with (None: the shipped calibration)."""
     name: str = field(default="haptic", init=False)
     model: ContactModel | None = field(default=None, init=False)
     initial_particles: ParticleSet | None = field(default=None, init=False)
@@ -85,9 +86,7 @@ class HapticDirtSensor:
     def localize(self, world: World) -> float:
         """Spread the particles over the task's dirt ellipse; return the expected start level."""
         config = world.config
-        calibration = absorb_calibration()
-        self.model = contact_model_for(world.spec.id, Task.ABSORB, self.surface)
-        self._patch_fill = calibration.patch_fill
+        self._patch_fill = self.contact_models.patch_fill
         self.initial_particles = ParticleSet.uniform_ellipse(
             self.rng, self.settings.particles, config.wipe_centre_xy_m, config.patch_radii_m
         )
@@ -101,9 +100,15 @@ class HapticDirtSensor:
         """Called at the start pose: fix the tool footprint, clear the record."""
         if self.initial_particles is None:
             self.localize(world)
-        share = absorb_calibration().sphere_indentation_share.get(world.spec.id)
+        self.model = self.contact_models.model_for(world.spec.id)
+        share = self.contact_models.sphere_indentation_share.get(world.spec.id)
         self._tool = tool_footprint(world.spec, share)
         self._samples = []
+
+    @property
+    def contact_models(self) -> AbsorbCalibration:
+        """The calibration the sensor estimates with."""
+        return absorb_calibration() if self.calibration is None else self.calibration
 
     def step(self, world: World, t_s: float, period: int) -> None:
         """Record the step's TCP position and wrist force."""
