@@ -67,6 +67,11 @@ def _options(
 CATALOG_HELP = "Directory of object TOML files (default: the shipped objects/)."
 SENSOR_HELP = "Effect sensor the cycle learns from: camera (head camera) or haptic (force and pose)."
 SURFACE_HELP = "Table surface: wood (the kitchen table) or glass (the dirt is a faint film the camera barely sees)."
+CALIBRATION_HELP = (
+    "Haptic contact models from `bootstrap calibrate-haptic --out FILE`, added to the shipped ones "
+    "(a tool without a model is otherwise calibrated from camera-observed trials first, where the camera sees the dirt)."
+)
+FEATURES_HELP = "Model inputs: paper (s, h, as learn-to-wipe) or press (s, h and the press probe's stiffness)."
 
 
 def _surface(value: str) -> str:
@@ -84,6 +89,32 @@ def _catalog(catalog: Optional[Path], *, reference: bool = False):
     if reference:
         check_reference(objects, directory)
     return objects
+
+
+def _calibration(path: Optional[Path]):
+    """The shipped haptic calibration, with the tools of ``--haptic-calibration FILE`` added; None without a file."""
+    if path is None:
+        return None
+    from bootstrap.haptic.calibration import absorb_calibration, load_calibration_file
+
+    return absorb_calibration().merged(load_calibration_file(path))
+
+
+def _catalog_option(catalog: Optional[Path]) -> str:
+    """`` --catalog DIR`` as the user gave it, for messages that name a command to run."""
+    return "" if catalog is None else f" --catalog {catalog}"
+
+
+def _notify(message: str) -> None:
+    print(f"bootstrap: {message}", file=sys.stderr, flush=True)
+
+
+def _features(features: str) -> str:
+    from bootstrap.models.features import FEATURES
+
+    if features not in FEATURES:
+        raise BadInput(f"--features {features}: must be one of {', '.join(FEATURES)}")
+    return features
 
 
 def _run_dir(text: str) -> Path:
@@ -183,6 +214,7 @@ def wipe_command(
     ),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", help=CALIBRATION_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the trial's figures."),
 ) -> None:
     """Run one wiping experiment: ground the action with the reference sponge, then wipe with OBJECT."""
@@ -204,8 +236,11 @@ def wipe_command(
 
     frames_dir = None if frames is None else check_output_dir("--frames", frames)
     video_path = None if video is None else check_video_path(video)
-    from bootstrap.experiments.wipe import WipeOptions, run_wipe  # the simulator, once the options are checked
+    from bootstrap.experiments.haptic_calibration import check_calibration  # the simulator, once the options are checked
+    from bootstrap.experiments.wipe import WipeOptions, run_wipe
     from bootstrap.report.console import print_wipe
+
+    calibration = check_calibration(spec.id, _calibration(haptic_calibration), surface, _catalog_option(catalog))
 
     options = WipeOptions(
         amplitude_start=1.0 if amplitude is None else amplitude,
@@ -218,7 +253,7 @@ def wipe_command(
         camera=camera,
         surface=surface,
     )
-    result = run_wipe(spec, objects, options)
+    result = run_wipe(spec, objects, options, calibration=calibration, notify=_notify)
     if as_json:
         print(json.dumps(result.to_dict()))
     else:
@@ -236,11 +271,12 @@ def _check_sensor(sensor: str) -> str:
     return sensor
 
 
-def _experiment(sensor: str, surface: str):
+def _experiment(sensor: str, surface: str, features: str):
     """The run's `ExperimentConfig` from the options (already checked)."""
     from bootstrap.cycle.config import ExperimentConfig
 
-    return ExperimentConfig(sensor=sensor).with_surface(surface)
+    config = ExperimentConfig(sensor=sensor).with_surface(surface)
+    return config if features == config.features else config.with_features(features)
 
 
 def _object_list(text: Optional[str], catalog) -> list[str]:
@@ -266,8 +302,10 @@ def cycle_command(
     run: str = typer.Option(..., "--run", help=RUN_HELP),
     sensor: str = typer.Option("camera", "--sensor", help=SENSOR_HELP),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
+    features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", help=CALIBRATION_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print the object's row as one JSON object."),
 ) -> None:
     """Run one iteration of the learning cycle for OBJECT (explore, experiment, ground, model, execution).
@@ -282,13 +320,17 @@ def cycle_command(
     run_dir = _run_dir(run)
     _check_sensor(sensor)
     _surface(surface)
+    _features(features)
     objects = _catalog(catalog, reference=True)
     spec = get_object(objects, object_id)
-    from bootstrap.cycle.engine import run_objects  # the simulator, once the options are checked
+    calibration = _calibration(haptic_calibration)
+    from bootstrap.cycle.engine import check_objects, run_objects  # the simulator, once the options are checked
     from bootstrap.cycle.results import TABLE_COLUMNS
     from bootstrap.report.table import format_table
 
-    row = run_objects(run_dir, objects, [spec.id], seed, _experiment(sensor, surface))[0]
+    config = _experiment(sensor, surface, features)
+    check_objects([spec.id], config, calibration, _catalog_option(catalog))
+    row = run_objects(run_dir, objects, [spec.id], seed, config, calibration=calibration)[0]
     print(json.dumps(row) if as_json else format_table([row], TABLE_COLUMNS, "markdown"))
 
 
@@ -300,8 +342,10 @@ def campaign_command(
     ),
     sensor: str = typer.Option("camera", "--sensor", help=SENSOR_HELP),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
+    features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", help=CALIBRATION_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print run, rows, wall_s as one JSON object."),
 ) -> None:
     """Run the learning cycle over a list of objects; running it again on the same --run resumes."""
@@ -313,16 +357,19 @@ def campaign_command(
     run_dir = _run_dir(run)
     _check_sensor(sensor)
     _surface(surface)
+    _features(features)
     objects = _catalog(catalog, reference=True)
     ids = _object_list(objects_text, objects)
-    from bootstrap.cycle.engine import campaign_summary, open_cycle  # the simulator, once the options are checked
+    calibration = _calibration(haptic_calibration)
+    from bootstrap.cycle.engine import campaign_summary, check_objects, open_cycle  # the simulator, once the options are checked
     from bootstrap.cycle.results import TABLE_COLUMNS
     from bootstrap.report.console import campaign_progress
     from bootstrap.report.table import format_table
 
-    config = _experiment(sensor, surface)
+    config = _experiment(sensor, surface, features)
+    check_objects(ids, config, calibration, _catalog_option(catalog))
     started = time.perf_counter()
-    with open_cycle(run_dir, objects, seed, config) as cycle:
+    with open_cycle(run_dir, objects, seed, config, calibration) as cycle:
         with campaign_progress(len(ids), enabled=not as_json) as progress:
             cycle.ctx.progress = progress
             rows = [cycle.run_object(object_id) for object_id in ids]
@@ -370,6 +417,29 @@ def plot_command(
         print(path)
 
 
+@app.command("evaluate")
+def evaluate_command(
+    run: str = typer.Option(..., "--run", help="Run directory to read (not modified; may be read-only)."),
+    features: Optional[str] = typer.Option(
+        None, "--features", help="Model inputs to evaluate with: paper or press (default: the run's own)."
+    ),
+    as_json: bool = typer.Option(False, "--json", help="Print rows and summary as one JSON object."),
+) -> None:
+    """Out-of-sample accuracy of a run's models: per object the sequential prediction, leave-one-object-out and in-sample re-estimate, next to a and d."""
+    run_dir = _run_dir(run)
+    if features is not None:
+        _features(features)
+    if not (run_dir / "log.sqlite").is_file():
+        raise BadInput(f"--run {run_dir}: no run log there (expected {run_dir / 'log.sqlite'})")
+    from bootstrap.cycle.evaluation import evaluate_run
+    from bootstrap.report.evaluation import evaluation_text
+    from bootstrap.runlog import RunLog
+
+    with RunLog.read(run_dir) as log, log.decoding():
+        evaluation = evaluate_run(log, features)
+    print(json.dumps(evaluation.to_dict()) if as_json else evaluation_text(evaluation))
+
+
 @app.command("haptic")
 def haptic_command(
     task: str = typer.Argument(..., metavar="TASK", help="absorb, collect or skim."),
@@ -381,6 +451,7 @@ def haptic_command(
         None, "--plot", help="Directory for the force/height trace and the particle maps (created if needed)."
     ),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", help=CALIBRATION_HELP),
 ) -> None:
     """Haptic effect inference in a physical scene: wipe, get pushed, estimate, recover, compare with the truth.
 
@@ -388,22 +459,65 @@ def haptic_command(
     dirt patch; the estimate reads only TCP poses and wrist forces.
     """
     from bootstrap.catalog import get_object
-    from bootstrap.experiments.haptic_scenarios import HapticOptions, check_options, run_haptic_task
+    from bootstrap.experiments.haptic_scenarios import HapticOptions, check_options, haptic_calibration_for, run_haptic_task
     from bootstrap.files import check_output_dir, make_output_dir
     from bootstrap.report.haptic_plots import plot_haptic, print_haptic
 
     options = HapticOptions(task=task, pushes=push, seed=seed)
     check_options(options)
     plot_dir = None if plot is None else check_output_dir("--plot", plot)
-    spec = get_object(_catalog(catalog), tool)
+    objects = _catalog(catalog)
+    spec = get_object(objects, tool)
+    base = _calibration(haptic_calibration)
     if plot_dir is not None:
         make_output_dir("--plot", plot_dir)  # a folder that cannot be made fails before the scenario
-    result = run_haptic_task(spec, options)
+    calibration = haptic_calibration_for(spec, objects, options, base, _notify)
+    result = run_haptic_task(spec, options, calibration=calibration)
     plots = [] if plot_dir is None else plot_haptic(result, plot_dir)
     if as_json:
         print(json.dumps(result.to_dict()))
     else:
         print_haptic(result, plots)
+
+
+@app.command("calibrate-haptic")
+def calibrate_haptic_command(
+    object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the tool to calibrate."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Write the calibration to FILE (JSON) for --haptic-calibration."),
+    seed: int = typer.Option(1000, "--seed", help="Seed of the calibration trials (the shipped calibration's is 1000)."),
+    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+    as_json: bool = typer.Option(False, "--json", help="Print the calibration as one JSON object."),
+) -> None:
+    """Calibrate OBJECT's haptic contact model from trials the head camera observes (wood table, 1, 3 and 6 periods).
+
+    The camera's dirt level with the arm parked out of view, against the estimator's, sets
+    mu, f_max and (for a sphere) its footprint; the ground truth is never read.
+    """
+    from bootstrap.catalog import get_object
+    from bootstrap.files import check_output_file, write_atomically
+
+    if seed < 0:
+        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    path = None if out is None else check_output_file("--out", out)
+    objects = _catalog(catalog, reference=True)
+    spec = get_object(objects, object_id)
+    from bootstrap.experiments.haptic_calibration import calibrate_object  # the simulator, once the options are checked
+
+    calibration = calibrate_object(spec, objects, seed)
+    if path is not None:
+        write_atomically(path, (json.dumps(calibration.to_dict(), indent=1, sort_keys=True) + "\n").encode())
+    if as_json:
+        print(json.dumps(calibration.to_dict(), sort_keys=True))
+    else:
+        model, fit = calibration.models[spec.id], calibration.provenance["fits"][spec.id]
+        share = calibration.sphere_indentation_share.get(spec.id)
+        camera = " ".join(f"{p}p:{end / start:.3f}" for p, start, end in fit["camera"])
+        print(
+            f"{spec.id}: mu {model.mu:.2f}, sigma {model.sigma:g}, f_max {model.f_max_n:g} N"
+            + ("" if share is None else f", indentation {share:g} of the radius")
+            + f"; rms {fit['rms_remaining']:.3f} against the camera's d/d0 {camera}"
+            + ("" if path is None else f"; wrote {path}")
+        )
 
 
 # ---------------------------------------------------------------- mtrnn (paper 3)

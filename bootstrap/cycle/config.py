@@ -13,13 +13,14 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Any
 
-from bootstrap.models import AMPLITUDE_MODEL, EFFECT_MODEL, SVRSettings
+from bootstrap.models import AMPLITUDE_MODEL, DEFAULT_FEATURES, EFFECT_MODEL, FEATURES, MODEL_SETTINGS, SVRSettings
 from bootstrap.records import Record
 from bootstrap.sensors import SENSORS
 from bootstrap.sensors.camera import CameraSensorSettings
 from bootstrap.sensors.haptic import HapticSensorSettings
 from bootstrap.sensors.stopping import StopRule
 from bootstrap.sim.world import WorldConfig
+from bootstrap.skills.press_record import PressSettings
 from bootstrap.skills.wiping import WipeParameters
 
 
@@ -49,14 +50,28 @@ class ModelSettings(Record):
     amplitude: SVRSettings = AMPLITUDE_MODEL
     effect: SVRSettings = EFFECT_MODEL
 
+    @classmethod
+    def for_features(cls, features: str) -> ModelSettings:
+        """The settings of a feature set (`bootstrap.models.MODEL_SETTINGS`)."""
+        amplitude, effect = MODEL_SETTINGS[features]
+        return cls(amplitude, effect)
+
 
 @dataclass(frozen=True)
 class ExperimentConfig(Record):
-    """Every setting of a run of the learning cycle (see the module docstring)."""
+    """Every setting of a run of the learning cycle (see the module docstring).
+
+    ``features`` names the models' inputs (`bootstrap.models.FEATURE_SETS`): ``paper``
+    (s, h), learn-to-wipe's, or ``press`` (s, h and the press probe's stiffness); build a
+    configuration of another feature set with `with_features`, which also takes its
+    model settings.
+    """
 
     sensor: str = "camera"
+    features: str = DEFAULT_FEATURES
     world: WorldConfig = WorldConfig()
     wipe: WipeParameters = WipeParameters()
+    press: PressSettings = PressSettings()
     camera: CameraSensorSettings = CameraSensorSettings()
     haptic: HapticSensorSettings = HapticSensorSettings()
     stop: StopRule = StopRule()
@@ -66,6 +81,12 @@ class ExperimentConfig(Record):
     def __post_init__(self) -> None:
         if self.sensor not in SENSORS:
             raise ValueError(f"sensor = {self.sensor!r}: must be one of {', '.join(SENSORS)}")
+        if self.features not in FEATURES:
+            raise ValueError(f"features = {self.features!r}: must be one of {', '.join(FEATURES)}")
+
+    def with_features(self, features: str) -> ExperimentConfig:
+        """The same configuration with the feature set ``features`` and its model settings."""
+        return replace(self, features=features, models=ModelSettings.for_features(features))
 
     @property
     def surface(self) -> str:

@@ -20,25 +20,49 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 from bootstrap import __version__
 from bootstrap.catalog import REFERENCE_OBJECT, ObjectSpec, catalog_hash
 from bootstrap.cycle.config import ExperimentConfig
-from bootstrap.cycle.records import ExecutionRecord, ExperimentRecord, GroundActionRecord, ObjectResult
+from bootstrap.cycle.records import (
+    ExecutionRecord,
+    ExperimentRecord,
+    GroundActionRecord,
+    HapticCalibrationRecord,
+    ObjectResult,
+)
 from bootstrap.cycle.results import iteration_of
 from bootstrap.cycle.stages import OBJECT_STAGES, CycleContext, GroundActionStage
 from bootstrap.errors import BadInput
-from bootstrap.haptic.calibration import absorb_calibration
+from bootstrap.experiments.haptic_calibration import check_calibration
+from bootstrap.haptic.calibration import AbsorbCalibration, absorb_calibration
 from bootstrap.records import RecordError
 from bootstrap.runlog import RunConfig, RunLog
 
 
 
-def run_config(catalog: Mapping[str, ObjectSpec], seed: int, config: ExperimentConfig) -> RunConfig:
+def run_config(
+    catalog: Mapping[str, ObjectSpec], seed: int, config: ExperimentConfig, calibration: AbsorbCalibration | None = None
+) -> RunConfig:
     """The settings a run is started with and must be resumed with.
 
     ``parameters`` holds the whole `ExperimentConfig` (``experiment``) and the digest of
-    the haptic contact models (``haptic_calibration``): a resume must estimate with the
-    same ones.
+    the haptic contact models the run starts from (``haptic_calibration``: the shipped
+    ones, or those merged with a user's ``--haptic-calibration`` file): a resume must
+    estimate with the same ones.  The models the run calibrates itself for tools they
+    lack are logged by its `HapticCalibrationStage` (deterministic from the seed).
     """
-    parameters = {"experiment": config.parameters(), "haptic_calibration": absorb_calibration().digest[:16]}
+    base = absorb_calibration() if calibration is None else calibration
+    parameters = {"experiment": config.parameters(), "haptic_calibration": base.digest[:16]}
     return RunConfig(seed, catalog_hash(catalog), config.sensor, parameters, __version__)
+
+
+def check_objects(
+    objects: Sequence[str], config: ExperimentConfig, calibration: AbsorbCalibration | None = None, catalog_option: str = ""
+) -> None:
+    """Refuse, before any work, an object whose haptic contact model neither exists nor can be calibrated.
+
+    A tool the calibration lacks is calibrated by the run's own stage where the camera
+    sees the dirt on the run's table; elsewhere (glass) `BadInput` names the way out.
+    """
+    for object_id in objects:
+        check_calibration(object_id, calibration, config.surface, catalog_option)
 
 
 def experiment_config(log: RunLog) -> ExperimentConfig:
@@ -80,7 +104,7 @@ class LearningCycle:
             self._run(GroundActionStage(), REFERENCE_OBJECT, 1)
         iteration = self.iteration_of(object_id)
         for stage in OBJECT_STAGES:
-            if not log.has_stage(object_id, iteration, stage.name):
+            if not log.has_stage(object_id, iteration, stage.name) and stage.applies(self.ctx, object_id):
                 self._run(stage, object_id, iteration)
         return ObjectResult.load(log, object_id, iteration).table_row()
 
@@ -93,8 +117,9 @@ class LearningCycle:
 def simulated_totals(log: RunLog, physics_hz: int) -> tuple[float, int]:
     """Simulated seconds and physics steps of every wiping world the run logged.
 
-    Counts the surface adaptation and every trial (the probe's FEM scene is not
-    included: it steps a different world at 1 kHz).
+    Counts the surface adaptation, the haptic calibration trials and every trial of the
+    experiment and execution stages (not the probes: the FEM squeeze steps a different
+    world at 1 kHz, and the press probe is part of exploring the object).
     """
     steps = 0
     for entry in log.stages():
@@ -104,6 +129,8 @@ def simulated_totals(log: RunLog, physics_hz: int) -> tuple[float, int]:
         elif entry.stage == ExperimentRecord.STAGE:
             experiment = ExperimentRecord.from_dict(entry.payload, where)
             steps += sum(t.physics_steps for t in (experiment.main, *experiment.exploration))
+        elif entry.stage == HapticCalibrationRecord.STAGE:
+            steps += HapticCalibrationRecord.from_dict(entry.payload, where).physics_steps
         elif entry.stage == ExecutionRecord.STAGE:
             execution = ExecutionRecord.from_dict(entry.payload, where)
             steps += execution.execution.physics_steps + execution.baseline.physics_steps
@@ -112,11 +139,18 @@ def simulated_totals(log: RunLog, physics_hz: int) -> tuple[float, int]:
 
 @contextmanager
 def open_cycle(
-    run_dir: Path, catalog: Mapping[str, ObjectSpec], seed: int, config: ExperimentConfig = ExperimentConfig()
+    run_dir: Path,
+    catalog: Mapping[str, ObjectSpec],
+    seed: int,
+    config: ExperimentConfig = ExperimentConfig(),
+    calibration: AbsorbCalibration | None = None,
 ) -> Iterator[LearningCycle]:
-    """Open (create or resume) a run for writing; bad settings raise BadInput before any work."""
-    with RunLog.open(run_dir, run_config(catalog, seed, config)) as log:
-        yield LearningCycle(CycleContext(log, catalog, config))
+    """Open (create or resume) a run for writing; bad settings raise BadInput before any work.
+
+    ``calibration``: the haptic contact models the run starts from (None: the shipped ones).
+    """
+    with RunLog.open(run_dir, run_config(catalog, seed, config, calibration)) as log:
+        yield LearningCycle(CycleContext(log, catalog, config, calibration=calibration))
 
 
 def campaign_summary(run_dir: Path, rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
@@ -136,8 +170,10 @@ def run_objects(
     seed: int,
     config: ExperimentConfig = ExperimentConfig(),
     progress: Callable[..., None] | None = None,
+    calibration: AbsorbCalibration | None = None,
 ) -> list[dict[str, Any]]:
-    """Run (or resume) the cycle for ``objects`` in order; returns their rows."""
-    with open_cycle(run_dir, catalog, seed, config) as cycle:
+    """Run (or resume) the cycle for ``objects`` in order; returns their rows (`check_objects` first)."""
+    check_objects(objects, config, calibration)
+    with open_cycle(run_dir, catalog, seed, config, calibration) as cycle:
         cycle.ctx.progress = progress
         return [cycle.run_object(object_id) for object_id in objects]

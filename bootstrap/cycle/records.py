@@ -10,6 +10,7 @@ height h in mm, amplitude a dimensionless (the reference sponge's is 1), dirt le
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 
 import numpy as np
@@ -18,6 +19,7 @@ from bootstrap.records import Record, RecordError
 from bootstrap.runlog import RunLog
 from bootstrap.skills.action import GroundedAction
 from bootstrap.skills.force_adaptation import steps_to_band
+from bootstrap.skills.press_record import PressResult
 
 if TYPE_CHECKING:  # the wiping skill imports the simulator; reading a log must not
     from bootstrap.skills.wiping import WipeParameters, WipeTrial
@@ -128,8 +130,41 @@ class GroundActionRecord(StageRecord):
 
 
 @dataclass(frozen=True)
+class Percept(Record):
+    """What the robot perceives of an object (the P of (P, A, E)): s, h and the press stiffness.
+
+    ``press_stiffness_n_per_m`` is None in logs made before the press probe existed.
+    The models name their inputs (`bootstrap.models.features.FEATURE_SETS`); `value`
+    gives each: ``softness_m`` (m), ``height_mm`` (mm), ``press_log10_stiffness``
+    (log10 of N/m: stiffnesses span a factor of ten and act on the press depth, 25 N / k,
+    multiplicatively).
+    """
+
+    softness_m: float
+    height_mm: float
+    press_stiffness_n_per_m: float | None = None
+
+    def value(self, feature: str) -> float:
+        """The model input ``feature``; ValueError for an unknown name or a press feature without a press."""
+        if feature == "softness_m":
+            return float(self.softness_m)
+        if feature == "height_mm":
+            return float(self.height_mm)
+        if feature == "press_log10_stiffness":
+            stiffness = self.press_stiffness_n_per_m
+            if stiffness is None or not stiffness > 0:
+                raise ValueError(f"press_log10_stiffness: the percept has no press stiffness ({stiffness!r})")
+            return math.log10(stiffness)
+        raise ValueError(f"unknown percept feature {feature!r}")
+
+    def vector(self, features: tuple[str, ...]) -> np.ndarray:
+        """The model inputs named by ``features``, shape (F,)."""
+        return np.array([self.value(name) for name in features])
+
+
+@dataclass(frozen=True)
 class ExploreRecord(StageRecord):
-    """Exploration: the probe's softness and height, and where the learning sensor localised the dirt."""
+    """Exploration: the probe's softness and height, where the learning sensor localised the dirt, the press probe."""
 
     STAGE: ClassVar[str] = "explore"
 
@@ -139,6 +174,29 @@ class ExploreRecord(StageRecord):
     dirt_box_m: tuple[float, float, float, float]
     """(x_min, y_min, x_max, y_max), world frame (m)."""
     dirt_level_start: float
+    press: PressResult | None = None
+    """The press probe (None in logs made before it existed)."""
+
+    @property
+    def percept(self) -> Percept:
+        """The object's percept: s, h and (if measured) the press stiffness."""
+        stiffness = None if self.press is None else self.press.stiffness_n_per_m
+        return Percept(self.softness_m, self.height_mm, stiffness)
+
+
+@dataclass(frozen=True)
+class HapticCalibrationRecord(StageRecord):
+    """The camera teaches touch: the tool's absorb contact model from camera-observed trials, with its provenance.
+
+    Logged only for a tool the run's calibration lacks (on a surface whose dirt the camera sees).
+    """
+
+    STAGE: ClassVar[str] = "haptic_calibration"
+
+    calibration: dict[str, Any]
+    """The one tool's calibration as JSON (`bootstrap.haptic.calibration.AbsorbCalibration.to_dict`:
+    models, indentation share, patch fill, provenance with the fit)."""
+    physics_steps: int
 
 
 @dataclass(frozen=True)
@@ -157,13 +215,22 @@ class ExperimentRecord(StageRecord):
 
 @dataclass(frozen=True)
 class GroundSample(Record):
-    """One (P, A, E) = ((s, h), a, d) sample, eq. (6); ``kind`` is "experiment" or "exploration"."""
+    """One (P, A, E) = ((s, h), a, d) sample, eq. (6); ``kind`` is "experiment" or "exploration".
+
+    The percept also carries the press stiffness (None in logs made before the press probe).
+    """
 
     kind: str
     softness_m: float
     height_mm: float
     amplitude: float
     dirt_level: float
+    press_stiffness_n_per_m: float | None = None
+
+    @property
+    def percept(self) -> Percept:
+        """The sample's P."""
+        return Percept(self.softness_m, self.height_mm, self.press_stiffness_n_per_m)
 
 
 @dataclass(frozen=True)
@@ -248,10 +315,12 @@ __all__ = [
     "ExperimentRecord",
     "ExploreRecord",
     "GroundActionRecord",
+    "HapticCalibrationRecord",
     "GroundRecord",
     "GroundSample",
     "ModelRecord",
     "ObjectResult",
+    "Percept",
     "PeriodSummary",
     "RecordError",
     "SOFT_SOFTNESS_M",

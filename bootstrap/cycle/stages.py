@@ -8,11 +8,13 @@ takes all it needs from the log and its own seed, never from memory of an earlie
 
 Stages: `GroundActionStage` (iteration 1 only: DMP from the demonstration, surface
 adaptation with the reference object), then per object `ExploreStage` (probe s and h,
-localise the dirt), `ExperimentStage` (predict a_hat and d_hat, wipe from a_hat with the
-amplitude rule until the dirt level converges, explore parameters around a_hat when the
-effect differs from the expectation), `GroundStage` (the (P, A, E) samples),
-`ModelStage` (refit f_A, f_E) and `ExecutionStage` (the learning curve: an execution
-trial with the refit model's a_hat and no adaptation, and adaptation from a0 = 1).
+localise the dirt, press the object on the table), `HapticCalibrationStage` (only for a
+tool the run's haptic calibration lacks: the camera teaches touch), `ExperimentStage`
+(predict a_hat and d_hat, wipe from a_hat with the amplitude rule until the dirt level
+converges, explore parameters around a_hat when the effect differs from the
+expectation), `GroundStage` (the (P, A, E) samples), `ModelStage` (refit f_A, f_E) and
+`ExecutionStage` (the learning curve: an execution trial with the refit model's a_hat
+and no adaptation, and adaptation from a0 = 1).
 """
 
 from __future__ import annotations
@@ -31,18 +33,21 @@ from bootstrap.cycle.records import (
     GroundActionRecord,
     GroundRecord,
     GroundSample,
+    HapticCalibrationRecord,
     ModelRecord,
     StageRecord,
     TrialSummary,
 )
 from bootstrap.errors import BootstrapError
+from bootstrap.experiments.haptic_calibration import calibrate_tool, calibration_provenance
 from bootstrap.experiments.trial import EffectSensor, run_trial, sensor_level
-from bootstrap.haptic.calibration import absorb_calibration
+from bootstrap.haptic.calibration import AbsorbCalibration, absorb_calibration
 from bootstrap.models import InternalModel, amplitude_model, effect_model
 from bootstrap.runlog import RunLog
 from bootstrap.sensors.camera import CameraDirtSensor
 from bootstrap.sensors.haptic import HapticDirtSensor
 from bootstrap.sim.world import World
+from bootstrap.skills.press import press_probe
 from bootstrap.skills.probe import probe_object
 from bootstrap.skills.wiping import GroundedAction, WipeTrial, ground_action
 
@@ -51,12 +56,32 @@ Telemetry = dict[str, np.ndarray] | None
 
 @dataclass
 class CycleContext:
-    """What stages share: the log, the catalog, the run's configuration and the progress display."""
+    """What stages share: the log, the catalog, the run's configuration and haptic calibration, the progress display.
+
+    ``calibration`` is the run's haptic contact models (None: the shipped ones); a tool
+    it lacks gets its own from the run's `HapticCalibrationStage` (`contact_models`).
+    """
 
     log: RunLog
     catalog: Mapping[str, ObjectSpec]
     config: ExperimentConfig = ExperimentConfig()
     progress: Any = None
+    calibration: AbsorbCalibration | None = None
+
+    @property
+    def base_calibration(self) -> AbsorbCalibration:
+        """The run's haptic calibration before any of its own stages (its digest is in the run config)."""
+        return absorb_calibration() if self.calibration is None else self.calibration
+
+    def contact_models(self, object_id: str, iteration: int) -> AbsorbCalibration:
+        """The calibration the object's trials estimate with: the run's, plus the object's own stage if it has one."""
+        base = self.base_calibration
+        if base.covers(object_id):
+            return base
+        record = HapticCalibrationRecord.load(self.log, object_id, iteration)
+        if record is None:
+            raise BootstrapError(f"the haptic_calibration stage of {object_id} must be logged before its trials")
+        return base.merged(AbsorbCalibration.from_dict(record.calibration))
 
     def rng(self, object_id: str, iteration: int, stage: str) -> np.random.Generator:
         """The generator of one stage, from the run seed and the stage's key."""
@@ -79,23 +104,13 @@ class CycleContext:
         )
 
     def models(self) -> tuple[InternalModel, InternalModel]:
-        """f_A and f_E refit from every grounded sample in the log (f_A from the experiments' alone)."""
-        f_a, f_e = amplitude_model(self.config.models.amplitude), effect_model(self.config.models.effect)
-        main, every = [], []
-        for entry in self.log.stages(stage=GroundRecord.STAGE):
-            record = GroundRecord.from_dict(entry.payload, f"stage ground of {entry.object}")
-            for sample in record.samples:
-                row = (sample.softness_m, sample.height_mm, sample.amplitude, sample.dirt_level)
-                every.append(row)
-                if sample.kind == "experiment":
-                    main.append(row)
-        if main:
-            data = np.array(main)
-            f_a.fit(data[:, :2], data[:, 2])
-        if every:
-            data = np.array(every)
-            f_e.fit(data[:, :3], data[:, 3])
-        return f_a, f_e
+        """f_A and f_E of the run's feature set refit from every grounded sample in the log (f_A from the experiments' alone)."""
+        samples = [
+            sample
+            for entry in self.log.stages(stage=GroundRecord.STAGE)
+            for sample in GroundRecord.from_dict(entry.payload, f"stage ground of {entry.object}").samples
+        ]
+        return fit_models(samples, self.config.features, self.config.models.amplitude, self.config.models.effect)
 
     def summary(self, trial: WipeTrial, perceived: float | None) -> TrialSummary:
         """The record of a trial, with this run's force band and control rate."""
@@ -107,14 +122,37 @@ class CycleContext:
             self.progress(**fields)
 
 
+def fit_models(samples, features: str, amplitude_settings, effect_settings) -> tuple[InternalModel, InternalModel]:
+    """f_A and f_E of the feature set ``features`` fit on ``samples`` (`GroundSample`s): f_A on the experiments' alone."""
+    f_a, f_e = amplitude_model(amplitude_settings, features), effect_model(effect_settings, features)
+    main = [s for s in samples if s.kind == "experiment"]
+    if main:
+        f_a.fit(np.array([s.percept.vector(f_a.features) for s in main]), np.array([s.amplitude for s in main]))
+    if samples:
+        inputs = np.array([[*s.percept.vector(f_a.features), s.amplitude] for s in samples])
+        f_e.fit(inputs, np.array([s.dirt_level for s in samples]))
+    return f_a, f_e
+
+
 class Stage(Protocol):
     """One job of the cycle; ``name`` is its record's `StageRecord.STAGE`."""
 
     name: str
 
+    def applies(self, ctx: CycleContext, object_id: str) -> bool:
+        """Whether the object needs this stage (every stage but the haptic calibration always does)."""
+        ...
+
     def run(self, ctx: CycleContext, object_id: str, iteration: int) -> tuple[StageRecord, Telemetry]:
         """Do the job; return the record to log and optional telemetry arrays."""
         ...
+
+
+class _EveryObject:
+    """A stage every object runs."""
+
+    def applies(self, ctx: CycleContext, object_id: str) -> bool:
+        return True
 
 
 def effect_sensors(
@@ -128,7 +166,8 @@ def effect_sensors(
     """
     config = ctx.config
     haptic = HapticDirtSensor(
-        ctx.rng(object_id, iteration, f"{stage}_haptic"), config.surface, config.haptic, config.stop
+        ctx.rng(object_id, iteration, f"{stage}_haptic"), config.surface, config.haptic, config.stop,
+        calibration=ctx.base_calibration if stage == ExploreStage.name else ctx.contact_models(object_id, iteration),
     )
     if config.sensor == "haptic":
         return haptic, [haptic]
@@ -160,7 +199,7 @@ def _required(record: StageRecord | None, what: str) -> StageRecord:
     return record
 
 
-class GroundActionStage:
+class GroundActionStage(_EveryObject):
     """Iteration 1: learn the DMP from the demonstration and adapt it to the table."""
 
     name = GroundActionRecord.STAGE
@@ -172,11 +211,16 @@ class GroundActionStage:
             steps = world.physics_steps
         arrays = {f"learning_{k}": v for k, v in telemetry.arrays().items()}
         # The run keeps the haptic calibration it estimates with (its digest is in the config).
-        return GroundActionRecord(action, steps, absorb_calibration().to_dict()), arrays
+        return GroundActionRecord(action, steps, ctx.base_calibration.to_dict()), arrays
 
 
-class ExploreStage:
-    """Probe softness and height (deformable copy of the object) and localise the dirt."""
+class ExploreStage(_EveryObject):
+    """Probe softness and height (deformable copy of the object), localise the dirt, press the object on the table.
+
+    The press probe (`bootstrap.skills.press`) runs after the learning sensor has
+    localised the dirt, in the same world, on bare table; it is measured for every run
+    and used by the models of the ``press`` feature set.
+    """
 
     name = ExploreRecord.STAGE
 
@@ -186,21 +230,63 @@ class ExploreStage:
         with ctx.world_for(object_id, iteration, self.name) as world:
             sensor, _ = effect_sensors(ctx, object_id, iteration, self.name, ctx.action().period_s)
             dirt_start = sensor.localize(world)
-        return ExploreRecord(probe.softness_m, probe.height_mm, probe.wall_s, sensor.dirt_box_m, dirt_start), None
+            ctx.report(stage=self.name, trial="press")
+            press, trace = press_probe(world, ctx.config.world.table_top_z_m, ctx.config.press)
+        record = ExploreRecord(
+            probe.softness_m, probe.height_mm, probe.wall_s, sensor.dirt_box_m, dirt_start, press
+        )
+        return record, {f"press_{name}": values for name, values in trace.items()}
 
 
-class ExperimentStage:
+class HapticCalibrationStage:
+    """The camera teaches touch: a contact model for a tool the run's calibration lacks.
+
+    The tool's camera-observed calibration trials (`bootstrap.experiments.haptic_calibration`)
+    on the run's table, with the run's grounded action and seeds keyed by this stage, and
+    the fit of mu, f_max (and a sphere's footprint) against the camera's d / d_start.  It
+    applies only to such a tool, on a surface whose dirt the camera sees (elsewhere the
+    run refuses the object before it starts, `bootstrap.cycle.engine.check_objects`).
+    """
+
+    name = HapticCalibrationRecord.STAGE
+
+    def applies(self, ctx: CycleContext, object_id: str) -> bool:
+        return not ctx.base_calibration.covers(object_id)
+
+    def run(self, ctx: CycleContext, object_id: str, iteration: int) -> tuple[HapticCalibrationRecord, Telemetry]:
+        ctx.report(stage=self.name, trial="camera-observed trials")
+        provenance = {
+            **calibration_provenance(f"cycle stage {self.name}", ctx.log.config.seed),
+            "run_object": object_id,
+            "run_iteration": iteration,
+        }
+        fit_seed = int(ctx.rng(object_id, iteration, f"{self.name}_fit").integers(2**31 - 1))
+        calibration, steps = calibrate_tool(
+            ctx.catalog[object_id],
+            ctx.action(),
+            ctx.config.world,
+            lambda purpose: ctx.rng(object_id, iteration, purpose),
+            fit_seed,
+            provenance,
+            ctx.config.wipe,
+            ctx.config.haptic,
+        )
+        return HapticCalibrationRecord(calibration.to_dict(), steps), None
+
+
+class ExperimentStage(_EveryObject):
     """Predict, wipe from a_hat with adaptation, and explore around it if surprised."""
 
     name = ExperimentRecord.STAGE
 
     def run(self, ctx: CycleContext, object_id: str, iteration: int) -> tuple[ExperimentRecord, Telemetry]:
-        percept = _required(ExploreRecord.load(ctx.log, object_id, iteration), "explore")
-        s, h = percept.softness_m, percept.height_mm
+        explore = _required(ExploreRecord.load(ctx.log, object_id, iteration), "explore")
+        s, h = explore.softness_m, explore.height_mm
         f_a, f_e = ctx.models()
-        a_hat = f_a.predict(np.array([s, h]))
+        x = explore.percept.vector(f_a.features)
+        a_hat = f_a.predict(x)
         start = 1.0 if a_hat is None or a_hat <= 0 else a_hat
-        d_hat = f_e.predict(np.array([s, h, start])) if a_hat is not None else None
+        d_hat = f_e.predict(np.array([*x, start])) if a_hat is not None else None
         settings = ctx.config.cycle
         ctx.report(stage=self.name, trial="adaptation")
         main, d = cycle_trial(ctx, object_id, iteration, "trial_main", start, True, settings.max_periods, True)
@@ -216,38 +302,40 @@ class ExperimentStage:
         return ExperimentRecord(s, h, a_hat, d_hat, ctx.summary(main, d), tuple(extra)), telemetry
 
 
-class GroundStage:
-    """Turn the experiment into (P, A, E) = ((s, h), a, d) samples, eq. (6)."""
+class GroundStage(_EveryObject):
+    """Turn the experiment into (P, A, E) = ((s, h), a, d) samples, eq. (6) (P with the press stiffness too)."""
 
     name = GroundRecord.STAGE
 
     def run(self, ctx: CycleContext, object_id: str, iteration: int) -> tuple[GroundRecord, Telemetry]:
         experiment = _required(ExperimentRecord.load(ctx.log, object_id, iteration), "experiment")
+        percept = _required(ExploreRecord.load(ctx.log, object_id, iteration), "explore").percept
         s, h = experiment.softness_m, experiment.height_mm
         trials = [("experiment", experiment.main)] + [("exploration", t) for t in experiment.exploration]
         samples = tuple(
-            GroundSample(kind, s, h, trial.amplitude, trial.dirt_level)
+            GroundSample(kind, s, h, trial.amplitude, trial.dirt_level, percept.press_stiffness_n_per_m)
             for kind, trial in trials
             if trial.dirt_level is not None  # the sensor saw nothing usable: no effect to ground
         )
         return GroundRecord(samples), None
 
 
-class ModelStage:
+class ModelStage(_EveryObject):
     """Refit f_A and f_E from all grounded data and record the in-sample re-estimates."""
 
     name = ModelRecord.STAGE
 
     def run(self, ctx: CycleContext, object_id: str, iteration: int) -> tuple[ModelRecord, Telemetry]:
         experiment = _required(ExperimentRecord.load(ctx.log, object_id, iteration), "experiment")
-        s, h = experiment.softness_m, experiment.height_mm
+        explore = _required(ExploreRecord.load(ctx.log, object_id, iteration), "explore")
         f_a, f_e = ctx.models()
-        a_in = f_a.predict(np.array([s, h]))
-        d_in = f_e.predict(np.array([s, h, experiment.main.amplitude]))
+        x = explore.percept.vector(f_a.features)
+        a_in = f_a.predict(x)
+        d_in = f_e.predict(np.array([*x, experiment.main.amplitude]))
         return ModelRecord(f_a.n_samples, f_e.n_samples, a_in, d_in), None
 
 
-class ExecutionStage:
+class ExecutionStage(_EveryObject):
     """The learning curve (Fig. 5): execute with the learned a_hat, no adaptation; and adapt from a0 = 1.
 
     The execution phase uses the amplitude the refit f_A now gives for the object (the
@@ -277,4 +365,6 @@ class ExecutionStage:
         return record, telemetry
 
 
-OBJECT_STAGES: tuple[Stage, ...] = (ExploreStage(), ExperimentStage(), GroundStage(), ModelStage(), ExecutionStage())
+OBJECT_STAGES: tuple[Stage, ...] = (
+    ExploreStage(), HapticCalibrationStage(), ExperimentStage(), GroundStage(), ModelStage(), ExecutionStage()
+)

@@ -28,6 +28,7 @@ from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVR
 
+from bootstrap.models.features import percept_features
 
 MIN_SAMPLES = 2
 
@@ -51,6 +52,17 @@ class SVRSettings:
 
 AMPLITUDE_MODEL = SVRSettings(C=50.0, gamma=0.5)
 EFFECT_MODEL = SVRSettings(C=10.0, gamma=0.33)
+"""The paper's settings (learn-to-wipe Sec. V) with epsilon = 0.01: the ``paper`` feature set's."""
+
+PRESS_AMPLITUDE_MODEL = SVRSettings(C=50.0, gamma=0.5)
+PRESS_EFFECT_MODEL = SVRSettings(C=10.0, gamma=0.33)
+"""The ``press`` feature set's settings (see docs/decisions.md, "Models")."""
+
+MODEL_SETTINGS: dict[str, tuple[SVRSettings, SVRSettings]] = {
+    "paper": (AMPLITUDE_MODEL, EFFECT_MODEL),
+    "press": (PRESS_AMPLITUDE_MODEL, PRESS_EFFECT_MODEL),
+}
+"""(f_A, f_E) settings per feature set (`bootstrap.models.features.FEATURE_SETS`)."""
 
 
 @dataclass
@@ -108,11 +120,11 @@ class InternalModel:
         return self._pipeline[0], self._pipeline[1]
 
 
-def amplitude_model(settings: SVRSettings = AMPLITUDE_MODEL) -> InternalModel:
-    """f_A: (softness s [m], height h [mm]) -> amplitude a."""
-    return InternalModel("f_A", ("softness_m", "height_mm"), settings)
+def amplitude_model(settings: SVRSettings = AMPLITUDE_MODEL, features: str = "paper") -> InternalModel:
+    """f_A: percept -> amplitude a; ``paper``: (softness s [m], height h [mm]) (`bootstrap.models.features`)."""
+    return InternalModel("f_A", percept_features(features), settings)
 
 
-def effect_model(settings: SVRSettings = EFFECT_MODEL) -> InternalModel:
-    """f_E: (softness s [m], height h [mm], amplitude a) -> dirt level d."""
-    return InternalModel("f_E", ("softness_m", "height_mm", "amplitude"), settings)
+def effect_model(settings: SVRSettings = EFFECT_MODEL, features: str = "paper") -> InternalModel:
+    """f_E: (percept, amplitude a) -> dirt level d; ``paper``: (s [m], h [mm], a)."""
+    return InternalModel("f_E", (*percept_features(features), "amplitude"), settings)
