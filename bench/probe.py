@@ -3,9 +3,11 @@
 Prints, per object, the probe's wall time (median over ``--repeats`` runs), the measured
 softness s and height h against the paper's Table I with relative errors, then the median
 wall time per object (target: <= 2 s on the 2-core machine) and the Spearman rank
-correlation of s (and of h) with Table I.
+correlation of s (and of h) with Table I.  With ``--catalog`` (e.g. examples/objects)
+objects outside Table I are probed as well; they have no Table I figures, and their
+Young's modulus is shown instead (a stiff body measures s near 0, a rigid body's).
 
-    python bench/probe.py [--repeats 1] [--objects sponge_s foam ...]
+    python bench/probe.py [--repeats 1] [--objects sponge_s foam ...] [--catalog DIR]
 """
 
 from __future__ import annotations
@@ -30,9 +32,14 @@ TARGET_MEDIAN_WALL_S = 2.0
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=1)
-    parser.add_argument("--objects", nargs="*", default=list(TABLE_I_ORDER))
+    parser.add_argument("--objects", nargs="*", default=None)
+    parser.add_argument("--catalog", type=Path, default=None, help="probe this catalog's objects too (default: the shipped one only)")
     args = parser.parse_args()
     catalog = load_catalog()
+    extra = {} if args.catalog is None else load_catalog(args.catalog)
+    catalog = {**catalog, **extra}
+    if args.objects is None:
+        args.objects = [*TABLE_I_ORDER, *(o for o in extra if o not in TABLE_I_ORDER)]
     setup = ProbeSetup()
     print(
         f"grip forces {GRIP_FORCES_N} N, pads {setup.pad_size_mm} mm, dt {setup.timestep_s * 1000:g} ms, "
@@ -43,10 +50,11 @@ def main() -> None:
         spec = catalog[object_id]
         results = [probe_object(spec, setup=setup) for _ in range(args.repeats)]
         result = results[0]
-        paper_s = TABLE_I_SOFTNESS_M[object_id]
+        paper_s = TABLE_I_SOFTNESS_M.get(object_id, float("nan"))
         rows.append(
             {
                 "object": object_id,
+                "E_pa": spec.youngs_modulus_pa,
                 "wall_s": statistics.median(r.wall_s for r in results),
                 "s_m": result.softness_m,
                 "s_table_m": paper_s,
@@ -62,6 +70,7 @@ def main() -> None:
         print(f"  {object_id}: {rows[-1]['wall_s']:.2f} s", file=sys.stderr, flush=True)
     table = pd.DataFrame(rows).set_index("object")
     formats = {
+        "E_pa": "{:.2g}".format,
         "wall_s": "{:.2f}".format,
         "s_m": "{:.5f}".format,
         "s_table_m": "{:.5f}".format,
@@ -74,10 +83,11 @@ def main() -> None:
     median = table["wall_s"].median()
     verdict = "meets" if median <= TARGET_MEDIAN_WALL_S else "MISSES"
     print(f"median probe wall time: {median:.2f} s per object ({verdict} the {TARGET_MEDIAN_WALL_S:g} s target)")
-    print(f"max |s error|: {table['s_err'].abs().max():.1%}; max |h error|: {table['h_err_mm'].abs().max():.2f} mm")
-    if len(table) >= 3:
-        rho_s = spearmanr(table["s_m"], table["s_table_m"]).statistic
-        rho_h = spearmanr(table["h_mm"], table["h_table_mm"]).statistic
+    paper = table.dropna(subset=["s_table_m"])
+    print(f"max |s error| (Table I objects): {paper['s_err'].abs().max():.1%}; max |h error|: {table['h_err_mm'].abs().max():.2f} mm")
+    if len(paper) >= 3:
+        rho_s = spearmanr(paper["s_m"], paper["s_table_m"]).statistic
+        rho_h = spearmanr(paper["h_mm"], paper["h_table_mm"]).statistic
         print(f"Spearman rank correlation with Table I: s {rho_s:.3f}, h {rho_h:.3f}")
 
 

@@ -54,7 +54,7 @@ AMPLITUDE_MODEL = SVRSettings(C=50.0, gamma=0.5)
 EFFECT_MODEL = SVRSettings(C=10.0, gamma=0.33)
 """The paper's settings (learn-to-wipe Sec. V) with epsilon = 0.01: the ``paper`` feature set's."""
 
-PRESS_AMPLITUDE_MODEL = SVRSettings(C=50.0, gamma=0.5)
+PRESS_AMPLITUDE_MODEL = SVRSettings(C=3.0, gamma=0.05, epsilon=0.001)
 PRESS_EFFECT_MODEL = SVRSettings(C=10.0, gamma=0.33)
 """The ``press`` feature set's settings (see docs/decisions.md, "Models")."""
 

@@ -1,0 +1,130 @@
+"""Untrained objects (issue 11): a new object a user adds runs the whole cycle, with its own haptic calibration."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from bootstrap.catalog import DEFAULT_CATALOG_DIR, load_catalog
+from bootstrap.cycle.engine import TABLE_COLUMNS
+from bootstrap.cycle.evaluation import ROW_KEYS
+from bootstrap.cycle.records import ExperimentRecord, ExploreRecord, HapticCalibrationRecord
+from bootstrap.haptic.calibration import absorb_calibration
+from bootstrap.runlog import RunLog
+
+ROOT = Path(__file__).resolve().parent.parent
+NEW_OBJECT = """name = "test brick"
+shape = "box"
+size_mm = [90.0, 55.0, 65.0]
+mass_kg = 0.4
+youngs_modulus_pa = 5.0e9
+poisson_ratio = 0.25
+friction = 0.6
+cleaning_efficacy = 0.2
+"""
+
+
+def _cli(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run([sys.executable, str(ROOT / "cli.py"), *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def catalog_dir(tmp_path_factory) -> Path:
+    """A catalog of the reference sponge and one object the test writes (a stiff brick, 5e9 Pa)."""
+    directory = tmp_path_factory.mktemp("catalog")
+    shutil.copy(DEFAULT_CATALOG_DIR / "sponge_s.toml", directory / "sponge_s.toml")
+    (directory / "test_brick.toml").write_text(NEW_OBJECT)
+    return directory
+
+
+@pytest.fixture(scope="module")
+def campaign(catalog_dir, tmp_path_factory):
+    """A short campaign, sponge_s then the new object, camera sensor, seed 0."""
+    run = tmp_path_factory.mktemp("runs") / "new"
+    result = _cli(["campaign", "--run", str(run), "--catalog", str(catalog_dir), "--objects", "sponge_s,test_brick", "--json"], catalog_dir)
+    return run, result
+
+
+@pytest.mark.slow
+def test_a_new_object_runs_the_cycle_to_the_end(campaign):
+    """The campaign exits 0 and every row is filled, the new object's too."""
+    run, result = campaign
+    assert result.returncode == 0, result.stderr
+    rows = json.loads(result.stdout)["rows"]
+    assert [row["object"] for row in rows] == ["sponge_s", "test_brick"]
+    for row in rows:
+        assert set(row) == set(TABLE_COLUMNS)
+        for column in ("h_mm", "s", "a", "d", "d_truth", "periods", "trials"):
+            assert row[column] is not None, column
+    assert rows[1]["s"] < 0.0005 and rows[1]["h_mm"] == pytest.approx(65.0, abs=0.01)
+
+
+@pytest.mark.slow
+def test_the_camera_teaches_touch_in_its_own_logged_stage(campaign):
+    """Only the new object gets a haptic_calibration stage, with its provenance; its trials estimate with that model."""
+    run, _ = campaign
+    log = RunLog.read(run)
+    try:
+        assert HapticCalibrationRecord.load(log, "sponge_s", 1) is None
+        record = HapticCalibrationRecord.load(log, "test_brick", 2)
+        experiment = ExperimentRecord.load(log, "test_brick", 2)
+        explore = ExploreRecord.load(log, "test_brick", 2)
+        stages = [entry.stage for entry in log.stages(object="test_brick")]
+    finally:
+        log.close()
+    assert stages[:3] == ["explore", "haptic_calibration", "experiment"]
+    calibration = record.calibration
+    assert list(calibration.models) == ["test_brick"] and record.physics_steps > 0
+    provenance = calibration.provenance
+    assert provenance["script"] == "cycle stage haptic_calibration" and provenance["run_object"] == "test_brick"
+    assert [trial[0] for trial in provenance["fits"]["test_brick"]["camera"]] == [1, 3, 6]
+    assert all(p.dirt_haptic is not None for p in experiment.main.per_period)
+    assert explore.press is not None and explore.press.stiffness_n_per_m > 3000.0
+
+
+@pytest.mark.slow
+def test_evaluate_reads_the_new_run(campaign, catalog_dir):
+    """evaluate --json gives rows with the issue's keys and the summary; the run's own sequential a_pred is its a_hat."""
+    run, _ = campaign
+    result = _cli(["evaluate", "--run", str(run), "--json"], catalog_dir)
+    assert result.returncode == 0, result.stderr
+    out = json.loads(result.stdout)
+    assert set(out) == {"rows", "summary"}
+    assert [list(row) for row in out["rows"]] == [list(ROW_KEYS)] * 2
+    assert "a_loo_median_rel" in out["summary"] and "d_loo_median_abs" in out["summary"]
+
+
+@pytest.mark.slow
+def test_resuming_with_other_features_names_the_setting(campaign, catalog_dir):
+    """A resume with --features press of a paper run exits 2 in one line naming the features setting."""
+    run, _ = campaign
+    result = _cli(["campaign", "--run", str(run), "--catalog", str(catalog_dir), "--objects", "sponge_s", "--features", "press"], catalog_dir)
+    assert result.returncode == 2
+    assert "parameters.experiment.features" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_haptic_on_glass_with_a_new_tool_names_the_way_out(catalog_dir, tmp_path):
+    """--sensor haptic on glass, a tool without a model: exit 2, one line naming calibrate-haptic; no run folder."""
+    run = tmp_path / "glass"
+    result = _cli(
+        ["campaign", "--run", str(run), "--catalog", str(catalog_dir), "--objects", "sponge_s,test_brick",
+         "--sensor", "haptic", "--surface", "glass"],
+        catalog_dir,
+    )
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    line, = result.stderr.strip().splitlines()
+    assert "test_brick" in line and f"bootstrap calibrate-haptic test_brick --catalog {catalog_dir}" in line
+    assert "--haptic-calibration FILE" in line
+    assert not run.exists()
+
+
+def test_the_new_object_is_not_in_the_shipped_calibration(catalog_dir):
+    """The test object is untrained: the shipped haptic calibration does not know it, the catalog loads it."""
+    assert "test_brick" in load_catalog(catalog_dir) and not absorb_calibration().covers("test_brick")
