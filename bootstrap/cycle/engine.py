@@ -31,7 +31,7 @@ from bootstrap.cycle.results import iteration_of
 from bootstrap.cycle.stages import OBJECT_STAGES, CycleContext, GroundActionStage
 from bootstrap.errors import BadInput
 from bootstrap.experiments.haptic_calibration import check_calibration
-from bootstrap.haptic.calibration import AbsorbCalibration, absorb_calibration
+from bootstrap.haptic.calibration import AbsorbCalibration, calibration_or_shipped
 from bootstrap.records import RecordError
 from bootstrap.runlog import RunConfig, RunLog
 
@@ -48,7 +48,7 @@ def run_config(
     estimate with the same ones.  The models the run calibrates itself for tools they
     lack are logged by its `HapticCalibrationStage` (deterministic from the seed).
     """
-    base = absorb_calibration() if calibration is None else calibration
+    base = calibration_or_shipped(calibration)
     parameters = {"experiment": config.parameters(), "haptic_calibration": base.digest[:16]}
     return RunConfig(seed, catalog_hash(catalog), config.sensor, parameters, __version__)
 

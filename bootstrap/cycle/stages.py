@@ -41,7 +41,7 @@ from bootstrap.cycle.records import (
 from bootstrap.errors import BootstrapError
 from bootstrap.experiments.haptic_calibration import calibrate_tool, calibration_provenance
 from bootstrap.experiments.trial import EffectSensor, run_trial, sensor_level
-from bootstrap.haptic.calibration import AbsorbCalibration, absorb_calibration
+from bootstrap.haptic.calibration import AbsorbCalibration, calibration_or_shipped
 from bootstrap.models import InternalModel, amplitude_model, effect_model
 from bootstrap.runlog import RunLog
 from bootstrap.sensors.camera import CameraDirtSensor
@@ -71,7 +71,7 @@ class CycleContext:
     @property
     def base_calibration(self) -> AbsorbCalibration:
         """The run's haptic calibration before any of its own stages (its digest is in the run config)."""
-        return absorb_calibration() if self.calibration is None else self.calibration
+        return calibration_or_shipped(self.calibration)
 
     def contact_models(self, object_id: str, iteration: int) -> AbsorbCalibration:
         """The calibration the object's trials estimate with: the run's, plus the object's own stage if it has one."""

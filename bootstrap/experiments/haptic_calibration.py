@@ -34,7 +34,7 @@ from bootstrap.haptic.calibration import (
     AbsorbCalibration,
     AbsorbFit,
     CalibrationTrial,
-    absorb_calibration,
+    calibration_or_shipped,
     combine_calibrations,
     fit_absorb_model,
 )
@@ -189,7 +189,7 @@ def check_calibration(
     Raises `BadInput` (`no_calibration_message`) for a tool it lacks on a table whose
     dirt the camera does not see: a command calls it before any work.
     """
-    base = absorb_calibration() if base is None else base
+    base = calibration_or_shipped(base)
     if not base.covers(tool_id) and not get_surface(surface).camera_sees_dirt:
         raise BadInput(no_calibration_message(tool_id, surface, catalog_option))
     return base

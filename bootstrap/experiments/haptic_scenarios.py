@@ -48,7 +48,7 @@ from bootstrap.errors import BadInput, ControlError
 from bootstrap.geometry import Footprint, Region, footprint_half_extents
 from bootstrap.haptic import ParticleSet, SampleLabel, Task, estimate_effect, recovery_waypoints
 from bootstrap.experiments.haptic_calibration import calibrate_object, calibration_for
-from bootstrap.haptic.calibration import AbsorbCalibration, absorb_calibration, contact_model_for
+from bootstrap.haptic.calibration import AbsorbCalibration, calibration_or_shipped, contact_model_for
 from bootstrap.haptic.contact_model import ContactModel
 from bootstrap.seeding import stage_rng
 from bootstrap.sensors.haptic import tool_footprint
@@ -495,7 +495,7 @@ def haptic_calibration_for(
 
     Collect and skim use the paper's sponge model, so they need no tool calibration.
     """
-    base = absorb_calibration() if calibration is None else calibration
+    base = calibration_or_shipped(calibration)
     if Task(options.task) is not Task.ABSORB:
         return base
     return calibration_for(spec, base, config.surface, lambda: calibrate_object(spec, catalog, options.seed), notify=notify)
@@ -516,7 +516,7 @@ def run_haptic_task(
     `bootstrap.experiments.haptic_calibration.calibration_for` for a tool they lack).
     """
     check_options(options)
-    calibration = absorb_calibration() if calibration is None else calibration
+    calibration = calibration_or_shipped(calibration)
     started = time.perf_counter()
     task = Task(options.task)
     seed, tool_id = options.seed, spec.id

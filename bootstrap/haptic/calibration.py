@@ -157,6 +157,11 @@ def absorb_calibration() -> AbsorbCalibration:
         ) from None
 
 
+def calibration_or_shipped(calibration: AbsorbCalibration | None) -> AbsorbCalibration:
+    """``calibration``, or the shipped one for None."""
+    return absorb_calibration() if calibration is None else calibration
+
+
 def contact_model_for(tool_id: str, task: Task | str, calibration: AbsorbCalibration | None = None) -> ContactModel:
     """The contact model of ``tool_id`` doing ``task`` (see the module docstring).
 
@@ -166,7 +171,7 @@ def contact_model_for(tool_id: str, task: Task | str, calibration: AbsorbCalibra
     """
     if Task(task) is not Task.ABSORB:
         return PAPER_SPONGE
-    return (absorb_calibration() if calibration is None else calibration).model_for(tool_id)
+    return calibration_or_shipped(calibration).model_for(tool_id)
 
 
 def load_calibration_file(path: str | Path, option: str = "--haptic-calibration") -> AbsorbCalibration:

@@ -28,7 +28,7 @@ import numpy as np
 
 from bootstrap.catalog import ObjectSpec
 from bootstrap.haptic import ContactModel, HapticEstimate, HapticRecord, ParticleSet, SampleLabel, Task, estimate_effect
-from bootstrap.haptic.calibration import SPHERE_INDENTATION_SHARE, AbsorbCalibration, absorb_calibration
+from bootstrap.haptic.calibration import SPHERE_INDENTATION_SHARE, AbsorbCalibration, calibration_or_shipped
 from bootstrap.geometry import Footprint
 from bootstrap.sim.world import World
 from bootstrap.sensors.stopping import StopRule
@@ -108,7 +108,7 @@ class HapticDirtSensor:
     @property
     def contact_models(self) -> AbsorbCalibration:
         """The calibration the sensor estimates with."""
-        return absorb_calibration() if self.calibration is None else self.calibration
+        return calibration_or_shipped(self.calibration)
 
     def step(self, world: World, t_s: float, period: int) -> None:
         """Record the step's TCP position and wrist force."""
