@@ -30,7 +30,7 @@ import pandas as pd  # noqa: E402
 from campaign_report import TABLE_I  # noqa: E402
 
 from bootstrap.catalog import TABLE_I_ORDER  # noqa: E402
-from bootstrap.cycle.engine import object_results  # noqa: E402
+from bootstrap.cycle.results import object_results  # noqa: E402
 from bootstrap.cycle.evaluation import evaluate_run  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 

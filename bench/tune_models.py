@@ -24,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import numpy as np  # noqa: E402
 
 from bootstrap.cycle.config import ModelSettings  # noqa: E402
-from bootstrap.cycle.engine import object_results  # noqa: E402
+from bootstrap.cycle.results import object_results  # noqa: E402
 from bootstrap.cycle.records import GroundRecord  # noqa: E402
 from bootstrap.cycle.stages import fit_models  # noqa: E402
 from bootstrap.models import SVRSettings  # noqa: E402

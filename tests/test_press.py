@@ -9,7 +9,8 @@ import pytest
 
 from bootstrap.catalog import load_catalog
 from bootstrap.sim.world import World, WorldConfig
-from bootstrap.skills.press import PressSettings, fit_press, press_probe
+from bootstrap.skills.press import press_probe
+from bootstrap.skills.press_record import PressSettings, fit_press
 
 CATALOG = load_catalog()
 EXAMPLES = load_catalog(Path(__file__).resolve().parent.parent / "examples" / "objects")

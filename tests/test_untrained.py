@@ -12,10 +12,10 @@ from pathlib import Path
 import pytest
 
 from bootstrap.catalog import DEFAULT_CATALOG_DIR, load_catalog
-from bootstrap.cycle.engine import TABLE_COLUMNS
+from bootstrap.cycle.results import TABLE_COLUMNS
 from bootstrap.cycle.evaluation import ROW_KEYS
 from bootstrap.cycle.records import ExperimentRecord, ExploreRecord, HapticCalibrationRecord
-from bootstrap.haptic.calibration import absorb_calibration
+from bootstrap.haptic.calibration import AbsorbCalibration, absorb_calibration
 from bootstrap.runlog import RunLog
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -80,7 +80,7 @@ def test_the_camera_teaches_touch_in_its_own_logged_stage(campaign):
     finally:
         log.close()
     assert stages[:3] == ["explore", "haptic_calibration", "experiment"]
-    calibration = record.calibration
+    calibration = AbsorbCalibration.from_dict(record.calibration)
     assert list(calibration.models) == ["test_brick"] and record.physics_steps > 0
     provenance = calibration.provenance
     assert provenance["script"] == "cycle stage haptic_calibration" and provenance["run_object"] == "test_brick"
