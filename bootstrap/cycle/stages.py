@@ -20,7 +20,7 @@ and no adaptation, and adaptation from a0 = 1).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Mapping, Protocol
+from typing import Any, Mapping, Protocol, Sequence
 
 import numpy as np
 
@@ -42,7 +42,7 @@ from bootstrap.errors import BootstrapError
 from bootstrap.experiments.haptic_calibration import calibrate_tool, calibration_provenance
 from bootstrap.experiments.trial import EffectSensor, run_trial, sensor_level
 from bootstrap.haptic.calibration import AbsorbCalibration, calibration_or_shipped
-from bootstrap.models import InternalModel, amplitude_model, effect_model
+from bootstrap.models import InternalModel, SVRSettings, amplitude_model, effect_model
 from bootstrap.runlog import RunLog
 from bootstrap.sensors.camera import CameraDirtSensor
 from bootstrap.sensors.haptic import HapticDirtSensor
@@ -122,7 +122,9 @@ class CycleContext:
             self.progress(**fields)
 
 
-def fit_models(samples, features: str, amplitude_settings, effect_settings) -> tuple[InternalModel, InternalModel]:
+def fit_models(
+    samples: Sequence[GroundSample], features: str, amplitude_settings: SVRSettings, effect_settings: SVRSettings
+) -> tuple[InternalModel, InternalModel]:
     """f_A and f_E of the feature set ``features`` fit on ``samples`` (`GroundSample`s): f_A on the experiments' alone."""
     f_a, f_e = amplitude_model(amplitude_settings, features), effect_model(effect_settings, features)
     main = [s for s in samples if s.kind == "experiment"]
