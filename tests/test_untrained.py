@@ -128,3 +128,23 @@ def test_haptic_on_glass_with_a_new_tool_names_the_way_out(catalog_dir, tmp_path
 def test_the_new_object_is_not_in_the_shipped_calibration(catalog_dir):
     """The test object is untrained: the shipped haptic calibration does not know it, the catalog loads it."""
     assert "test_brick" in load_catalog(catalog_dir) and not absorb_calibration().covers("test_brick")
+
+
+@pytest.mark.slow
+def test_calibrate_haptic_feeds_wipe_on_glass(catalog_dir, tmp_path):
+    """calibrate-haptic --out writes a file that wipe on glass accepts for the new tool; without it wood calibrates first."""
+    path = tmp_path / "brick.json"
+    calibrated = _cli(["calibrate-haptic", "test_brick", "--catalog", str(catalog_dir), "--out", str(path)], catalog_dir)
+    assert calibrated.returncode == 0, calibrated.stderr
+    assert "test_brick" in json.loads(path.read_text())["models"]
+    glass = _cli(
+        ["wipe", "test_brick", "--catalog", str(catalog_dir), "--surface", "glass", "--periods", "3",
+         "--haptic-calibration", str(path), "--json"],
+        catalog_dir,
+    )
+    assert glass.returncode == 0, glass.stderr
+    assert all(level is not None for level in json.loads(glass.stdout)["dirt_haptic_per_period"])
+    wood = _cli(["wipe", "test_brick", "--catalog", str(catalog_dir), "--periods", "3", "--json"], catalog_dir)
+    assert wood.returncode == 0, wood.stderr
+    assert "calibrating one from 3 camera-observed trials" in wood.stderr
+    assert json.loads(wood.stdout)["dirt_haptic"] is not None
