@@ -263,6 +263,12 @@ def wipe_command(
 RUN_HELP = "Run directory (created if needed); an existing one is resumed."
 
 
+GRASP_HELP = (
+    "Hold the object with a seeded grasp offset in every trial (a few mm, a degree or two; unknown to the "
+    "robot), as after an operator re-oriented it; off: the nominal grasp."
+)
+
+
 def _check_sensor(sensor: str) -> str:
     from bootstrap.sensors import SENSORS
 
@@ -271,29 +277,15 @@ def _check_sensor(sensor: str) -> str:
     return sensor
 
 
-def _experiment(sensor: str, surface: str, features: str):
-    """The run's `ExperimentConfig` from the options (already checked)."""
-    from bootstrap.cycle.config import ExperimentConfig
-
-    config = ExperimentConfig(sensor=sensor).with_surface(surface)
-    return config if features == config.features else config.with_features(features)
-
-
 def _object_list(text: Optional[str], catalog) -> list[str]:
-    from bootstrap.catalog import get_object
-    from bootstrap.cycle.results import DEFAULT_CAMPAIGN
+    from bootstrap.cycle.results import campaign_objects
 
     if text is None:
-        missing = [o for o in DEFAULT_CAMPAIGN if o not in catalog]
-        if missing:
-            raise BadInput(f"--objects: the catalog lacks {', '.join(missing)} of the default campaign; name the objects")
-        return list(DEFAULT_CAMPAIGN)
+        return campaign_objects(catalog, None)
     ids = [part.strip() for part in text.split(",") if part.strip()]
     if not ids:
         raise BadInput(f"--objects {text!r}: give a comma-separated list of catalog ids")
-    if len(set(ids)) != len(ids):
-        raise BadInput(f"--objects {text!r}: names an object twice")
-    return [get_object(catalog, object_id).id for object_id in ids]
+    return campaign_objects(catalog, ids, f"--objects {text!r}")
 
 
 @app.command("cycle")
@@ -304,6 +296,7 @@ def cycle_command(
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
+    grasp_pose: bool = typer.Option(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
     haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", help=CALIBRATION_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print the object's row as one JSON object."),
@@ -328,7 +321,9 @@ def cycle_command(
     from bootstrap.cycle.results import TABLE_COLUMNS
     from bootstrap.report.table import format_table
 
-    config = _experiment(sensor, surface, features)
+    from bootstrap.api import experiment
+
+    config = experiment(sensor, surface, grasp_pose, features=features)
     check_objects([spec.id], config, calibration, _catalog_option(catalog))
     row = run_objects(run_dir, objects, [spec.id], seed, config, calibration=calibration)[0]
     print(json.dumps(row) if as_json else format_table([row], TABLE_COLUMNS, "markdown"))
@@ -344,40 +339,33 @@ def campaign_command(
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
+    grasp_pose: bool = typer.Option(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
     catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
     haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", help=CALIBRATION_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print run, rows, wall_s as one JSON object."),
 ) -> None:
     """Run the learning cycle over a list of objects; running it again on the same --run resumes."""
     _session.resumable = True  # an interrupt from here on: running it again resumes
-    import time
-
     if seed < 0:
         raise BadInput(f"--seed = {seed}: must be an integer >= 0")
     run_dir = _run_dir(run)
     _check_sensor(sensor)
     _surface(surface)
     _features(features)
-    objects = _catalog(catalog, reference=True)
-    ids = _object_list(objects_text, objects)
+    ids = _object_list(objects_text, _catalog(catalog, reference=True))
     calibration = _calibration(haptic_calibration)
-    from bootstrap.cycle.engine import campaign_summary, check_objects, open_cycle  # the simulator, once the options are checked
+    from bootstrap.api import run_campaign  # the simulator, once the options are checked
     from bootstrap.cycle.results import TABLE_COLUMNS
-    from bootstrap.report.console import campaign_progress
     from bootstrap.report.table import format_table
 
-    config = _experiment(sensor, surface, features)
-    check_objects(ids, config, calibration, _catalog_option(catalog))
-    started = time.perf_counter()
-    with open_cycle(run_dir, objects, seed, config, calibration) as cycle:
-        with campaign_progress(len(ids), enabled=not as_json) as progress:
-            cycle.ctx.progress = progress
-            rows = [cycle.run_object(object_id) for object_id in ids]
-    wall = time.perf_counter() - started
+    summary = run_campaign(
+        run_dir, ids, sensor, surface, seed, catalog, grasp_pose, features=features, haptic_calibration=calibration,
+        catalog_option=_catalog_option(catalog), progress=not as_json,
+    )
     if as_json:
-        print(json.dumps(campaign_summary(run_dir, rows, wall)))
+        print(json.dumps(summary))
     else:
-        print(format_table(rows, TABLE_COLUMNS, "markdown"))
+        print(format_table(summary["rows"], TABLE_COLUMNS, "markdown"))
 
 
 @app.command("table")
@@ -605,6 +593,108 @@ def mtrnn_plot_command(
         log.close()
 
 # ------------------------------------------------------------ end of mtrnn
+
+
+sweep_app = typer.Typer(
+    help="Sweeps: many campaigns over a grid of seeds and settings (local process pool or Ray), resumable, aggregated over seeds.",
+    no_args_is_help=True,
+)
+app.add_typer(sweep_app, name="sweep")
+
+SWEEP_DIR_HELP = "The sweep's folder (its manifest and one run folder per point)."
+BY_HELP = "Comma-separated settings that make a condition (default: the grid's keys other than seed)."
+
+
+def _folder(option: str, text: str) -> Path:
+    """A folder option: a path; an empty one would silently mean the current directory."""
+    if not text:
+        raise BadInput(f"{option} '': must name a folder (use {option} . for the current directory)")
+    return Path(text)
+
+
+def _by(text: Optional[str]) -> Optional[list[str]]:
+    return None if text is None else [part.strip() for part in text.split(",") if part.strip()]
+
+
+@sweep_app.command("init")
+def sweep_init_command(file: Path = typer.Argument(..., metavar="FILE", help="The spec file to write (must not exist).")) -> None:
+    """Write a commented example sweep specification to FILE."""
+    from bootstrap.sweep.spec import write_example
+
+    print(write_example(file))
+
+
+@sweep_app.command("run")
+def sweep_run_command(
+    spec: Path = typer.Argument(..., metavar="SPEC", help="The sweep specification (TOML; see `sweep init`)."),
+    out: str = typer.Option(..., "--out", help="The sweep's folder (created; an existing one is resumed)."),
+    engine: str = typer.Option("local", "--engine", help="local (a process pool on this machine) or ray (needs the cluster extra of the package)."),
+    workers: Optional[int] = typer.Option(None, "--workers", help="Campaigns at a time (default: the number of cores)."),
+    address: Optional[str] = typer.Option(None, "--address", help="With --engine ray: join this Ray cluster (e.g. HEAD:6379)."),
+    as_json: bool = typer.Option(False, "--json", help="Print the final status as one JSON object (no progress bar)."),
+) -> None:
+    """Run every point of SPEC (one campaign each) in --out; running it again resumes. Exit 1 if a point failed."""
+    _session.resumable = True  # an interrupt from here on: running it again resumes
+    from bootstrap.api import run_sweep
+    from bootstrap.report.console import print_sweep_status
+
+    status = run_sweep(spec, _folder("--out", out), engine, workers, address, progress=not as_json).to_dict()
+    if as_json:
+        print(json.dumps(status))
+    else:
+        print_sweep_status(status)
+    if status["counts"]["failed"]:
+        print(f"bootstrap: {status['counts']['failed']} point(s) failed; see `bootstrap sweep status {out}`", file=sys.stderr)
+        sys.exit(1)
+
+
+@sweep_app.command("status")
+def sweep_status_command(
+    sweep_dir: str = typer.Argument(..., metavar="DIR", help=SWEEP_DIR_HELP),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object: sweep, counts, points."),
+) -> None:
+    """Every point's status: done, failed (with its reason), running or pending, from the run logs."""
+    from bootstrap.api import sweep_status
+    from bootstrap.report.console import print_sweep_status
+
+    status = sweep_status(_folder("DIR", sweep_dir)).to_dict()
+    if as_json:
+        print(json.dumps(status))
+    else:
+        print_sweep_status(status)
+
+
+@sweep_app.command("table")
+def sweep_table_command(
+    sweep_dir: str = typer.Argument(..., metavar="DIR", help=SWEEP_DIR_HELP),
+    by: Optional[str] = typer.Option(None, "--by", help=BY_HELP),
+    fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
+) -> None:
+    """Per condition and object: n, mean, sd and 95 % t-interval of a, a_hat, d, d_hat, d_truth; per condition: summaries."""
+    from bootstrap.api import sweep_tables
+    from bootstrap.report.table import FORMATS
+    from bootstrap.sweep.aggregate import format_sweep_table
+
+    if fmt not in FORMATS:
+        raise BadInput(f"--format {fmt}: must be one of {', '.join(FORMATS)}")
+    objects, conditions = sweep_tables(_folder("DIR", sweep_dir), _by(by))
+    print(format_sweep_table(objects, conditions, fmt))
+
+
+@sweep_app.command("plot")
+def sweep_plot_command(
+    sweep_dir: str = typer.Argument(..., metavar="DIR", help=SWEEP_DIR_HELP),
+    by: Optional[str] = typer.Option(None, "--by", help=BY_HELP),
+    out: Optional[Path] = typer.Option(None, "--out", help="Directory for the PNGs (default: DIR/plots)."),
+) -> None:
+    """Write the sweep's figures with error bars: amplitude and dirt per object per condition, the learning curve."""
+    from bootstrap.api import plot_sweep
+    from bootstrap.files import check_output_dir
+
+    folder = _folder("DIR", sweep_dir)
+    target = check_output_dir("--out", out if out is not None else folder / "plots")
+    for path in plot_sweep(folder, target, _by(by)):
+        print(path)
 
 
 def _offending_value(args: list[str], param: object) -> Optional[str]:

@@ -164,3 +164,15 @@ def _convert(kind: Any, data: Any, where: str) -> Any:
         except (TypeError, ValueError, BootstrapError) as error:
             raise RecordError(f"{where}: {error}") from None
     raise TypeError(f"{where}: records do not support fields of type {kind!r}")
+
+
+def flatten(data: typing.Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested mappings as one level of dotted names: ``{"cycle": {"max_periods": 8}}`` -> ``{"cycle.max_periods": 8}``."""
+    flat: dict[str, Any] = {}
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, typing.Mapping):
+            flat.update(flatten(value, f"{name}."))
+        else:
+            flat[name] = value
+    return flat

@@ -35,3 +35,23 @@ def run(capsys, monkeypatch):
         return subprocess.CompletedProcess(args, code, out, err)
 
     return invoke
+
+
+def press_tcp(world, depth_m: float, tare: bool = False) -> None:
+    """Lower the TCP from 3 cm above the table to ``depth_m`` below its top at the wiping centre, then settle 1 s.
+
+    ``tare`` zeroes the wrist sensor in free air first.
+    """
+    import numpy as np
+
+    top = world.config.table_top_z_m
+    target = np.array([*world.config.wipe_centre_xy_m, top + 0.03])
+    world.place_tcp(target)
+    world.settle(0.3)
+    if tare:
+        world.tare_force_sensor()
+    for z in np.linspace(top + 0.03, top - depth_m, 80):
+        target[2] = z
+        world.set_tcp_target(target)
+        world.step(wipe=False)
+    world.settle(1.0)

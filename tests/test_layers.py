@@ -24,11 +24,18 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"experiments"}),
     frozenset({"cycle", "learned"}),
     frozenset({"report"}),
-    frozenset({"sweep", "api"}),
+    frozenset({"sweep"}),
+    frozenset({"api"}),
     frozenset({"cli"}),
 )
 """Rooms from the bottom up.  A room may import its own modules and any room of a lower
-layer; the base layer's modules (plain files of ``bootstrap/``) may also import each other."""
+layer; the base layer's modules (plain files of ``bootstrap/``) may also import each other.
+``api`` sits above ``sweep`` because it is the face over cycle, report and sweep alike."""
+
+LAZY_FACE: dict[str, str] = {"__init__": "api"}
+"""The one upward import allowed: the package's ``__init__`` exposes `bootstrap.api`'s
+functions (``bootstrap.load_run``, ...) by importing it inside its module ``__getattr__``,
+on first use, so that ``import bootstrap`` stays cheap.  It must not be a module-level import."""
 
 BASE = LAYERS[0]
 
@@ -65,12 +72,12 @@ def module_name(root: Path, path: Path) -> str:
     return ".".join(parts)
 
 
-def imports_of(path: Path, module: str) -> list[tuple[int, str]]:
-    """(line, imported module) of every import in ``path``; relative imports resolved."""
+def imports_of(path: Path, module: str, top_level: bool = False) -> list[tuple[int, str]]:
+    """(line, imported module) of every import in ``path`` (only the module-level ones if ``top_level``); relative imports resolved."""
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
     package = module.split(".")[:-1] if path.name != "__init__.py" else module.split(".")
     found: list[tuple[int, str]] = []
-    for node in ast.walk(tree):
+    for node in tree.body if top_level else ast.walk(tree):
         if isinstance(node, ast.Import):
             found += [(node.lineno, alias.name) for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
@@ -94,12 +101,17 @@ def violations(root: Path) -> list[str]:
         module = module_name(root, path)
         room = room_of(module)
         where = path.relative_to(root)
+        eager = {target for _, target in imports_of(path, module, top_level=True)}
         for line, target in imports_of(path, module):
             top = target.split(".")[0]
             if top in EXCLUSIVE and room != EXCLUSIVE[top]:
                 problems.append(f"{where}:{line}: imports {top}, which only bootstrap/{EXCLUSIVE[top]}/ may import")
             other = room_of(target)
             if other is None or other == room:
+                continue
+            if LAZY_FACE.get(room) == other:
+                if target in eager:
+                    problems.append(f"{where}:{line}: imports {target} at module level; only inside __getattr__ (lazily)")
                 continue
             edges.setdefault(room, set()).add(other)
             mine, theirs = layer_of(room), layer_of(other)
@@ -165,6 +177,10 @@ def _tree(tmp_path: Path, files: dict[str, str]) -> Path:
         ({"bootstrap/models/__init__.py": "", "bootstrap/models/m.py": "from bootstrap.dirt.field import CELL\n",
           "bootstrap/dirt/__init__.py": "", "bootstrap/dirt/field.py": ""}, "models (layer 1) imports bootstrap.dirt.field"),
         ({"bootstrap/models/__init__.py": "", "bootstrap/models/m.py": "import torch\n"}, "imports torch"),
+        ({"bootstrap/models/__init__.py": "", "bootstrap/models/m.py": "def f():\n    import ray\n"}, "imports ray"),
+        ({"bootstrap/__init__.py": "from bootstrap import api\n", "bootstrap/api.py": ""}, "only inside __getattr__"),
+        ({"bootstrap/sweep/__init__.py": "", "bootstrap/sweep/s.py": "from bootstrap.api import load_run\n",
+          "bootstrap/api.py": ""}, "sweep (layer 8) imports bootstrap.api"),
         ({"bootstrap/report/__init__.py": "", "bootstrap/report/t.py": "from ..sim import world\n",
           "bootstrap/sim/__init__.py": "", "bootstrap/sim/world.py": "from bootstrap.report import t\n"},
          "folder cycle"),
@@ -177,8 +193,10 @@ def test_the_checker_finds_a_breach(tmp_path: Path, files: dict[str, str], expec
 
 
 def test_the_checker_accepts_a_downward_tree(tmp_path: Path) -> None:
-    """Imports that go only downward give no problem."""
+    """Imports that go only downward give no problem, nor the package's lazy import of its api."""
     files = {
+        "bootstrap/__init__.py": "def __getattr__(name):\n    from bootstrap import api\n    return getattr(api, name)\n",
+        "bootstrap/api.py": "",
         "bootstrap/errors.py": "",
         "bootstrap/catalog.py": "from bootstrap.errors import BadInput\n",
         "bootstrap/sim/__init__.py": "",

@@ -10,6 +10,7 @@ from bootstrap.catalog import TABLE_I_ORDER, load_catalog
 from bootstrap.errors import ControlError
 from bootstrap.sim.arm_model import JOINT_LIMITS_DEG, LEVEL_FLANGE_MATRIX, forward_kinematics
 from bootstrap.sim.world import ARM_JOINTS, FLANGE_LINK, World, WorldConfig
+from conftest import press_tcp
 
 CATALOG = load_catalog()
 
@@ -83,18 +84,7 @@ def test_soft_contact_force_matches_stiffness(object_id):
     """Pressing the TCP a known depth into the table gives about k * depth, for every object."""
     config = WorldConfig(force_noise_n=0.0)
     with World(CATALOG[object_id], config, np.random.default_rng(0)) as world:
-        top = config.table_top_z_m
-        centre = np.array([*config.wipe_centre_xy_m, top + 0.03])
-        world.place_tcp(centre)
-        world.settle(0.3)
-        world.tare_force_sensor()
-        depth = 25.0 / world.compliance.stiffness_n_m
-        target = centre.copy()
-        for z in np.linspace(top + 0.03, top - depth, 80):
-            target[2] = z
-            world.set_tcp_target(target)
-            world.step(wipe=False)
-        world.settle(1.0)
+        press_tcp(world, 25.0 / world.compliance.stiffness_n_m, tare=True)
         normal, _ = world.table_contact()
         wrist = world.wrist_force()
         assert normal == pytest.approx(25.0, rel=0.15)

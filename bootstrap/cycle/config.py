@@ -2,7 +2,8 @@
 
 `ExperimentConfig` holds every setting that decides a run's numbers: the world (physics,
 control, table surface, head camera pose), the wiping skill, both effect sensors, the
-stopping rule eq. (1), the learning cycle and the internal models.  The run log stores
+stopping rule eq. (1), the learning cycle, the internal models and the grasp-pose model
+(how the object sits in the hand, `bootstrap.sim.grasp`; off by default).  The run log stores
 it in `RunConfig.parameters` (``experiment``); a resume under any other value refuses,
 naming the setting (e.g. ``parameters.experiment.world.grip_stiffness_n_m``), so that a
 changed default cannot resume an old run silently.
@@ -19,6 +20,7 @@ from bootstrap.sensors import SENSORS
 from bootstrap.sensors.camera import CameraSensorSettings
 from bootstrap.sensors.haptic import HapticSensorSettings
 from bootstrap.sensors.stopping import StopRule
+from bootstrap.sim.grasp import GraspPoseModel
 from bootstrap.sim.world import WorldConfig
 from bootstrap.skills.press_record import PressSettings
 from bootstrap.skills.wiping import WipeParameters
@@ -41,6 +43,16 @@ class CycleSettings(Record):
     effect_tolerance: float = 0.05
     exploration_factors: tuple[float, ...] = (0.85, 1.15)
     execution_periods: int = 3
+
+    def __post_init__(self) -> None:
+        for name in ("max_periods", "execution_periods"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} = {value!r}: must be an integer >= 1")
+        if not self.effect_tolerance >= 0:
+            raise ValueError(f"effect_tolerance = {self.effect_tolerance!r}: must be a number >= 0")
+        if not all(factor > 0 for factor in self.exploration_factors):
+            raise ValueError(f"exploration_factors = {self.exploration_factors!r}: must be numbers > 0")
 
 
 @dataclass(frozen=True)
@@ -77,6 +89,7 @@ class ExperimentConfig(Record):
     stop: StopRule = StopRule()
     cycle: CycleSettings = CycleSettings()
     models: ModelSettings = ModelSettings()
+    grasp: GraspPoseModel = GraspPoseModel()
 
     def __post_init__(self) -> None:
         if self.sensor not in SENSORS:

@@ -27,7 +27,7 @@ from bootstrap.cycle.records import (
     HapticCalibrationRecord,
     ObjectResult,
 )
-from bootstrap.cycle.results import iteration_of
+from bootstrap.cycle.results import finished_objects, iteration_of
 from bootstrap.cycle.stages import OBJECT_STAGES, CycleContext, GroundActionStage
 from bootstrap.errors import BadInput
 from bootstrap.experiments.haptic_calibration import check_calibration
@@ -91,7 +91,7 @@ class LearningCycle:
 
     def done(self) -> list[str]:
         """Objects whose last stage is logged, in the order they were run."""
-        return self.ctx.log.objects_done(OBJECT_STAGES[-1].name)
+        return finished_objects(self.ctx.log)
 
     def iteration_of(self, object_id: str) -> int:
         """The object's iteration: its place in the run's order (from 1)."""

@@ -17,6 +17,7 @@ import numpy as np
 
 from bootstrap.records import Record, RecordError
 from bootstrap.runlog import RunLog
+from bootstrap.sim.grasp import GraspOffset
 from bootstrap.skills.action import GroundedAction
 from bootstrap.skills.force_adaptation import steps_to_band
 from bootstrap.skills.press_record import PressResult
@@ -55,7 +56,8 @@ class TrialSummary(Record):
 
     ``dirt_level`` is what the learning sensor perceived at the end (None when it read
     nothing); ``steps_to_band`` the control steps from first contact until the force
-    stayed in f0 +- rho for `BAND_HOLD_S` (None: never).
+    stayed in f0 +- rho for `BAND_HOLD_S` (None: never); ``grasp`` how the object sat in
+    the hand, unknown to the robot (None: the nominal grasp).
     """
 
     steps_to_band: int | None
@@ -70,10 +72,14 @@ class TrialSummary(Record):
     per_period: tuple[PeriodSummary, ...]
     sim_s: float
     physics_steps: int
+    grasp: GraspOffset | None = None
 
     @classmethod
-    def of(cls, trial: WipeTrial, perceived: float | None, params: WipeParameters, control_hz: int) -> TrialSummary:
-        """The summary of ``trial``, whose learning sensor perceived ``perceived`` at its end."""
+    def of(
+        cls, trial: WipeTrial, perceived: float | None, params: WipeParameters, control_hz: int,
+        grasp: GraspOffset | None = None,
+    ) -> TrialSummary:
+        """The summary of ``trial``, whose learning sensor perceived ``perceived`` at its end, held as ``grasp``."""
         arrays = trial.telemetry.arrays()
         force = np.linalg.norm(arrays["force_n"], axis=1)
         hold = int(round(BAND_HOLD_S * control_hz))
@@ -97,6 +103,7 @@ class TrialSummary(Record):
             ),
             sim_s=trial.sim_s,
             physics_steps=trial.physics_steps,
+            grasp=grasp,
         )
 
 
@@ -127,6 +134,8 @@ class GroundActionRecord(StageRecord):
     physics_steps: int
     haptic_calibration: dict[str, Any]
     """The haptic contact models the run estimates with (their digest is in the run's config)."""
+    grasp: GraspOffset | None = None
+    """How the reference object sat in the hand (None: the nominal grasp)."""
 
 
 @dataclass(frozen=True)

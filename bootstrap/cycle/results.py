@@ -1,4 +1,5 @@
-"""A run's results from its log, read without the simulator: every finished object's records and table row.
+"""A run's results from its log, read without the simulator: every finished object's records and table row;
+and a campaign's object list, checked against its catalog.
 
 Light on purpose (no PyBullet, no scikit-learn): `bootstrap table` and the analysis API
 read runs through this module.
@@ -6,10 +7,11 @@ read runs through this module.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Mapping, Sequence
 
-from bootstrap.catalog import TABLE_I_ORDER
+from bootstrap.catalog import TABLE_I_ORDER, ObjectSpec, get_object
 from bootstrap.cycle.records import ExecutionRecord, ExploreRecord, ObjectResult
+from bootstrap.errors import BadInput
 from bootstrap.runlog import RunLog
 
 DEFAULT_CAMPAIGN = TABLE_I_ORDER
@@ -30,11 +32,35 @@ def iteration_of(log: RunLog, object_id: str) -> int:
     return len(started) + 1
 
 
+def finished_objects(log: RunLog) -> list[str]:
+    """Objects whose last stage is logged, in the order they were run."""
+    return log.objects_done(ExecutionRecord.STAGE)
+
+
 def object_results(log: RunLog) -> list[ObjectResult]:
     """Every finished object's records, in run order."""
-    return [ObjectResult.load(log, obj, iteration_of(log, obj)) for obj in log.objects_done(ExecutionRecord.STAGE)]
+    return [ObjectResult.load(log, obj, iteration_of(log, obj)) for obj in finished_objects(log)]
 
 
 def table_rows(log: RunLog) -> list[dict[str, Any]]:
     """All finished objects' rows of the results table, in run order."""
     return [result.table_row() for result in object_results(log)]
+
+
+def campaign_objects(catalog: Mapping[str, ObjectSpec], ids: Sequence[str] | None, option: str = "--objects") -> list[str]:
+    """The objects of a campaign, in order, checked against ``catalog`` (None: `DEFAULT_CAMPAIGN`).
+
+    Raises `BadInput` naming ``option`` for an empty list, an object named twice, an
+    unknown id (with close names) or a catalog that lacks the default campaign's objects.
+    """
+    if ids is None:
+        missing = [o for o in DEFAULT_CAMPAIGN if o not in catalog]
+        if missing:
+            raise BadInput(f"{option}: the catalog lacks {', '.join(missing)} of the default campaign; name the objects")
+        return list(DEFAULT_CAMPAIGN)
+    ids = list(ids)
+    if not ids:
+        raise BadInput(f"{option}: give at least one catalog id")
+    if len(set(ids)) != len(ids):
+        raise BadInput(f"{option}: names an object twice")
+    return [get_object(catalog, object_id).id for object_id in ids]

@@ -3,7 +3,10 @@
 A stage reads what earlier stages logged (through `CycleContext`), does its job in a
 fresh simulated world seeded from the run seed and its (object, iteration, stage) key,
 and returns its record (`bootstrap.cycle.records`) plus telemetry arrays, which the
-engine logs in one transaction.  The engine skips stages already in the log, so a stage
+engine logs in one transaction.  With the grasp-pose model on, every world that holds
+an object draws its own grasp from the stage's key (``<stage>_grasp``), so the grounding,
+each trial and the execution hold the object differently and none of them can tell
+another's offset.  The engine skips stages already in the log, so a stage
 takes all it needs from the log and its own seed, never from memory of an earlier call.
 
 Stages: `GroundActionStage` (iteration 1 only: DMP from the demonstration, surface
@@ -46,6 +49,7 @@ from bootstrap.models import InternalModel, SVRSettings, amplitude_model, effect
 from bootstrap.runlog import RunLog
 from bootstrap.sensors.camera import CameraDirtSensor
 from bootstrap.sensors.haptic import HapticDirtSensor
+from bootstrap.sim.grasp import GraspOffset
 from bootstrap.sim.world import World
 from bootstrap.skills.press import press_probe
 from bootstrap.skills.probe import probe_object
@@ -94,6 +98,11 @@ class CycleContext:
             raise BootstrapError("the action is grounded in iteration 1 before any object is wiped")
         return record.action
 
+    def grasp(self, object_id: str, iteration: int, stage: str) -> GraspOffset | None:
+        """How the object sits in the hand in this stage's world (None: the grasp-pose model is off)."""
+        model = self.config.grasp
+        return model.draw(self.rng(object_id, iteration, f"{stage}_grasp")) if model.enabled else None
+
     def world_for(self, object_id: str, iteration: int, stage: str) -> World:
         """A fresh world holding the object, with the dirt patch of this (object, iteration)."""
         return World(
@@ -101,6 +110,7 @@ class CycleContext:
             self.config.world,
             self.rng(object_id, iteration, stage),
             dirt_rng=self.rng(object_id, iteration, "dirt_patch"),
+            grasp=self.grasp(object_id, iteration, stage),
         )
 
     def models(self) -> tuple[InternalModel, InternalModel]:
@@ -112,9 +122,9 @@ class CycleContext:
         ]
         return fit_models(samples, self.config.features, self.config.models.amplitude, self.config.models.effect)
 
-    def summary(self, trial: WipeTrial, perceived: float | None) -> TrialSummary:
+    def summary(self, trial: WipeTrial, perceived: float | None, grasp: GraspOffset | None) -> TrialSummary:
         """The record of a trial, with this run's force band and control rate."""
-        return TrialSummary.of(trial, perceived, self.config.wipe, self.config.world.control_hz)
+        return TrialSummary.of(trial, perceived, self.config.wipe, self.config.world.control_hz, grasp)
 
     def report(self, **fields: Any) -> None:
         """Tell the progress display what is happening."""
@@ -179,15 +189,19 @@ def effect_sensors(
 
 def cycle_trial(
     ctx: CycleContext, object_id: str, iteration: int, stage: str, amplitude: float, adapt: bool, periods: int, stop: bool
-) -> tuple[WipeTrial, float | None]:
-    """One wiping trial in a fresh world, the learning sensor measuring the effect (and, if ``stop``, ending it)."""
+) -> tuple[WipeTrial, TrialSummary]:
+    """One wiping trial in a fresh world, the learning sensor measuring the effect (and, if ``stop``, ending it).
+
+    Returns the trial (for its telemetry) and its record, whose ``dirt_level`` is what
+    the learning sensor perceived.
+    """
     action = ctx.action()
     with ctx.world_for(object_id, iteration, stage) as world:
         sensor, sensors = effect_sensors(ctx, object_id, iteration, stage, action.period_s)
         trial = run_trial(
             world, action, sensors, amplitude, adapt, periods, ctx.config.wipe, stop_on=sensor if stop else None
         )
-    return trial, sensor_level(trial, sensor)
+    return trial, ctx.summary(trial, sensor_level(trial, sensor), world.grasp)
 
 
 def _telemetry(prefix: str, trial: WipeTrial) -> dict[str, np.ndarray]:
@@ -208,12 +222,14 @@ class GroundActionStage(_EveryObject):
 
     def run(self, ctx: CycleContext, object_id: str, iteration: int) -> tuple[GroundActionRecord, Telemetry]:
         ctx.report(stage=self.name, trial="surface adaptation")
-        with World(ctx.catalog[REFERENCE_OBJECT], ctx.config.world, ctx.rng(object_id, iteration, self.name)) as world:
+        reference = ctx.catalog[REFERENCE_OBJECT]
+        grasp = ctx.grasp(object_id, iteration, self.name)
+        with World(reference, ctx.config.world, ctx.rng(object_id, iteration, self.name), grasp=grasp) as world:
             action, telemetry = ground_action(world, ctx.config.wipe)
             steps = world.physics_steps
         arrays = {f"learning_{k}": v for k, v in telemetry.arrays().items()}
         # The run keeps the haptic calibration it estimates with (its digest is in the config).
-        return GroundActionRecord(action, steps, ctx.base_calibration.to_dict()), arrays
+        return GroundActionRecord(action, steps, ctx.base_calibration.to_dict(), grasp), arrays
 
 
 class ExploreStage(_EveryObject):
@@ -291,17 +307,18 @@ class ExperimentStage(_EveryObject):
         d_hat = f_e.predict(np.array([*x, start])) if a_hat is not None else None
         settings = ctx.config.cycle
         ctx.report(stage=self.name, trial="adaptation")
-        main, d = cycle_trial(ctx, object_id, iteration, "trial_main", start, True, settings.max_periods, True)
+        main, summary = cycle_trial(ctx, object_id, iteration, "trial_main", start, True, settings.max_periods, True)
         telemetry = _telemetry("main", main)
+        d = summary.dirt_level
         extra = []
         if d_hat is not None and d is not None and abs(d - d_hat) > settings.effect_tolerance:
             for k, factor in enumerate(settings.exploration_factors):
                 ctx.report(stage=self.name, trial=f"exploration {k + 1}")
-                trial, level = cycle_trial(
+                _, explored = cycle_trial(
                     ctx, object_id, iteration, f"trial_explore_{k}", start * factor, False, settings.max_periods, True
                 )
-                extra.append(ctx.summary(trial, level))
-        return ExperimentRecord(s, h, a_hat, d_hat, ctx.summary(main, d), tuple(extra)), telemetry
+                extra.append(explored)
+        return ExperimentRecord(s, h, a_hat, d_hat, summary, tuple(extra)), telemetry
 
 
 class GroundStage(_EveryObject):
@@ -357,14 +374,11 @@ class ExecutionStage(_EveryObject):
             amplitude, source = experiment.main.amplitude, "grounded"
         periods = ctx.config.cycle.execution_periods
         ctx.report(stage=self.name, trial="execution from a_hat")
-        execution, level = cycle_trial(ctx, object_id, iteration, "trial_execution", amplitude, False, periods, False)
+        execution, executed = cycle_trial(ctx, object_id, iteration, "trial_execution", amplitude, False, periods, False)
         ctx.report(stage=self.name, trial="adaptation from a0 = 1")
-        baseline, baseline_level = cycle_trial(ctx, object_id, iteration, "trial_baseline", 1.0, True, periods, False)
+        baseline, adapted = cycle_trial(ctx, object_id, iteration, "trial_baseline", 1.0, True, periods, False)
         telemetry = {**_telemetry("execution", execution), **_telemetry("baseline", baseline)}
-        record = ExecutionRecord(
-            amplitude, source, ctx.summary(execution, level), ctx.summary(baseline, baseline_level)
-        )
-        return record, telemetry
+        return ExecutionRecord(amplitude, source, executed, adapted), telemetry
 
 
 OBJECT_STAGES: tuple[Stage, ...] = (

@@ -97,3 +97,47 @@ def campaign_progress(n_objects: int, enabled: bool = True) -> Iterator[Callable
     with progress:
         yield report
         progress.update(task, completed=n_objects)
+
+
+@contextmanager
+def sweep_progress(total: int, enabled: bool = True) -> Iterator[Callable[..., None] | None]:
+    """A Rich progress bar over a sweep's points: done, failed, running, pending and the elapsed time.
+
+    Yields the callback the sweep reports its counts to (None when disabled).
+    """
+    if not enabled:
+        yield None
+        return
+    progress = Progress(
+        TextColumn("[bold]sweep"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} done"),
+        TextColumn("[red]{task.fields[failed]} failed"),
+        TextColumn("{task.fields[running]} running"),
+        TextColumn("{task.fields[pending]} pending"),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+    )
+    task = progress.add_task("sweep", total=total, failed=0, running=0, pending=total)
+
+    def report(done: int = 0, failed: int = 0, running: int = 0, pending: int = 0, **_: object) -> None:
+        progress.update(task, completed=done, failed=failed, running=running, pending=pending)
+
+    with progress:
+        yield report
+
+
+def print_sweep_status(status: dict[str, Any]) -> None:
+    """Print a sweep's status (`SweepStatus.to_dict`): one row per point, then the counts."""
+    table = Table(title=f"Sweep {status['sweep']}")
+    for column in ("point", "status", "objects", "reason"):
+        table.add_column(column, justify="right" if column == "objects" else "left")
+    colours = {"done": "green", "failed": "red", "running": "yellow", "pending": ""}
+    for point in status["points"]:
+        colour = colours[point["status"]]
+        shown = f"[{colour}]{point['status']}[/{colour}]" if colour else point["status"]
+        objects = f"{point['objects_done']}/{point['objects_total']}"
+        table.add_row(escape(point["name"]), shown, objects, escape(point["reason"] or ""))
+    console = Console()
+    console.print(table)
+    console.print(", ".join(f"{count} {name}" for name, count in status["counts"].items()))

@@ -177,10 +177,12 @@ def _segment_link(name: str, mass: float, end: np.ndarray | None, radius: float,
     )
 
 
-def object_geometry_xml(spec: ShapeSpec, origin_in_object: np.ndarray) -> list[str]:
+def object_geometry_xml(spec: ShapeSpec, placement: np.ndarray | None = None) -> list[str]:
     """URDF <visual> and <collision> elements of a held object, from `Shape.collision_parts`.
 
-    The object's frame has z up along its height, origin at its bottom face's centre.
+    The object's frame has z up along its height, origin at its bottom face's centre;
+    ``placement`` (4, 4), if given, moves the object within that frame (a grasp offset,
+    `bootstrap.sim.grasp.GraspOffset.matrix`).
     """
     xml = []
     for part in spec.shape.collision_parts(spec.size_mm):
@@ -192,7 +194,9 @@ def object_geometry_xml(spec: ShapeSpec, origin_in_object: np.ndarray) -> list[s
             geometry = '<sphere radius="{:.5f}"/>'.format(*part.dims_m)
         frame = np.eye(4)
         frame[:3, :3] = Rotation.from_euler("z", part.yaw_rad).as_matrix()
-        frame[:3, 3] = np.asarray(part.centre_m) + origin_in_object
+        frame[:3, 3] = np.asarray(part.centre_m)
+        if placement is not None:
+            frame = placement @ frame
         if part.role in ("both", "visual"):
             xml.append(f'<visual>{_origin(frame)}<geometry>{geometry}</geometry><material name="object"/></visual>')
         if part.role in ("both", "collision"):
@@ -236,12 +240,16 @@ class ArmMount:
     shoulder_xyz_m: tuple[float, float, float]
 
 
-def arm_urdf(spec: ShapeSpec | None, mount: ArmMount) -> str:
+def arm_urdf(spec: ShapeSpec | None, mount: ArmMount, grasp: np.ndarray | None = None) -> str:
     """URDF text of torso + 7-DoF arm + F/T sensor joint + hand (+ held object).
 
     Joint order in the file (and so PyBullet's joint indices): 0 torso->arm base (fixed),
     1..7 the arm joints of `ARM_JOINT_NAMES`, 8 the wrist force/torque sensor joint
     (fixed, Wrist 2 -> hand), 9 the hand->object mount (fixed), when an object is held.
+
+    The mount joint always puts the object link's frame at the nominal grasp, where the
+    robot believes the object is (its TCP); ``grasp`` (4, 4), a transform in that frame,
+    moves the object's geometry and mass within the link to where it really sits.
     """
     transforms = node_transforms()
     shoulder = np.asarray(mount.shoulder_xyz_m)
@@ -298,12 +306,14 @@ def arm_urdf(spec: ShapeSpec | None, mount: ArmMount) -> str:
         mount_transform = flange_to_object_bottom(spec)
         inertial = np.eye(4)
         inertial[:3, 3] = [0, 0, spec.height_m / 2]
+        if grasp is not None:
+            inertial = grasp @ inertial
         size = np.asarray(spec.size_mm, float) / 1000.0
         extent = (size[0], size[0] if len(size) < 3 else size[1], spec.height_m)
         links.append(
             '<link name="held_object">'
             f'<inertial>{_origin(inertial)}<mass value="{spec.mass_kg}"/>{_box_inertia(spec.mass_kg, extent)}</inertial>'
-            + "\n".join(object_geometry_xml(spec, np.zeros(3)))
+            + "\n".join(object_geometry_xml(spec, grasp))
             + "</link>"
         )
         joints.append(

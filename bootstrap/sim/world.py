@@ -7,7 +7,10 @@ never PyBullet itself.
 
 Frames: world z up, x to the robot's right, y forward (ARMAR's convention); the table
 top is the plane z = `WorldConfig.table_top_z_m`.  The tool centre point (TCP) is the
-centre of the held object's bottom face, which is kept level.
+centre of the held object's bottom face, which is kept level.  With a grasp offset
+(`bootstrap.sim.grasp`) the object sits elsewhere in the hand while the TCP, the
+controller and the wrist sensor's frame keep the nominal grasp (the robot does not know
+the offset); the table contact and the dirt field follow the object where it really is.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from bootstrap.sim.arm_model import (
 from bootstrap.sim.camera import CameraConfig, HeadCamera
 from bootstrap.sim.chippings import BoardSpec, ChippingBed, ChippingSpec
 from bootstrap.sim.compliance import ContactCompliance, contact_compliance
+from bootstrap.sim.grasp import GraspOffset
 from bootstrap.dirt.field import DirtField
 from bootstrap.geometry import Footprint
 from bootstrap.sim.kinematics import KinematicModel
@@ -92,6 +96,8 @@ class World:
         every object so that objects are compared on the same patch.
     gui
         Open the PyBullet viewer instead of running headless.
+    grasp
+        Where the object really sits in the hand (None: the nominal grasp).
     """
 
     _external_force: np.ndarray | None = None
@@ -109,9 +115,12 @@ class World:
         rng: np.random.Generator,
         gui: bool = False,
         dirt_rng: np.random.Generator | None = None,
+        grasp: GraspOffset | None = None,
     ) -> None:
         self.spec = spec
         self.config = config
+        self.grasp = grasp
+        self._grasp_matrix = None if grasp is None else grasp.matrix(spec.height_m)
         self.surface = get_surface(config.surface, "WorldConfig.surface")
         self.rng = rng
         self.physics_steps = 0
@@ -128,7 +137,7 @@ class World:
         mount = ArmMount(config.shoulder_xyz_m)
         with tempfile.TemporaryDirectory(prefix="wipe-bootstrap-") as tmp:
             arm_path = Path(tmp) / "arm_with_object.urdf"
-            self._urdf = arm_urdf(spec, mount)
+            self._urdf = arm_urdf(spec, mount, self._grasp_matrix)
             arm_path.write_text(self._urdf)
             bare_path = Path(tmp) / "arm.urdf"
             bare_path.write_text(arm_urdf(None, mount))
@@ -359,7 +368,7 @@ class World:
 
     # ------------------------------------------------------------------ dirt
     def footprint(self, tcp: np.ndarray, penetration_m: float) -> Footprint:
-        """Contact footprint of the held object with its bottom at ``tcp`` (3,)."""
+        """Contact footprint of the held object with its bottom (a sphere: its centre) above ``tcp[:2]``, (3,) m."""
         spec = self.spec
         centre = (float(tcp[0]), float(tcp[1]))
         if not spec.shape.point_contact:
@@ -376,8 +385,23 @@ class World:
         if force <= 0.0:
             return
         tcp, velocity = self.tcp_state()
+        if self._grasp_matrix is not None:
+            tcp = self._contact_centre()
         speed = float(math.hypot(velocity[0], velocity[1]))
         self.dirt.wipe(self.footprint(tcp, depth), force, speed, self.config.control_dt_s, self.spec.cleaning_efficacy)
+
+    def _contact_centre(self) -> np.ndarray:
+        """Where the displaced object meets the table (3,), world frame: below its bottom face's centre
+        (a sphere: its centre).
+
+        The footprint stays the whole face: a grasp's tilt raises a face's far corner by
+        less than the contact's penetration at the nominal force for every catalog object
+        (docs/decisions.md, "Simulation"), so Bullet presses the whole face too.
+        """
+        state = self._held_object_state()
+        rotation = np.array(pybullet.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        point = np.array([0.0, 0.0, self.spec.radius_m if self.spec.shape.point_contact else 0.0, 1.0])
+        return np.asarray(state[4]) + rotation @ (self._grasp_matrix @ point)[:3]
 
     @property
     def last_normal_force(self) -> float:

@@ -1,0 +1,193 @@
+"""Sweep specs, points and manifests without simulation: validation, names, orders, resume rules, status."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from bootstrap.catalog import TABLE_I_ORDER
+from bootstrap.cycle.config import ExperimentConfig
+from bootstrap.errors import BadInput
+from bootstrap.sweep.grid import points
+from bootstrap.sweep.manifest import MANIFEST_NAME, open_sweep, read_manifest, spec_differences, sweep_status
+from bootstrap.sweep.settings import SWEEP_BASE, config_keys, experiment_for, object_order
+from bootstrap.sweep.spec import EXAMPLE_SPEC, load_spec, parse_spec, write_example
+from bootstrap.sweep.task import PointTask, check_sweep_visible, run_point
+
+
+def spec_of(text: str, base: Path = Path("/tmp")):
+    return parse_spec(tomllib.loads(text), "s.toml", base)
+
+
+def test_the_example_spec_is_valid_and_init_writes_it(tmp_path):
+    """`sweep init` writes the commented example, which parses to a grid of 2 sensors x 5 seeds; it never overwrites."""
+    path = write_example(tmp_path / "sweep.toml")
+    spec = load_spec(path)
+    assert spec.grid == {"sensor": ("camera", "haptic"), "seed": (0, 1, 2, 3, 4)}
+    assert spec.fixed["grasp.enabled"] is True and spec.lists["three"] == ("sponge_s", "foam", "metal_can")
+    assert path.read_text() == EXAMPLE_SPEC
+    with pytest.raises(BadInput, match="exists"):
+        write_example(path)
+
+
+@pytest.mark.parametrize(
+    "text, fragments",
+    [
+        ('[grid]\nsensor = ["sonar"]', ["[grid]", "sensor = 'sonar'", "camera, haptic"]),
+        ('[grid]\ncycle.max_period = [3]', ["unknown setting 'cycle.max_period'", "cycle.max_periods"]),
+        ('[grid]\nfoo = [1]', ["unknown setting 'foo'", "seed, objects, catalog, surface, sensor"]),
+        ('[grid]\ncycle.max_periods = ["a"]', ["cycle.max_periods = 'a'", "expected an integer"]),
+        ('[grid]\ncycle.max_periods = [0]', ["cycle.max_periods = 0", ">= 1"]),
+        ('[fixed]\nmodels.amplitude.C = -1', ["[fixed]", "models.amplitude.C = -1", "> 0"]),
+        ('[grid]\nsurface = ["sand"]', ["surface = sand", "wood, glass"]),
+        ('[grid]\nseed = "3..1"', ["seed = '3..1'", "A <= B"]),
+        ('[grid]\nseed = [0, -1]', ["seed = -1", ">= 0"]),
+        ('[grid]\nsensor = "camera"', ["sensor = 'camera'", "non-empty list"]),
+        ('[grid]\nsensor = ["camera", "camera"]', ["names a value twice"]),
+        ('[fixed]\nobjects = "shuffle:x"', ["objects = 'shuffle:x'", "paper, reverse, shuffle:K"]),
+        ('[fixed]\nobjects = "mine"', ["objects = 'mine'", "[lists]"]),
+        ('[grid]\nseed = [1]\n[fixed]\nseed = 2', ["both in [grid] and in [fixed]"]),
+        ('[fixed]\ngrasp.enabled = 1', ["grasp.enabled = 1", "true or false"]),
+        ('[runs]\nx = 1', ["unknown table or key 'runs'", "[grid], [fixed], [lists]"]),
+        ('[lists]\nmine = []', ["[lists].mine", "non-empty list"]),
+    ],
+)
+def test_a_bad_spec_is_refused_in_one_line(text, fragments):
+    """Every bad key or value is one BadInput line naming the file, the key, the value and what is allowed."""
+    with pytest.raises(BadInput) as error:
+        spec_of(text)
+    message = str(error.value)
+    assert "\n" not in message and message.startswith("s.toml")
+    for fragment in fragments:
+        assert fragment in message, message
+
+
+def test_a_file_that_is_not_toml_names_itself(tmp_path):
+    """A spec that does not parse is refused naming the file."""
+    path = tmp_path / "bad.toml"
+    path.write_text("[grid\n")
+    with pytest.raises(BadInput, match=f"{path}: not valid TOML"):
+        load_spec(path)
+
+
+def test_every_config_field_is_a_key_and_maps_onto_the_config():
+    """Grid keys map onto ExperimentConfig by dotted name: each key's value lands in that field."""
+    assert {"sensor", "world.surface", "cycle.max_periods", "models.amplitude.C", "grasp.enabled"} <= set(config_keys())
+    config = experiment_for({"sensor": "haptic", "surface": "glass", "cycle.max_periods": 5, "models.amplitude.gamma": 0.25})
+    assert (config.sensor, config.surface, config.cycle.max_periods, config.models.amplitude.gamma) == ("haptic", "glass", 5, 0.25)
+    assert config.grasp.enabled and config.models.amplitude.C == ExperimentConfig().models.amplitude.C
+    assert experiment_for({}) == SWEEP_BASE and SWEEP_BASE.grasp.enabled and not ExperimentConfig().grasp.enabled
+
+
+def test_orders_are_permutations_and_shuffles_are_seeded():
+    """paper, reverse and shuffle:K order Table I's 12; the same K gives the same order, another K another."""
+    assert object_order("paper", {}) == TABLE_I_ORDER
+    assert object_order("reverse", {}) == TABLE_I_ORDER[::-1]
+    shuffled = [object_order(f"shuffle:{k}", {}) for k in (1, 1, 2)]
+    assert sorted(shuffled[0]) == sorted(TABLE_I_ORDER)
+    assert shuffled[0] == shuffled[1] != shuffled[2]
+    assert object_order("mine", {"mine": ("foam", "sponge_s")}) == ("foam", "sponge_s")
+
+
+def test_points_are_named_by_their_settings_and_more_seeds_keep_the_names():
+    """Every combination is a point named key-value (seed last); adding seeds adds names and keeps the old ones."""
+    small = points(spec_of('[grid]\nseed = "0..1"\nsensor = ["camera", "haptic"]'))
+    assert [p.name for p in small] == [
+        "sensor-camera__seed-0", "sensor-camera__seed-1", "sensor-haptic__seed-0", "sensor-haptic__seed-1",
+    ]
+    more = points(spec_of('[grid]\nseed = "0..2"\nsensor = ["camera", "haptic"]'))
+    assert {p.name for p in small} < {p.name for p in more} and len(more) == 6
+    assert small[0].settings["objects"] == "paper" and small[0].objects == TABLE_I_ORDER
+    with pytest.raises(BadInput, match="same run name"):
+        points(spec_of('[grid]\ncatalog = ["/a/objects", "/b/objects"]'))
+
+
+def test_only_added_seeds_are_accepted_on_the_same_folder(tmp_path):
+    """The same spec, or more seeds, reopens a sweep's folder; any other change is refused naming it."""
+    spec = spec_of('[grid]\nseed = [0, 1]\nsensor = ["camera"]')
+    first = open_sweep(tmp_path / "s", spec, points(spec))
+    more = spec_of('[grid]\nseed = [0, 1, 2]\nsensor = ["camera"]')
+    again = open_sweep(tmp_path / "s", more, points(more))
+    assert again.sweep_id == first.sweep_id and len(again.points) == 3
+    for text, fragment in (
+        ('[grid]\nseed = [0, 1, 2]\nsensor = ["haptic"]', '[grid] sensor = ["haptic"] (the sweep has ["camera"])'),
+        ('[grid]\nseed = [0]\nsensor = ["camera"]', "[grid] seed drops [1, 2]"),
+        ('[grid]\nseed = [0, 1, 2]\nsensor = ["camera"]\n[fixed]\ncycle.max_periods = 4', "[fixed] cycle.max_periods = 4 (the sweep has absent)"),
+    ):
+        changed = spec_of(text)
+        with pytest.raises(BadInput, match="differs from the sweep") as error:
+            open_sweep(tmp_path / "s", changed, points(changed))
+        assert fragment in str(error.value)
+    assert spec_differences(first.spec, first.spec) == []
+
+
+def test_a_new_folder_must_be_empty_and_the_manifest_is_json(tmp_path):
+    """A sweep starts only in a new or empty folder; its manifest records the spec and each point's run folder."""
+    (tmp_path / "busy").mkdir()
+    (tmp_path / "busy" / "x").write_text("")
+    spec = spec_of('[grid]\nseed = [0]')
+    with pytest.raises(BadInput, match="not empty"):
+        open_sweep(tmp_path / "busy", spec, points(spec))
+    open_sweep(tmp_path / "new", spec, points(spec))
+    data = json.loads((tmp_path / "new" / MANIFEST_NAME).read_text())
+    assert data["points"][0]["run"] == "runs/seed-0" and data["spec"]["grid"] == {"seed": [0]}
+    assert read_manifest(tmp_path / "new").failures == {}
+
+
+def test_status_is_pending_before_anything_ran_and_failed_with_its_reason(tmp_path):
+    """With no run folder a point is pending; a recorded failure shows with its one-line reason."""
+    spec = spec_of('[grid]\nseed = [0, 1]')
+    manifest = open_sweep(tmp_path, spec, points(spec))
+    assert [p.status for p in sweep_status(tmp_path).points] == ["pending", "pending"]
+    manifest.failures["seed-1"] = {"reason": "unknown object 'x'", "host": "h", "at": 0.0}
+    from bootstrap.sweep.manifest import write_manifest
+
+    write_manifest(tmp_path, manifest)
+    status = sweep_status(tmp_path)
+    assert [(p.status, p.reason) for p in status.points] == [("pending", None), ("failed", "unknown object 'x'")]
+    assert status.counts == {"done": 0, "failed": 1, "running": 0, "pending": 1}
+
+
+def test_a_worker_that_cannot_see_the_folder_fails_its_point_clearly(tmp_path):
+    """A worker without the sweep's folder (no shared storage) returns a failure naming the folder and the fix."""
+    with pytest.raises(BadInput, match="cannot see the sweep folder"):
+        check_sweep_visible(tmp_path / "elsewhere", "abc")
+    task = PointTask(str(tmp_path / "elsewhere"), "abc", "seed-0", str(tmp_path / "elsewhere/runs/seed-0"),
+                     str(tmp_path), ("sponge_s",), 0, SWEEP_BASE)
+    outcome = run_point(task)
+    assert outcome.status == "failed" and "every node mounts at the same path" in outcome.reason
+    assert not (tmp_path / "elsewhere").exists()
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["sweep", "run", "bad.toml", "--out", "out"], "bad.toml [grid]: sensor = 'sonar'"),
+        (["sweep", "run", "none.toml", "--out", "out"], "none.toml: no such spec file"),
+        (["sweep", "run", "good.toml", "--out", "out", "--engine", "slurm"], "--engine slurm: must be one of local, ray"),
+        (["sweep", "run", "good.toml", "--out", "out", "--address", "h:6379"], "--address h:6379: only with --engine ray"),
+        (["sweep", "run", "good.toml", "--out", "out", "--workers", "0"], "--workers 0: must be an integer >= 1"),
+        (["sweep", "status", "out"], "out: not a sweep folder"),
+        (["sweep", "table", "out", "--format", "html"], "--format html: must be one of"),
+        (["sweep", "init", "good.toml"], "good.toml: exists"),
+    ],
+)
+def test_sweep_commands_refuse_bad_input_with_exit_2(tmp_path, run, args, fragment):
+    """Bad specs and options exit 2 with one line naming them, and no sweep folder is made."""
+    (tmp_path / "bad.toml").write_text('[grid]\nsensor = ["sonar"]\n')
+    (tmp_path / "good.toml").write_text('[grid]\nseed = [0]\n')
+    result = run(args, tmp_path)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0], result.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_sweep_init_writes_the_example(tmp_path, run):
+    """`sweep init FILE` writes the example spec and prints its path."""
+    result = run(["sweep", "init", "new.toml"], tmp_path)
+    assert result.returncode == 0 and result.stdout.strip() == "new.toml"
+    assert load_spec(tmp_path / "new.toml").grid["sensor"] == ("camera", "haptic")
