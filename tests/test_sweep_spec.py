@@ -191,3 +191,14 @@ def test_sweep_init_writes_the_example(tmp_path, run):
     result = run(["sweep", "init", "new.toml"], tmp_path)
     assert result.returncode == 0 and result.stdout.strip() == "new.toml"
     assert load_spec(tmp_path / "new.toml").grid["sensor"] == ("camera", "haptic")
+
+
+def test_features_is_a_grid_key_and_brings_its_model_settings():
+    """`features = ["paper", "press"]` is a grid key; press takes its own SVR settings, which models.* keys override."""
+    spec = spec_of('[grid]\nfeatures = ["paper", "press"]')
+    assert [p.name for p in points(spec)] == ["features-paper", "features-press"]
+    press = experiment_for({"features": "press"})
+    assert press.features == "press" and press.models == SWEEP_BASE.with_features("press").models
+    assert experiment_for({"features": "press", "models.amplitude.C": 7.0}).models.amplitude.C == 7.0
+    with pytest.raises(BadInput, match="features = 'touch'"):
+        spec_of('[grid]\nfeatures = ["touch"]')
