@@ -6,7 +6,8 @@
 * ``learning_curve.png``: steps until the force stays in its band against the object
   index (iteration), execution with the learned a_hat and adaptation from a0 = 1.
 
-The frames are those of `bootstrap.sweep.aggregate` (`object_stats`, `learning_curve`):
+Each PNG is written atomically (`bootstrap.report.figures.save_figure`).  The frames are
+those of `bootstrap.sweep.aggregate` (`object_stats`, `learning_curve`):
 columns ``<metric>_mean``, ``<metric>_ci_low``, ``<metric>_ci_high`` per row, and the
 condition's settings.
 """
@@ -22,6 +23,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+
+from bootstrap.report.figures import save_figure  # noqa: E402
 
 
 def _conditions(frame: pd.DataFrame, by: Sequence[str]) -> list[tuple[str, pd.DataFrame]]:
@@ -56,10 +59,7 @@ def plot_object_stats(stats: pd.DataFrame, by: Sequence[str], out_dir: Path) -> 
         _bars(ax, stats, by, metrics, objects)
         ax.set(ylabel=label, title=f"{label} per object, mean and 95 % interval over seeds")
         fig.tight_layout()
-        path = out_dir / f"{name}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(save_figure(fig, out_dir / f"{name}.png", 110))
     return written
 
 
@@ -75,7 +75,4 @@ def plot_learning_curve(curve: pd.DataFrame, by: Sequence[str], out_dir: Path) -
            title="learning curve: execution with a_hat against adaptation from a0 = 1")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    path = out_dir / "learning_curve.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, out_dir / "learning_curve.png", 110)

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 from bootstrap.errors import BadInput
+from bootstrap.files import make_output_dir
 from bootstrap.sweep.grid import points
 from bootstrap.sweep.manifest import STATUSES, SweepStatus, open_sweep, running_holder, sweep_status, write_manifest
 from bootstrap.sweep.settings import experiment_for
@@ -70,9 +71,7 @@ def run_sweep(
     grid = points(spec)
     for point in grid:  # every point's config is valid before anything starts
         experiment_for(point.settings, spec.source)
-    if sweep_dir.exists() and not sweep_dir.is_dir():
-        raise BadInput(f"--out {sweep_dir}: exists and is not a directory")
-    sweep_dir.mkdir(parents=True, exist_ok=True)
+    make_output_dir("--out", sweep_dir)
     with _sweep_lock(sweep_dir):
         manifest = open_sweep(sweep_dir, spec, grid)
         return _run_points(spec, sweep_dir, grid, manifest, engine, count, address, progress)
