@@ -166,6 +166,7 @@ seed = "0..4"
 sensor = ["camera", "haptic"]
 # Any setting below may be varied here instead, e.g.
 #   surface = ["wood", "glass"]
+#   features = ["paper", "press"]
 #   objects = ["paper", "reverse", "shuffle:1"]
 #   models.amplitude.C = [10.0, 50.0]
 #   cycle.max_periods = [6, 8]
