@@ -2,8 +2,9 @@
 
 `concurrent.futures.ProcessPoolExecutor` with the *spawn* start method, so that no
 PyBullet client (nor any other native state) crosses a fork: each worker is a fresh
-interpreter, and with ``max_tasks_per_child=1`` it runs one campaign and exits, as the
-Ray engine's workers do.  A worker watches its parent: when the sweep is stopped
+interpreter that runs campaigns one after another, each world with its own client,
+connected and disconnected by the world (no client is shared between campaigns or
+threads).  A worker watches its parent: when the sweep is stopped
 (Ctrl-C reaches the parent only: workers ignore SIGINT) or its parent dies, it
 interrupts its campaign, whose run log rolls back the stage in flight and releases its
 lease, so the next ``sweep run`` resumes at once.
@@ -81,7 +82,7 @@ def run_local(
     stop = context.Event()
     pool = ProcessPoolExecutor(
         max_workers=workers, mp_context=context, initializer=_start_worker,
-        initargs=(stop, os.getpid()), max_tasks_per_child=1,
+        initargs=(stop, os.getpid()),
     )
     pending: set[Future] = set()
     try:
