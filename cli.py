@@ -9,7 +9,14 @@ control characters escaped; ``bootstrap --debug ...`` prints the traceback befor
 
 from __future__ import annotations
 
-import json
+import os
+
+# One BLAS thread: the arrays are small, and a second thread only fights the render server
+# (or another job) for the other core; results are the same bit for bit.
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
+
+import json  # noqa: E402
 import math
 import signal
 import sqlite3

@@ -15,6 +15,9 @@ ROOT = Path(__file__).resolve().parent.parent
 # The grounding cache of `wipe` lives in a fresh directory per test session (subprocesses
 # inherit it), so that no test reads an entry an older version of the code wrote.
 os.environ["WIPE_BOOTSTRAP_CACHE"] = tempfile.mkdtemp(prefix="wipe-bootstrap-test-cache-")
+# One BLAS thread, as the CLI runs (cli.py): small arrays, and the second core is busy.
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
 
 
 @pytest.fixture
