@@ -11,16 +11,8 @@ import pytest
 
 from bootstrap.catalog import load_catalog
 from bootstrap.haptic import SampleLabel
-from bootstrap.experiments.haptic_scenarios import (
-    HapticOptions,
-    PushSettings,
-    build_scenario,
-    disturbance_scores,
-    lane_positions,
-    plan_pushes,
-    recovery_strokes,
-    run_haptic_task,
-)
+from bootstrap.experiments.haptic_plans import PushSettings, build_scenario, lane_positions, plan_pushes, recovery_strokes
+from bootstrap.experiments.haptic_scenarios import HapticOptions, disturbance_scores, run_haptic_task
 from bootstrap.geometry import footprint_half_extents
 from bootstrap.sensors.haptic import tool_footprint
 from bootstrap.sim.chippings import BoardSpec, ChippingSpec, draw_chippings
