@@ -61,3 +61,13 @@ def test_loading_a_folder_without_a_run_or_sweep_names_it(tmp_path):
         api.load_run(tmp_path)
     with pytest.raises(BadInput, match="not a sweep folder"):
         api.load_sweep(tmp_path)
+
+
+def test_reading_a_run_loads_no_simulator_and_no_scientific_stack():
+    """The table's reader (cycle.results, report.table) imports neither pybullet nor scipy, scikit-learn or pandas."""
+    code = (
+        "import sys, bootstrap.cycle.results, bootstrap.report.table; "
+        "print(sorted(m for m in ('pybullet', 'scipy', 'sklearn', 'pandas', 'torch', 'cv2') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True).stdout
+    assert out.strip() == "[]"

@@ -22,9 +22,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
-from scipy.stats import truncnorm
-
 from bootstrap.records import Record
 
 TRUNCATION_SD = 2.0
@@ -48,6 +45,8 @@ class GraspOffset(Record):
         bottom), then the translation moves it.
         """
         pivot = np.array([0.0, 0.0, height_m])
+        from scipy.spatial.transform import Rotation  # lazy: reading a run log imports GraspOffset
+
         rotation = Rotation.from_euler("xy", [self.tilt_x_deg, self.tilt_y_deg], degrees=True).as_matrix()
         transform = np.eye(4)
         transform[:3, :3] = rotation
@@ -82,6 +81,8 @@ class GraspPoseModel(Record):
 
     def draw(self, rng: np.random.Generator) -> GraspOffset:
         """One grasp: five truncated-normal components, in the order x, y, z, tilt x, tilt y."""
+        from scipy.stats import truncnorm  # lazy, as above
+
         unit = truncnorm.rvs(-TRUNCATION_SD, TRUNCATION_SD, size=5, random_state=rng)
         scale = np.array([self.lateral_sd_mm, self.lateral_sd_mm, self.slip_sd_mm, self.tilt_sd_deg, self.tilt_sd_deg])
         return GraspOffset(*(float(v) for v in unit * scale))
