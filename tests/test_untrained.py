@@ -148,3 +148,28 @@ def test_calibrate_haptic_feeds_wipe_on_glass(catalog_dir, tmp_path):
     assert wood.returncode == 0, wood.stderr
     assert "calibrating one from 3 camera-observed trials" in wood.stderr
     assert json.loads(wood.stdout)["dirt_haptic"] is not None
+
+
+TALL_BALL = """name = "tall ball"
+shape = "sphere"
+size_mm = [150.0]
+mass_kg = 0.3
+youngs_modulus_pa = 1.0e9
+poisson_ratio = 0.4
+friction = 0.5
+cleaning_efficacy = 0.3
+"""
+
+
+@pytest.mark.slow
+def test_a_tall_stiff_object_wipes_until_its_force_settles(catalog_dir, tmp_path):
+    """The tallest safe object starts at 100-300 N: eq. (1) may not stop its trial before the force holds its band."""
+    catalog = tmp_path / "catalog"
+    shutil.copytree(catalog_dir, catalog)
+    (catalog / "tall_ball.toml").write_text(TALL_BALL)
+    result = _cli(["wipe", "tall_ball", "--catalog", str(catalog), "--periods", "8", "--json"], tmp_path)
+    assert result.returncode == 0, result.stderr
+    periods = json.loads(result.stdout)["per_period"]
+    assert periods[0]["force_mean_n"] > 100.0 and periods[0]["force_in_band"] == 0.0
+    assert periods[-1]["force_in_band"] >= 0.5
+    assert abs(periods[-1]["force_mean_n"] - 25.0) < 2.5

@@ -23,7 +23,15 @@ from bootstrap.seeding import stage_rng
 from bootstrap.sensors.camera import CameraDirtSensor
 from bootstrap.sensors.haptic import HapticDirtSensor
 from bootstrap.sim.world import World, WorldConfig
-from bootstrap.skills.wiping import GroundedAction, TrialObserver, WipeParameters, WipeTrial, ground_action, wipe_trial
+from bootstrap.skills.wiping import (
+    GroundedAction,
+    PeriodRecord,
+    TrialObserver,
+    WipeParameters,
+    WipeTrial,
+    ground_action,
+    wipe_trial,
+)
 
 EffectSensor = CameraDirtSensor | HapticDirtSensor
 
@@ -111,12 +119,18 @@ def run_trial(
 ) -> WipeTrial:
     """Localise ``sensors`` in ``world`` (in order), then wipe; ``stop_on``'s eq. (1) may end the trial early.
 
+    With ``adapt`` eq. (1) ends the trial only after a period whose force was settled
+    (`WipeParameters.settled_band_fraction` of its contact samples in band).
     ``observers`` watch the trial before the sensors (a frame recorder, say).
     """
     for sensor in sensors:
         sensor.localize(world)
-    stop = None if stop_on is None else (lambda _records: stop_on.converged())
-    return wipe_trial(world, action, amplitude, adapt, periods, params, stop, [*observers, *sensors])
+
+    def stop(records: Sequence[PeriodRecord]) -> bool:
+        settled = not adapt or records[-1].force_in_band >= params.settled_band_fraction
+        return settled and stop_on.converged()
+
+    return wipe_trial(world, action, amplitude, adapt, periods, params, None if stop_on is None else stop, [*observers, *sensors])
 
 
 def sensor_level(trial: WipeTrial, sensor: EffectSensor) -> float | None:

@@ -71,7 +71,13 @@ PROBE_MODULUS_RANGE_PA = (1.0e4, 1.0e12)
 "Simulation"): much softer, 25 N squeezes a body flat (its mesh inverts)."""
 
 SPHERE_MIN_MODULUS_PA = 5.0e4
-"""The softest sphere of the catalog's size the probe measures (Pa): the pads pinch a soft ball through."""
+"""About the softest sphere, or tube with thin walls, the probe measures (Pa): the pads pinch it through."""
+
+
+def _measurable_range() -> str:
+    """The moduli the probe measures, as the failures of a squeeze state them."""
+    low, high = (_sci(e) for e in PROBE_MODULUS_RANGE_PA)
+    return f"the probe measures bodies from about {low} Pa (spheres and thin walls from about {_sci(SPHERE_MIN_MODULUS_PA)} Pa) to {high} Pa"
 
 TOUCH_LATENCY_STEPS = 2
 """Steps between the palm crossing the contact distance and ``getContactPoints``
@@ -530,11 +536,9 @@ class SoftBodyProbeScene:
             self.step()
             distance = self.pad_distance()
             if not math.isfinite(distance) or distance <= 0.0:
-                low, high = (_sci(e) for e in PROBE_MODULUS_RANGE_PA)
                 raise ControlError(
                     f"probe of {self.spec.id}: the soft body (E = {self.spec.youngs_modulus_pa:.3g} Pa) collapsed "
-                    f"under {grip_force_n:g} N (pad distance {distance:.3g} m): the probe measures moduli from about "
-                    f"{low} Pa (a sphere {_sci(SPHERE_MIN_MODULUS_PA)} Pa) to {high} Pa; a softer body is squeezed flat"
+                    f"under {grip_force_n:g} N (pad distance {distance:.3g} m), too soft for its size: {_measurable_range()}"
                 )
             history.append(distance)
             # Stopped: the mean distance over the last window moved less than the
@@ -546,6 +550,8 @@ class SoftBodyProbeScene:
                 if abs(latest - before) < tolerance:
                     return latest
         raise ControlError(
-            f"probe of {self.spec.id}: the pads still move after {setup.max_squeeze_steps} steps at {grip_force_n} N"
+            f"probe of {self.spec.id}: the pads still move after {setup.max_squeeze_steps} steps at {grip_force_n:g} N "
+            f"(E = {self.spec.youngs_modulus_pa:.3g} Pa): the body keeps yielding, too soft or too thin to hold; "
+            f"{_measurable_range()}"
         )
 

@@ -53,6 +53,10 @@ class WipeParameters:
     adaptation_band_fraction : share of in-band contact samples that ends adaptation.
     adaptation_correction_m : largest remaining eq. (2) correction that ends adaptation.
     contact_threshold_n : wrist force norm above which a sample counts as in contact.
+    settled_band_fraction : share of a period's in-contact samples within the force band
+        before an effect sensor's eq. (1) may end an adaptive trial: a dirt level that has
+        stopped changing while the amplitude is still far from its band (a tall object
+        pressing at 100 N) has not converged.
     """
 
     force_target_n: float = 25.0
@@ -65,6 +69,7 @@ class WipeParameters:
     adaptation_band_fraction: float = 0.8
     adaptation_correction_m: float = 0.002
     contact_threshold_n: float = 5.0
+    settled_band_fraction: float = 0.5
 
 
 @dataclass
