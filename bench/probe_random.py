@@ -50,17 +50,29 @@ def random_object(rng: random.Random, object_id: str, log_moduli: tuple[float, f
     )
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--count", type=int, default=40)
-    parser.add_argument("--seed", type=int, default=7)
+def random_options(doc: str, count: int, seed: int) -> argparse.Namespace:
+    """The command line of a random-object bench: ``--count``, ``--seed`` and ``--moduli``."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("--count", type=int, default=count)
+    parser.add_argument("--seed", type=int, default=seed)
     parser.add_argument("--moduli", default="1e4,1e10", help="low,high Young's modulus (Pa), drawn log-uniform")
-    args = parser.parse_args()
+    return parser.parse_args()
+
+
+def write_random_objects(folder: Path, args: argparse.Namespace) -> list[str]:
+    """Write ``args.count`` random objects into ``folder`` (ids ``random_000`` ...); their ids."""
     low, high = (math.log10(float(v)) for v in args.moduli.split(","))
     rng = random.Random(args.seed)
+    ids = [f"random_{i:03d}" for i in range(args.count)]
+    for object_id in ids:
+        (folder / f"{object_id}.toml").write_text(random_object(rng, object_id, (low, high)))
+    return ids
+
+
+def main() -> None:
+    args = random_options(__doc__, count=40, seed=7)
     with tempfile.TemporaryDirectory(prefix="probe-random-") as folder:
-        for i in range(args.count):
-            Path(folder, f"random_{i:03d}.toml").write_text(random_object(rng, f"random_{i:03d}", (low, high)))
+        write_random_objects(Path(folder), args)
         catalog = load_catalog(folder)
     measured, failed, height_errors, walls = [], [], [], []
     for object_id, spec in sorted(catalog.items()):

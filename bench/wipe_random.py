@@ -1,6 +1,6 @@
 """The wiping skill on objects nobody tuned it on: `bootstrap wipe` over seeded random catalog objects.
 
-Writes ``--count`` random objects (`probe_random.random_object`: every shape, sizes
+Writes ``--count`` random objects (`probe_random.write_random_objects`: every shape, sizes
 40-200 mm, heights 50-150 mm, Young's modulus log-uniform over ``--moduli``) beside the
 reference sponge, then runs ``bootstrap wipe OBJECT --periods 8 --json`` on each as a
 user would (a new tool's haptic model is calibrated first from camera-observed trials).
@@ -14,10 +14,7 @@ of the last period's contact samples, and the camera's final error against the t
 
 from __future__ import annotations
 
-import argparse
 import json
-import math
-import random
 import shutil
 import statistics
 import subprocess
@@ -30,25 +27,17 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 from bootstrap.catalog import DEFAULT_CATALOG_DIR, REFERENCE_OBJECT  # noqa: E402
-from probe_random import random_object  # noqa: E402
+from probe_random import random_options, write_random_objects  # noqa: E402
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--count", type=int, default=16)
-    parser.add_argument("--seed", type=int, default=11)
-    parser.add_argument("--moduli", default="1e4,1e10", help="low,high Young's modulus (Pa), drawn log-uniform")
-    args = parser.parse_args()
-    low, high = (math.log10(float(v)) for v in args.moduli.split(","))
-    rng = random.Random(args.seed)
+    args = random_options(__doc__, count=16, seed=11)
     exited_ok = settled = 0
     camera_errors: list[float] = []
     with tempfile.TemporaryDirectory(prefix="wipe-random-") as folder:
         catalog = Path(folder)
         shutil.copy(DEFAULT_CATALOG_DIR / f"{REFERENCE_OBJECT}.toml", catalog)
-        ids = [f"random_{i:03d}" for i in range(args.count)]
-        for object_id in ids:
-            (catalog / f"{object_id}.toml").write_text(random_object(rng, object_id, (low, high)))
+        ids = write_random_objects(catalog, args)
         for object_id in ids:
             described = " ".join(line.split(" = ")[1] for line in (catalog / f"{object_id}.toml").read_text().splitlines()[1:5])
             command = [sys.executable, str(ROOT / "cli.py"), "wipe", object_id, "--catalog", folder, "--periods", "8", "--json"]
