@@ -25,7 +25,7 @@ import threading
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 import typer
 
@@ -102,9 +102,9 @@ def _calibration(path: Optional[Path]):
     """The shipped haptic calibration, with the tools of ``--haptic-calibration FILE`` added; None without a file."""
     if path is None:
         return None
-    from bootstrap.haptic.calibration import absorb_calibration, load_calibration_file
+    from bootstrap.haptic.calibration import shipped_with_file
 
-    return absorb_calibration().merged(load_calibration_file(path))
+    return shipped_with_file(path)
 
 
 def _catalog_option(catalog: Optional[Path]) -> str:
@@ -129,6 +129,28 @@ def _run_dir(text: str) -> Path:
     if not text:
         raise BadInput("--run '': must name a run folder (use --run . for the current directory)")
     return Path(text)
+
+
+def _existing_run(run_dir: Path) -> Path:
+    """``--run`` of a reader: a folder that holds a run log."""
+    from bootstrap.runlog import check_run_folder
+
+    return check_run_folder(run_dir)
+
+
+def _seed(seed: int) -> int:
+    if seed < 0:
+        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    return seed
+
+
+def _format(fmt: str) -> str:
+    """``--format`` of a table: one of `bootstrap.report.table.FORMATS`."""
+    from bootstrap.report.table import FORMATS
+
+    if fmt not in FORMATS:
+        raise BadInput(f"--format {fmt}: must be one of {', '.join(FORMATS)}")
+    return fmt
 
 
 @app.command("objects")
@@ -230,8 +252,7 @@ def wipe_command(
     _positive_amplitude(amplitude)
     if not 1 <= periods <= MAX_PERIODS:
         raise BadInput(f"--periods = {periods}: must be an integer >= 1 and <= {MAX_PERIODS}")
-    if seed < 0:
-        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    _seed(seed)
     _surface(surface)
     objects = _catalog(catalog, reference=True)
     spec = get_object(objects, object_id)
@@ -295,6 +316,38 @@ def _object_list(text: Optional[str], catalog) -> list[str]:
     return campaign_objects(catalog, ids, f"--objects {text!r}")
 
 
+def _campaign(
+    run: str,
+    pick: Callable[[dict], list[str]],
+    sensor: str,
+    surface: str,
+    features: str,
+    seed: int,
+    grasp_pose: bool,
+    catalog: Optional[Path],
+    haptic_calibration: Optional[Path],
+    progress: bool,
+) -> dict:
+    """`cycle` and `campaign`: check the options in order, then run the objects ``pick(catalog)`` names.
+
+    Every option is checked before the simulator is imported; returns the
+    `bootstrap.api.run_campaign` summary (run, rows, wall_s, sim_s, physics_steps).
+    """
+    _seed(seed)
+    run_dir = _run_dir(run)
+    _check_sensor(sensor)
+    _surface(surface)
+    _features(features)
+    ids = pick(_catalog(catalog, reference=True))
+    calibration = _calibration(haptic_calibration)
+    from bootstrap.api import run_campaign  # the simulator, once the options are checked
+
+    return run_campaign(
+        run_dir, ids, sensor, surface, seed, catalog, grasp_pose, features=features, haptic_calibration=calibration,
+        catalog_option=_catalog_option(catalog), progress=progress,
+    )
+
+
 @app.command("cycle")
 def cycle_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object of this iteration."),
@@ -315,24 +368,14 @@ def cycle_command(
     _session.resumable = True  # an interrupt from here on: running it again resumes
     from bootstrap.catalog import get_object
 
-    if seed < 0:
-        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
-    run_dir = _run_dir(run)
-    _check_sensor(sensor)
-    _surface(surface)
-    _features(features)
-    objects = _catalog(catalog, reference=True)
-    spec = get_object(objects, object_id)
-    calibration = _calibration(haptic_calibration)
-    from bootstrap.cycle.engine import check_objects, run_objects  # the simulator, once the options are checked
+    summary = _campaign(
+        run, lambda objects: [get_object(objects, object_id).id], sensor, surface, features, seed, grasp_pose,
+        catalog, haptic_calibration, progress=False,
+    )
     from bootstrap.cycle.results import TABLE_COLUMNS
     from bootstrap.report.table import format_table
 
-    from bootstrap.api import experiment
-
-    config = experiment(sensor, surface, grasp_pose, features=features)
-    check_objects([spec.id], config, calibration, _catalog_option(catalog))
-    row = run_objects(run_dir, objects, [spec.id], seed, config, calibration=calibration)[0]
+    row = summary["rows"][0]
     print(json.dumps(row) if as_json else format_table([row], TABLE_COLUMNS, "markdown"))
 
 
@@ -353,22 +396,13 @@ def campaign_command(
 ) -> None:
     """Run the learning cycle over a list of objects; running it again on the same --run resumes."""
     _session.resumable = True  # an interrupt from here on: running it again resumes
-    if seed < 0:
-        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
-    run_dir = _run_dir(run)
-    _check_sensor(sensor)
-    _surface(surface)
-    _features(features)
-    ids = _object_list(objects_text, _catalog(catalog, reference=True))
-    calibration = _calibration(haptic_calibration)
-    from bootstrap.api import run_campaign  # the simulator, once the options are checked
+    summary = _campaign(
+        run, lambda objects: _object_list(objects_text, objects), sensor, surface, features, seed, grasp_pose,
+        catalog, haptic_calibration, progress=not as_json,
+    )
     from bootstrap.cycle.results import TABLE_COLUMNS
     from bootstrap.report.table import format_table
 
-    summary = run_campaign(
-        run_dir, ids, sensor, surface, seed, catalog, grasp_pose, features=features, haptic_calibration=calibration,
-        catalog_option=_catalog_option(catalog), progress=not as_json,
-    )
     if as_json:
         print(json.dumps(summary))
     else:
@@ -383,13 +417,11 @@ def table_command(
     """Print the results table (Table I and more) of a run from its log."""
     run_dir = _run_dir(run)
     from bootstrap.cycle.results import TABLE_COLUMNS, table_rows
-    from bootstrap.report.table import FORMATS, format_table
+    from bootstrap.report.table import format_table
     from bootstrap.runlog import RunLog
 
-    if fmt not in FORMATS:
-        raise BadInput(f"--format {fmt}: must be one of {', '.join(FORMATS)}")
-    if not (run_dir / "log.sqlite").is_file():
-        raise BadInput(f"--run {run_dir}: no run log there (expected {run_dir / 'log.sqlite'})")
+    _format(fmt)
+    _existing_run(run_dir)
     with RunLog.read(run_dir) as log, log.decoding():
         rows = table_rows(log)
     print(format_table(rows, TABLE_COLUMNS, fmt))
@@ -401,9 +433,7 @@ def plot_command(
     out: Optional[Path] = typer.Option(None, "--out", help="Directory for the PNGs (default: DIR/plots)."),
 ) -> None:
     """Write the run's figures: force and dirt per phase (Fig. 5), predictions against measurements, dirt fields."""
-    run_dir = _run_dir(run)
-    if not (run_dir / "log.sqlite").is_file():
-        raise BadInput(f"--run {run_dir}: no run log there (expected {run_dir / 'log.sqlite'})")
+    run_dir = _existing_run(_run_dir(run))
     from bootstrap.files import check_output_dir
     from bootstrap.report.plots import plot_run
 
@@ -424,8 +454,7 @@ def evaluate_command(
     run_dir = _run_dir(run)
     if features is not None:
         _features(features)
-    if not (run_dir / "log.sqlite").is_file():
-        raise BadInput(f"--run {run_dir}: no run log there (expected {run_dir / 'log.sqlite'})")
+    _existing_run(run_dir)
     from bootstrap.cycle.evaluation import evaluate_run
     from bootstrap.report.evaluation import evaluation_text
     from bootstrap.runlog import RunLog
@@ -491,8 +520,7 @@ def calibrate_haptic_command(
     from bootstrap.catalog import get_object
     from bootstrap.files import check_output_file, write_atomically
 
-    if seed < 0:
-        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    _seed(seed)
     path = None if out is None else check_output_file("--out", out)
     objects = _catalog(catalog, reference=True)
     spec = get_object(objects, object_id)
@@ -538,9 +566,7 @@ def _need_torch() -> None:
 def _run_log(run: Path):
     from bootstrap.runlog import RunLog
 
-    if not (run / "log.sqlite").is_file():
-        raise BadInput(f"--run {run}: no run log there (expected {run / 'log.sqlite'})")
-    return RunLog.read(run)
+    return RunLog.read(_existing_run(run))
 
 
 @mtrnn_app.command("run")
@@ -569,10 +595,8 @@ def mtrnn_table_command(
     """Print Table IV (experiment 1) and Table V (experiment 2): success rates per side, beside the paper's."""
     _need_torch()
     from bootstrap.report.mtrnn_report import mtrnn_tables
-    from bootstrap.report.table import FORMATS
 
-    if fmt not in FORMATS:
-        raise BadInput(f"--format {fmt}: must be one of {', '.join(FORMATS)}")
+    _format(fmt)
     log = _run_log(run)
     try:
         print(mtrnn_tables(log, fmt))
@@ -679,11 +703,9 @@ def sweep_table_command(
 ) -> None:
     """Per condition and object: n, mean, sd and 95 % t-interval of a, a_hat, d, d_hat, d_truth; per condition: summaries."""
     from bootstrap.api import sweep_tables
-    from bootstrap.report.table import FORMATS
     from bootstrap.sweep.aggregate import format_sweep_table
 
-    if fmt not in FORMATS:
-        raise BadInput(f"--format {fmt}: must be one of {', '.join(FORMATS)}")
+    _format(fmt)
     objects, conditions = sweep_tables(_folder("DIR", sweep_dir), _by(by))
     print(format_sweep_table(objects, conditions, fmt))
 

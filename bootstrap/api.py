@@ -31,20 +31,12 @@ if TYPE_CHECKING:  # the simulator and pandas load on first use, so that a bad o
 __all__ = ["experiment", "load_run", "load_sweep", "plot_sweep", "run_campaign", "run_sweep", "sweep_status", "sweep_tables"]
 
 
-def _check_run(run_dir: Path | str, option: str = "--run") -> Path:
-    from bootstrap.runlog import DATABASE_NAME
-
-    run_dir = Path(run_dir)
-    if not (run_dir / DATABASE_NAME).is_file():
-        raise BadInput(f"{option} {run_dir}: no run log there (expected {run_dir / DATABASE_NAME})")
-    return run_dir
-
-
 def load_run(run_dir: Path | str, per_period: bool = False) -> pd.DataFrame:
     """One row per finished object of a run, its settings as columns; per period of every trial with ``per_period``."""
     from bootstrap.report.frames import run_frame
+    from bootstrap.runlog import check_run_folder
 
-    return run_frame(_check_run(run_dir), per_period)
+    return run_frame(check_run_folder(run_dir), per_period)
 
 
 def load_sweep(sweep_dir: Path | str, per_period: bool = False) -> pd.DataFrame:
@@ -106,7 +98,7 @@ def run_campaign(
     from bootstrap.catalog import DEFAULT_CATALOG_DIR, check_reference, load_catalog
     from bootstrap.cycle.engine import campaign_summary, check_objects, open_cycle
     from bootstrap.cycle.results import campaign_objects
-    from bootstrap.haptic.calibration import absorb_calibration, load_calibration_file
+    from bootstrap.haptic.calibration import shipped_with_file
     from bootstrap.report.console import campaign_progress
 
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -118,7 +110,7 @@ def run_campaign(
     ids = campaign_objects(specs, objects)
     calibration = haptic_calibration
     if isinstance(calibration, (str, Path)):
-        calibration = absorb_calibration().merged(load_calibration_file(Path(calibration)))
+        calibration = shipped_with_file(calibration)
     check_objects(ids, config, calibration, catalog_option)
     run = Path(run)
     started = time.perf_counter()

@@ -8,7 +8,7 @@ its key (`bootstrap.seeding`).  See `bootstrap.runlog.log` for the guarantees an
 """
 
 from bootstrap.runlog.config import RunConfig, compare
-from bootstrap.runlog.database import DATABASE_NAME, SCHEMA_VERSION, TELEMETRY_DIR_NAME
+from bootstrap.runlog.database import DATABASE_NAME, SCHEMA_VERSION, TELEMETRY_DIR_NAME, check_run_folder
 from bootstrap.runlog.lease import Lease, LeaseHolder, LeaseLost, acquire
 from bootstrap.runlog.log import RunLog, StageAlreadyRecorded, StageRecord
 
@@ -24,5 +24,6 @@ __all__ = [
     "StageAlreadyRecorded",
     "StageRecord",
     "acquire",
+    "check_run_folder",
     "compare",
 ]

@@ -97,6 +97,14 @@ def database_path(run_dir: Path) -> Path:
     return Path(run_dir) / DATABASE_NAME
 
 
+def check_run_folder(run_dir: Path | str, option: str = "--run") -> Path:
+    """``run_dir`` as a `Path`, or `BadInput` naming ``option`` when it holds no run log (for readers)."""
+    folder = Path(run_dir)
+    if not database_path(folder).is_file():
+        raise BadInput(f"{option} {folder}: no run log there (expected {database_path(folder)})")
+    return folder
+
+
 def damaged(db_path: Path, reason: str) -> BadInput:
     """The one-line error for a database that is not a usable run log."""
     return BadInput(
