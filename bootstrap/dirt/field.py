@@ -95,16 +95,6 @@ class DirtField:
         self.box_cols = (int(cols.min()), int(cols.max()) + 1)
         self._stencils: dict[tuple, np.ndarray] = {}
 
-    @property
-    def box_world(self) -> tuple[float, float, float, float]:
-        """Initial patch bounding box (x_min, y_min, x_max, y_max), world frame (m)."""
-        return (
-            float(self.origin[0] + self.box_cols[0] * CELL_M),
-            float(self.origin[1] + self.box_rows[0] * CELL_M),
-            float(self.origin[0] + self.box_cols[1] * CELL_M),
-            float(self.origin[1] + self.box_rows[1] * CELL_M),
-        )
-
     def dirt_level(self) -> float:
         """Fraction of the initial patch's bounding box that is still visibly dirty."""
         box = self.mass[self.box_rows[0] : self.box_rows[1], self.box_cols[0] : self.box_cols[1]]

@@ -82,10 +82,6 @@ class ParticleSet:
         """Number of active particles."""
         return int(np.count_nonzero(self.active))
 
-    def active_positions(self) -> np.ndarray:
-        """(K, 2) positions of the active particles (m)."""
-        return self.positions[self.active]
-
     def remaining_fraction(self) -> float:
         """Share of all particles still active (absorb, skim); 0 for an empty set."""
         return self.n_active / len(self) if len(self) else 0.0

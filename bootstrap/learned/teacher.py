@@ -110,10 +110,6 @@ def _angle(normal: np.ndarray) -> float:
     return float(np.arctan2(normal[0], normal[1]))
 
 
-def _normal(angle: float) -> np.ndarray:
-    return np.array([np.sin(angle), np.cos(angle)])
-
-
 def _ease(tau: np.ndarray, exponent: float = 1.0) -> np.ndarray:
     return 0.5 - 0.5 * np.cos(np.pi * np.clip(tau, 0.0, 1.0) ** exponent)
 

@@ -42,11 +42,6 @@ class PixelBox:
         """Rows covered."""
         return self.y_max - self.y_min
 
-    @property
-    def area_px(self) -> int:
-        """Pixels covered: the denominator of eq. (20) for B_i."""
-        return self.width_px * self.height_px
-
     def outline(self) -> np.ndarray:
         """Corners (4, 2) of the box's outline (pixel edges), clockwise on screen from top-left."""
         x0, y0, x1, y1 = self.x_min - 0.5, self.y_min - 0.5, self.x_max - 0.5, self.y_max - 0.5

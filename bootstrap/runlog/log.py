@@ -319,10 +319,6 @@ class RunLog:
         record = self._fetch(check_stage_key(object, iteration, stage))
         return None if record is None else record.payload
 
-    def get_record(self, object: str, iteration: int, stage: str) -> StageRecord | None:
-        """The recorded stage's full row, or None when it is not recorded."""
-        return self._fetch(check_stage_key(object, iteration, stage))
-
     def stages(self, object: str | None = None, stage: str | None = None) -> list[StageRecord]:
         """Recorded stages in insertion order, optionally only one object's or one stage's."""
         where, arguments = [], []

@@ -349,15 +349,6 @@ class SoftBodyProbeScene:
         pybullet.stepSimulation(physicsClientId=self._client)
         self.steps += 1
 
-    def node_counts(self) -> dict[str, int]:
-        """Sizes of the soft body (for reports): nodes, tetrahedra, fixed and grasped nodes."""
-        return {
-            "nodes": len(self.mesh.nodes),
-            "tetras": len(self.mesh.tetras),
-            "support": len(self.support_nodes),
-            "grasped": sum(len(group) for group in self.grasped_nodes),
-        }
-
     def node_positions(self) -> np.ndarray:
         """Current node positions (m), shape (n, 3), scene frame (for tests and views)."""
         data = pybullet.getMeshData(

@@ -269,11 +269,6 @@ class TargetScene:
         want_p, want_r = self.flange_pose_for_face(tcp_world_m, pad_rotation)
         return pose_error(position, rotation, want_p, want_r)
 
-    def tcp_of(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The pad's TCP position (3,) and frame (3, 3) at joints ``q`` (kinematic copy)."""
-        position, rotation = self.kinematics.flange(q)
-        return position + rotation @ self._tcp_in_flange[:3, 3], rotation @ self._tcp_in_flange[:3, :3]
-
     # --------------------------------------------------------------- control
     def reset_joints(self, q: np.ndarray) -> None:
         """Teleport the arm to ``q`` (7,) at rest and hold it there."""

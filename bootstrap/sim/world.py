@@ -420,11 +420,6 @@ class World:
         """
         self._external_force = None if force_n is None else np.asarray(force_n, dtype=float).copy()
 
-    @property
-    def external_force(self) -> np.ndarray | None:
-        """The push acting on the held object (3,), N, or None."""
-        return self._external_force
-
     def add_chipping_bed(
         self, board: BoardSpec, chippings: ChippingSpec, tool: Footprint, rng: np.random.Generator
     ) -> ChippingBed:
