@@ -62,6 +62,7 @@ import numpy as np
 from bootstrap.errors import ControlError
 from bootstrap.sim.bullet import connect, pybullet
 from bootstrap.sim.tetmesh import GripPatch, ShapeSpec, TetMesh, boundary_nodes, mesh_for, write_vtk
+from bootstrap.surfaces import SURFACES
 
 RIGID_COLLISION_MARGIN_M = 0.001
 """PyBullet's default collision margin of a created rigid shape (m); touch offset."""
@@ -278,7 +279,7 @@ class SoftBodyProbeScene:
         pybullet.setGravity(0, 0, 0, physicsClientId=cid)
         table_half = [0.25, 0.25, 0.02]
         table_visual = pybullet.createVisualShape(
-            pybullet.GEOM_BOX, halfExtents=table_half, rgbaColor=[0.62, 0.45, 0.3, 1], physicsClientId=cid
+            pybullet.GEOM_BOX, halfExtents=table_half, rgbaColor=list(SURFACES["wood"].rgba), physicsClientId=cid
         )
         self.table = pybullet.createMultiBody(0, -1, table_visual, basePosition=[0, 0, -0.02], physicsClientId=cid)
         with tempfile.TemporaryDirectory(prefix="wipe-bootstrap-probe-") as tmp:

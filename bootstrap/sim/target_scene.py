@@ -30,6 +30,7 @@ from bootstrap.shapes import Shape
 from bootstrap.sim.arm_model import ArmMount, arm_urdf, tool_in_flange
 from bootstrap.sim.bullet import connect, pybullet
 from bootstrap.sim.kinematics import KinematicModel, pose_error
+from bootstrap.surfaces import SURFACES
 
 ARM_JOINTS = list(range(7))
 PAD_LINK = 8
@@ -212,7 +213,7 @@ class TargetScene:
         far = near + self.config.table_depth_m
         half = [0.6, (far - near) / 2, top / 2]
         shape = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half, physicsClientId=cid)
-        visual = pybullet.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=[0.62, 0.45, 0.3, 1], physicsClientId=cid)
+        visual = pybullet.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=list(SURFACES["wood"].rgba), physicsClientId=cid)
         centre = [self.config.target_xy_m[0], (near + far) / 2, top / 2]
         self.table = pybullet.createMultiBody(0, shape, visual, basePosition=centre, physicsClientId=cid)
 
