@@ -15,7 +15,7 @@ from __future__ import annotations
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator, Mapping, Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
 from bootstrap import __version__
 from bootstrap.catalog import REFERENCE_OBJECT, ObjectSpec, catalog_hash
@@ -34,7 +34,6 @@ from bootstrap.experiments.haptic_calibration import check_calibration
 from bootstrap.haptic.calibration import AbsorbCalibration, calibration_or_shipped
 from bootstrap.records import RecordError
 from bootstrap.runlog import RunConfig, RunLog
-
 
 
 def run_config(
@@ -169,11 +168,11 @@ def run_objects(
     objects: Sequence[str],
     seed: int,
     config: ExperimentConfig = ExperimentConfig(),
-    progress: Callable[..., None] | None = None,
-    calibration: AbsorbCalibration | None = None,
 ) -> list[dict[str, Any]]:
-    """Run (or resume) the cycle for ``objects`` in order; returns their rows (`check_objects` first)."""
-    check_objects(objects, config, calibration)
-    with open_cycle(run_dir, catalog, seed, config, calibration) as cycle:
-        cycle.ctx.progress = progress
+    """Run (or resume) the cycle for ``objects`` in order with the shipped haptic calibration; returns their rows.
+
+    `check_objects` first; `bootstrap.api.run_campaign` adds a calibration file and the progress display.
+    """
+    check_objects(objects, config)
+    with open_cycle(run_dir, catalog, seed, config) as cycle:
         return [cycle.run_object(object_id) for object_id in objects]

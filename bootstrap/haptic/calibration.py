@@ -162,9 +162,9 @@ def calibration_or_shipped(calibration: AbsorbCalibration | None) -> AbsorbCalib
     return absorb_calibration() if calibration is None else calibration
 
 
-def shipped_with_file(path: str | Path, option: str = "--haptic-calibration") -> AbsorbCalibration:
-    """The shipped calibration with the tools of a user's calibration file (`load_calibration_file`) added."""
-    return absorb_calibration().merged(load_calibration_file(path, option))
+def shipped_with_file(path: str | Path) -> AbsorbCalibration:
+    """The shipped calibration with the tools of a user's ``--haptic-calibration`` file (`load_calibration_file`) added."""
+    return absorb_calibration().merged(load_calibration_file(path))
 
 
 def contact_model_for(tool_id: str, task: Task | str, calibration: AbsorbCalibration | None = None) -> ContactModel:

@@ -97,11 +97,11 @@ def database_path(run_dir: Path) -> Path:
     return Path(run_dir) / DATABASE_NAME
 
 
-def check_run_folder(run_dir: Path | str, option: str = "--run") -> Path:
-    """``run_dir`` as a `Path`, or `BadInput` naming ``option`` when it holds no run log (for readers)."""
+def check_run_folder(run_dir: Path | str) -> Path:
+    """``--run`` of a reader as a `Path`; `BadInput` naming it when it holds no run log."""
     folder = Path(run_dir)
     if not database_path(folder).is_file():
-        raise BadInput(f"{option} {folder}: no run log there (expected {database_path(folder)})")
+        raise BadInput(f"--run {folder}: no run log there (expected {database_path(folder)})")
     return folder
 
 

@@ -120,7 +120,7 @@ class TargetSceneConfig:
         return self.substeps / self.physics_hz
 
 
-def target_mesh(spec, segments: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+def target_mesh(spec) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (V, 3) in m and triangles (T, 3) of the target's prism, target frame.
 
     The outline (x, z) is extruded over the depth (y from -depth/2 to +depth/2); the
