@@ -183,32 +183,6 @@ class ProfilePath:
         side = _side_labels(spec, points)
         return cls(points, arc, normal, side)
 
-    def side_intervals(self) -> dict[str, list[tuple[float, float]]]:
-        """Arc-length intervals (m) of each side; the triangle's sides are split by its apex region."""
-        out: dict[str, list[tuple[float, float]]] = {name: [] for name in SIDES}
-        start = 0
-        for i in range(1, len(self.side) + 1):
-            if i == len(self.side) or self.side[i] != self.side[start]:
-                out[SIDES[self.side[start]]].append((float(self.arc_m[start]), float(self.arc_m[i - 1])))
-                start = i
-        return out
-
-    def side_lengths_m(self) -> dict[str, float]:
-        """Length (m) of each side along the profile (0 for a side the target lacks)."""
-        return {name: sum(b - a for a, b in spans) for name, spans in self.side_intervals().items()}
-
-    def locate(self, points_xz_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Nearest profile point of each (x, z) point (M, 2), target frame (m).
-
-        Returns the arc length (M,) in m, the side index (M,) and the distance (M,) in m.
-        """
-        points = np.asarray(points_xz_m, dtype=float).reshape(-1, 2)
-        if len(points) == 0:
-            return np.zeros(0), np.zeros(0, dtype=int), np.zeros(0)
-        distance = np.linalg.norm(points[:, None, :] - self.points_m[None, :, :], axis=2)
-        nearest = np.argmin(distance, axis=1)
-        return self.arc_m[nearest], self.side[nearest], distance[np.arange(len(points)), nearest]
-
 
 def _side_labels(spec: TargetSpec, points: np.ndarray) -> np.ndarray:
     """Side index of each dense profile point (see the module docstring)."""

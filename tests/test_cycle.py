@@ -19,6 +19,7 @@ from bootstrap.cycle.engine import run_objects
 from bootstrap.cycle.results import TABLE_COLUMNS, table_rows
 from bootstrap.cycle.records import ExecutionRecord, ExperimentRecord, GroundRecord, ModelRecord
 from bootstrap.runlog import RunLog
+from bootstrap.sim.world import WorldConfig
 
 pytestmark = pytest.mark.slow
 
@@ -208,7 +209,7 @@ def test_damaged_telemetry_gives_a_clear_error_and_deletes_nothing(uninterrupted
 def test_haptic_campaign_on_glass_learns_from_the_estimator(tmp_path):
     """--sensor haptic on glass completes; d is the estimator's reading; resuming on wood exits 2."""
     run = tmp_path / "glass"
-    config = ExperimentConfig(sensor="haptic").with_surface("glass")
+    config = ExperimentConfig(sensor="haptic", world=WorldConfig(surface="glass"))
     rows = run_objects(run, CATALOG, ["sponge_s", "styrofoam_ball"], seed=0, config=config)
     assert [row["object"] for row in rows] == ["sponge_s", "styrofoam_ball"]
     for row in rows:

@@ -86,7 +86,7 @@ def test_the_whole_experiment_config_goes_into_the_run() -> None:
     assert compare(stored, run_config(CATALOG, 0, replace(config, world=other))) == [
         "parameters.experiment.world.grip_stiffness_n_m"
     ]
-    assert compare(stored, run_config(CATALOG, 0, config.with_surface("glass"))) == ["parameters.experiment.world.surface"]
+    assert compare(stored, run_config(CATALOG, 0, replace(config, world=replace(config.world, surface="glass")))) == ["parameters.experiment.world.surface"]
     assert compare(stored, run_config(CATALOG, 0, replace(config, sensor="haptic"))) == ["sensor"]
 
 

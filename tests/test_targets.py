@@ -86,7 +86,8 @@ def test_sides_partition_the_profile(target_id):
     spec = TARGETS[target_id]
     path = spec.profile_path
     assert np.all(np.diff(path.side) >= 0)  # left, then upper, then right
-    lengths = path.side_lengths_m()
+    step = np.diff(path.arc_m, prepend=0.0)  # as the wipe rule weighs each point
+    lengths = {name: float(step[path.side == index].sum()) for index, name in enumerate(SIDES)}
     assert sum(lengths.values()) == pytest.approx(path.arc_m[-1], abs=0.004)
     if spec.profile == "prism3":
         apex = path.points_m[path.side == 1]
@@ -101,16 +102,6 @@ def test_dome_is_smooth_and_frustum_has_edges():
         normals = TARGETS[target_id].profile_path.normals
         turn = np.degrees(np.abs(np.diff(np.arctan2(normals[:, 0], normals[:, 1]))))
         assert int((turn > 15).sum()) == corners, target_id
-
-
-def test_locate_finds_the_nearest_profile_point():
-    """A point just outside the top of the big cube maps onto the upper side at the expected arc length."""
-    spec = TARGETS["big_cube"]
-    arc, side, distance = spec.profile_path.locate(np.array([[0.0, spec.height_mm / 1000 + 0.003]]))
-    left = spec.profile_path.side_lengths_m()["left"]
-    assert SIDES[side[0]] == "upper"
-    assert arc[0] == pytest.approx(left + spec.upper_width_mm / 2000, abs=0.002)
-    assert distance[0] == pytest.approx(0.003, abs=1e-4)
 
 
 def test_hash_changes_with_a_file(tmp_path):

@@ -106,10 +106,6 @@ class ExperimentConfig(Record):
         """The table surface's name (`WorldConfig.surface`)."""
         return self.world.surface
 
-    def with_surface(self, surface: str) -> ExperimentConfig:
-        """The same configuration on another table surface."""
-        return replace(self, world=replace(self.world, surface=surface))
-
     def parameters(self) -> dict[str, Any]:
         """The settings as stored in a run's `RunConfig.parameters` (the sensor is the config's own field)."""
         data = self.to_dict()
