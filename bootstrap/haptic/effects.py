@@ -331,8 +331,7 @@ def _push_kernel():
     """`push`'s time loop, compiled with numba (imported here: only collect and skim need it).
 
     The loop is sequential in the samples and touches the few particles under each
-    footprint, so in numpy its cost was the per-call overhead (about 2 us per call on
-    arrays of a few hundred).  Compiled, it is the plain loop.  It repeats
+    footprint (why compiled: docs/decisions.md, "Haptic estimator").  It repeats
     `points_in_footprint` and `exit_distance` for scalars in the footprint's frame
     (zero yaw), operation for operation, so the result is bit for bit theirs (tested
     against the every-sample-every-particle loop written with them).

@@ -53,7 +53,7 @@ EXP1_METHODS: tuple[str, ...] = ("image_tactile_joint", *BASELINES)
 EXP2_METHODS: tuple[str, ...] = (*INPUT_SETS, *BASELINES)
 WEIGHTS_DIR = "weights"
 CAE_THREADS = 1
-"""Torch threads of every stage: on this 2-core machine a second thread made the CAE 7x slower (docs/decisions.md)."""
+"""Torch threads of every stage: one (see docs/decisions.md, "One thread for torch")."""
 
 
 @dataclass(frozen=True)

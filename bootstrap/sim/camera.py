@@ -46,16 +46,9 @@ class CameraConfig:
     It looks at the wiping centre on the table by head tilt and the cameras' common
     tilt (61 degrees below the horizon; the joints reach 45 + 45).
 
-    Other head poses the neck allows (pitch 0-40, roll up to 40 degrees toward the
-    arm: eyes at x -0.19 to -0.08, y 0.12 to 0.20, z 1.32 to 1.49), and the former eye
-    at 1.70 m, see the box no better: the hand and forearm, 10-13 cm above the table,
-    hide ~60 % of it at any instant, and a 4-6 cm stripe beside the tool's track
-    (15-25 % of the box) for whole periods; only a camera above the arm would not.
-
-    320 x 240 pixels (the issue's default) over 22 degrees vertically (a field between
-    those of ARMAR's wide- and narrow-angle eye cameras) give the 19 x 17 cm box
-    ~18,000 pixels, 1.4 mm each on the table; a frame costs ~30 ms in the TinyRenderer
-    (160 x 120: ~10 ms, bench/camera.py).
+    320 x 240 pixels over 22 degrees vertically (a field between those of ARMAR's wide-
+    and narrow-angle eye cameras) give the 19 x 17 cm box ~18,000 pixels, 1.4 mm each
+    on the table.  Why this pose and size: docs/decisions.md, "Simulation".
     """
 
     eye_m: tuple[float, float, float] = (-0.186, 0.12, 1.493)
