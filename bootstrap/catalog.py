@@ -324,16 +324,24 @@ def load_catalog(directory: str | Path = DEFAULT_CATALOG_DIR) -> dict[str, Objec
     BadInput
         The directory is missing or holds no ``*.toml``, or a file is invalid.
     """
-    directory = Path(directory)
-    where = _display(directory)
-    if not directory.is_dir():
-        raise BadInput(f"--catalog {where}: no such directory")
-    files = sorted(directory.glob("*.toml"), key=lambda file: file.stem)
-    files = [file for file in files if file.is_file()]
-    if not files:
-        raise BadInput(f"--catalog {where}: the directory holds no *.toml object files")
-    specs = (load_object(file) for file in files)
+    specs = (load_object(file) for file in catalog_files(directory, "--catalog", "object"))
     return {spec.id: spec for spec in specs}
+
+
+def catalog_files(directory: str | Path, option: str, what: str) -> list[Path]:
+    """The ``*.toml`` files of a catalog directory given as ``option``, in ascending stem order.
+
+    ``what`` names the kind of entry in messages ("object", "target").  Raises `BadInput`
+    naming ``option`` and the directory when it is missing or holds no such file.
+    """
+    directory = Path(directory)
+    where = f"{option} {_display(directory)}"
+    if not directory.is_dir():
+        raise BadInput(f"{where}: {'not a directory' if directory.exists() else 'no such directory'}")
+    files = sorted((file for file in directory.glob("*.toml") if file.is_file()), key=lambda file: file.stem)
+    if not files:
+        raise BadInput(f"{where}: the directory holds no *.toml {what} files")
+    return files
 
 
 def get_object(catalog: Mapping[str, ObjectSpec], object_id: str) -> ObjectSpec:

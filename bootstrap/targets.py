@@ -33,7 +33,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from bootstrap.catalog import _number, _require, _show, catalog_hash, read_catalog_file, _display
+from bootstrap.catalog import _display, _number, _require, _show, catalog_files, catalog_hash, read_catalog_file
 from bootstrap.errors import BadInput
 
 DEFAULT_TARGETS_DIR: Path = Path(__file__).resolve().parent.parent / "objects" / "targets"
@@ -219,16 +219,9 @@ def load_targets(directory: str | Path = DEFAULT_TARGETS_DIR) -> dict[str, Targe
         The directory is missing, holds no ``*.toml``, a file is invalid, or it has no
         training target.
     """
-    directory = Path(directory)
-    where = _display(directory)
-    if not directory.is_dir():
-        raise BadInput(f"--targets {where}: no such directory")
-    files = sorted((f for f in directory.glob("*.toml") if f.is_file()), key=lambda f: f.stem)
-    if not files:
-        raise BadInput(f"--targets {where}: the directory holds no *.toml target files")
-    targets = {spec.id: spec for spec in map(load_target, files)}
+    targets = {spec.id: spec for spec in map(load_target, catalog_files(directory, "--targets", "target"))}
     if not any(spec.role == "training" for spec in targets.values()):
-        raise BadInput(f"--targets {where}: no target has role = \"training\"; the policy needs demonstrations")
+        raise BadInput(f"--targets {_display(Path(directory))}: no target has role = \"training\"; the policy needs demonstrations")
     return targets
 
 
