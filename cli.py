@@ -182,7 +182,7 @@ def probe_command(
     """Measure OBJECT's softness and height: squeeze a deformable (FEM) copy of it between two fingertips."""
     from bootstrap.catalog import get_object
 
-    spec = get_object(_catalog(catalog), object_id)
+    spec = get_object(_catalog(catalog), object_id, "OBJECT")
     if gui:
         from bootstrap.sim.bullet import check_gui_available
 
@@ -255,7 +255,7 @@ def wipe_command(
     _seed(seed)
     _surface(surface)
     objects = _catalog(catalog, reference=True)
-    spec = get_object(objects, object_id)
+    spec = get_object(objects, object_id, "OBJECT")
     if gui:
         from bootstrap.sim.bullet import check_gui_available
 
@@ -369,7 +369,7 @@ def cycle_command(
     from bootstrap.catalog import get_object
 
     summary = _campaign(
-        run, lambda objects: [get_object(objects, object_id).id], sensor, surface, features, seed, grasp_pose,
+        run, lambda objects: [get_object(objects, object_id, "OBJECT").id], sensor, surface, features, seed, grasp_pose,
         catalog, haptic_calibration, progress=False,
     )
     from bootstrap.cycle.results import TABLE_COLUMNS
@@ -491,7 +491,7 @@ def haptic_command(
     check_options(options)
     plot_dir = None if plot is None else check_output_dir("--plot", plot)
     objects = _catalog(catalog)
-    spec = get_object(objects, tool)
+    spec = get_object(objects, tool, "--tool")
     base = _calibration(haptic_calibration)
     if plot_dir is not None:
         make_output_dir("--plot", plot_dir)  # a folder that cannot be made fails before the scenario
@@ -523,7 +523,7 @@ def calibrate_haptic_command(
     _seed(seed)
     path = None if out is None else check_output_file("--out", out)
     objects = _catalog(catalog, reference=True)
-    spec = get_object(objects, object_id)
+    spec = get_object(objects, object_id, "OBJECT")
     from bootstrap.experiments.haptic_calibration import calibrate_object  # the simulator, once the options are checked
 
     calibration = calibrate_object(spec, objects, seed)

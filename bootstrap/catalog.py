@@ -344,8 +344,8 @@ def catalog_files(directory: str | Path, option: str, what: str) -> list[Path]:
     return files
 
 
-def get_object(catalog: Mapping[str, ObjectSpec], object_id: str) -> ObjectSpec:
-    """Look up an object by id.
+def get_object(catalog: Mapping[str, ObjectSpec], object_id: str, option: str | None = None) -> ObjectSpec:
+    """Look up an object by id; ``option`` is where the id was given (``OBJECT``, ``--tool``) for the message.
 
     Raises
     ------
@@ -358,7 +358,8 @@ def get_object(catalog: Mapping[str, ObjectSpec], object_id: str) -> ObjectSpec:
     close = difflib.get_close_matches(str(object_id).lower(), valid, n=3, cutoff=0.6)
     hint = f": did you mean {', '.join(close)}?" if close else ""
     listing = f"(valid: {', '.join(valid)})" if valid else "(the catalog is empty)"
-    raise BadInput(f"unknown object {object_id!r}{hint} {listing}")
+    where = "" if option is None else f"{option}: "
+    raise BadInput(f"{where}unknown object {object_id!r}{hint} {listing}")
 
 
 def catalog_hash(catalog: Mapping[str, ObjectSpec]) -> str:

@@ -63,4 +63,4 @@ def campaign_objects(catalog: Mapping[str, ObjectSpec], ids: Sequence[str] | Non
         raise BadInput(f"{option}: give at least one catalog id")
     if len(set(ids)) != len(ids):
         raise BadInput(f"{option}: names an object twice")
-    return [get_object(catalog, object_id).id for object_id in ids]
+    return [get_object(catalog, object_id, option).id for object_id in ids]
