@@ -24,7 +24,9 @@ import numpy as np  # noqa: E402
 from sklearn.decomposition import PCA  # noqa: E402
 
 from bootstrap.errors import BadInput, BootstrapError  # noqa: E402
+from bootstrap.files import atomic_path, make_output_dir  # noqa: E402
 from bootstrap.learned.normalise import Ranges  # noqa: E402
+from bootstrap.report.figures import save_figure  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 
 CS_STEP = 20
@@ -35,11 +37,11 @@ VIDEO_FPS = 5.0
 
 
 def plot_mtrnn_run(log: RunLog, out_dir: Path, video: bool = False) -> list[Path]:
-    """Write the figures into ``out_dir`` (created); returns their paths."""
+    """Write the figures into ``out_dir`` (created), each atomically; returns their paths."""
     mtrnn = log.get_stage("models", 1, "mtrnn")
     if mtrnn is None:
         raise BadInput(f"--run {log.run_dir}: the MTRNNs are not trained yet; run `bootstrap mtrnn run` first")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = make_output_dir("--out", out_dir)
     paths = [_loss(log, out_dir, mtrnn), _pca(log, out_dir, mtrnn)]
     joints = Ranges.from_dict(mtrnn["scalers"]["joint"])
     demos = {f"{r.object}_{r.iteration}": r for r in log.stages(stage="demonstration")}
@@ -64,10 +66,7 @@ def _loss(log: RunLog, out_dir: Path, mtrnn: dict) -> Path:
     right.set(title="MTRNN, eq. (4)", xlabel="iteration", ylabel="loss per sequence and step")
     right.legend()
     fig.tight_layout()
-    path = out_dir / "loss.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, out_dir / "loss.png", dpi=110)
 
 
 def _pca(log: RunLog, out_dir: Path, mtrnn: dict) -> Path:
@@ -91,10 +90,7 @@ def _pca(log: RunLog, out_dir: Path, mtrnn: dict) -> Path:
     ax.set(title=f"Cs at step {CS_STEP}: training (o), untrained (*)", xlabel="PC 1", ylabel="PC 2")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    path = out_dir / "cs_pca.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, out_dir / "cs_pca.png", dpi=110)
 
 
 def _trajectories(log: RunLog, out_dir: Path, target: str, arrays: dict, joints: Ranges, demos: dict) -> list[Path]:
@@ -113,9 +109,7 @@ def _trajectories(log: RunLog, out_dir: Path, target: str, arrays: dict, joints:
     ax.set(title=f"{target}: generated (solid) and nearest training data {best_name} (dotted)", xlabel="step (0.2 s)", ylabel="scaled angle")
     ax.legend(fontsize=7, ncol=4)
     fig.tight_layout()
-    joint_path = out_dir / f"joints_{target}.png"
-    fig.savefig(joint_path, dpi=110)
-    plt.close(fig)
+    joint_path = save_figure(fig, out_dir / f"joints_{target}.png", dpi=110)
     tactile = arrays["trial_tactile"]
     fig, ax = plt.subplots(figsize=(8, 3.5))
     for module in range(3):
@@ -124,9 +118,7 @@ def _trajectories(log: RunLog, out_dir: Path, target: str, arrays: dict, joints:
     ax.set(title=f"{target}: tactile modules", xlabel="step (0.2 s)", ylabel="force (N)")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    tactile_path = out_dir / f"tactile_{target}.png"
-    fig.savefig(tactile_path, dpi=110)
-    plt.close(fig)
+    tactile_path = save_figure(fig, out_dir / f"tactile_{target}.png", dpi=110)
     return [joint_path, tactile_path]
 
 
@@ -137,11 +129,15 @@ def _video(log: RunLog, out_dir: Path) -> Path:
     frames = arrays["trial_images"]
     path = out_dir / f"trial_{FIGURE_OBJECTS[0]}.mp4"
     height, width = frames.shape[1:3]
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), VIDEO_FPS, (width * VIDEO_SCALE, height * VIDEO_SCALE))
-    if not writer.isOpened():
-        raise BootstrapError(f"--video {path}: OpenCV cannot open an MP4 writer here")
-    for frame in frames:
-        big = cv2.resize(frame, (width * VIDEO_SCALE, height * VIDEO_SCALE), interpolation=cv2.INTER_NEAREST)
-        writer.write(cv2.cvtColor(big, cv2.COLOR_RGB2BGR))
-    writer.release()
+    size = (width * VIDEO_SCALE, height * VIDEO_SCALE)
+    with atomic_path(path) as temporary:
+        writer = cv2.VideoWriter(str(temporary), cv2.VideoWriter_fourcc(*"mp4v"), VIDEO_FPS, size)
+        if not writer.isOpened():
+            raise BootstrapError(f"--video {path}: OpenCV cannot open an MP4 writer here")
+        try:
+            for frame in frames:
+                big = cv2.resize(frame, size, interpolation=cv2.INTER_NEAREST)
+                writer.write(cv2.cvtColor(big, cv2.COLOR_RGB2BGR))
+        finally:
+            writer.release()
     return path
