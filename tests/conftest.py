@@ -20,6 +20,14 @@ for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_variable, "1")
 
 
+def run_process(args: list[str], cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
+    """Run the CLI as its own process (what a user sees, tracebacks included)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=timeout
+    )
+
+
 @pytest.fixture
 def run(capsys, monkeypatch):
     """Run the CLI in this process (fast); returns a CompletedProcess-like result."""

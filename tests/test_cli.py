@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from conftest import run_process
 
 ROOT = Path(__file__).resolve().parent.parent
 CLI = [sys.executable, str(ROOT / "cli.py")]
@@ -22,12 +22,6 @@ poisson_ratio = 0.3
 friction = 0.3
 cleaning_efficacy = 0.15
 """
-
-
-def run_process(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
-    """Run the CLI as its own process (what a user sees, tracebacks included)."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run(CLI + args, cwd=cwd, capture_output=True, text=True, env=env, timeout=120)
 
 
 def assert_bad_input(result: subprocess.CompletedProcess, *fragments: str) -> None:

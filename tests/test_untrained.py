@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -17,6 +15,7 @@ from bootstrap.cycle.evaluation import ROW_KEYS
 from bootstrap.cycle.records import ExperimentRecord, ExploreRecord, HapticCalibrationRecord
 from bootstrap.haptic.calibration import AbsorbCalibration, absorb_calibration
 from bootstrap.runlog import RunLog
+from conftest import run_process
 
 ROOT = Path(__file__).resolve().parent.parent
 NEW_OBJECT = """name = "test brick"
@@ -31,8 +30,7 @@ cleaning_efficacy = 0.2
 
 
 def _cli(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run([sys.executable, str(ROOT / "cli.py"), *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=600)
+    return run_process(args, cwd, timeout=600)
 
 
 @pytest.fixture(scope="module")
