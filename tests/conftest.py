@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sqlite3
 import subprocess
 import sys
 import tempfile
@@ -26,6 +27,12 @@ def run_process(args: list[str], cwd: Path, timeout: float = 120) -> subprocess.
     return subprocess.run(
         [sys.executable, str(ROOT / "cli.py"), *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=timeout
     )
+
+
+def stage_keys(run: Path) -> list[tuple]:
+    """(object, iteration, stage) of every stage a run logged, in the order they were logged."""
+    with sqlite3.connect(run / "log.sqlite") as db:
+        return db.execute("SELECT object, iteration, stage FROM stages ORDER BY seq").fetchall()
 
 
 @pytest.fixture

@@ -20,17 +20,13 @@ from bootstrap.cycle.results import TABLE_COLUMNS, table_rows
 from bootstrap.cycle.records import ExecutionRecord, ExperimentRecord, GroundRecord, ModelRecord
 from bootstrap.runlog import RunLog
 from bootstrap.sim.world import WorldConfig
+from conftest import stage_keys
 
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parent.parent
 CATALOG = load_catalog()
 OBJECTS = ["sponge_s", "styrofoam_ball", "foam"]
-
-
-def _stage_keys(run: Path) -> list[tuple]:
-    with sqlite3.connect(run / "log.sqlite") as db:
-        return db.execute("SELECT object, iteration, stage FROM stages ORDER BY seq").fetchall()
 
 
 @pytest.fixture(scope="module")
@@ -82,11 +78,11 @@ def test_execution_uses_the_refit_models_amplitude_and_is_not_grounded(uninterru
 def test_repeating_does_no_work_and_logs_nothing_twice(uninterrupted):
     """Running the same objects again returns the same rows and logs no stage twice."""
     run, rows = uninterrupted
-    before = _stage_keys(run)
+    before = stage_keys(run)
     assert len(before) == len(set(before))
     again = run_objects(run, CATALOG, OBJECTS, seed=0)
     assert again == rows
-    assert _stage_keys(run) == before
+    assert stage_keys(run) == before
 
 
 def test_table_reads_the_log(uninterrupted):
@@ -111,7 +107,7 @@ def test_killed_and_resumed_equals_uninterrupted(uninterrupted, tmp_path):
         while time.time() < deadline and process.poll() is None:
             if (run / "log.sqlite").exists():
                 try:
-                    if len(_stage_keys(run)) >= kill_after_stages:
+                    if len(stage_keys(run)) >= kill_after_stages:
                         break
                 except sqlite3.OperationalError:
                     pass
@@ -121,9 +117,9 @@ def test_killed_and_resumed_equals_uninterrupted(uninterrupted, tmp_path):
     result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)["rows"] == json.loads(json.dumps(reference_rows))
-    keys = _stage_keys(run)
+    keys = stage_keys(run)
     assert len(keys) == len(set(keys))
-    assert keys == _stage_keys(reference_run)
+    assert keys == stage_keys(reference_run)
     resumed, reference = RunLog.read(run), RunLog.read(reference_run)
     try:
         for iteration, obj in enumerate(OBJECTS, start=1):

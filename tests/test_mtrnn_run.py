@@ -20,6 +20,7 @@ from bootstrap.learned.results import TABLE_IV_COLUMNS, table_iv_rows, table_v_r
 from bootstrap.learned.run import MODELS, run_mtrnn  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 from bootstrap.targets import load_targets  # noqa: E402
+from conftest import stage_keys  # noqa: E402
 
 pytestmark = pytest.mark.slow
 
@@ -27,11 +28,6 @@ ROOT = Path(__file__).resolve().parent.parent
 TARGETS = load_targets()
 GENERATION_BOUND = 0.35
 """Closed-loop joint RMS error (scaled units, range 1.8) the quick preset's full model stays below."""
-
-
-def _keys(run: Path) -> list[tuple]:
-    with sqlite3.connect(run / "log.sqlite") as db:
-        return db.execute("SELECT object, iteration, stage FROM stages ORDER BY seq").fetchall()
 
 
 @pytest.fixture(scope="module")
@@ -132,7 +128,7 @@ def test_killed_in_training_and_in_an_experiment_then_resumed_equals_uninterrupt
         deadline = time.time() + 240
         while time.time() < deadline and process.poll() is None:
             try:
-                if (run / "log.sqlite").exists() and len(_keys(run)) >= kill_after:
+                if (run / "log.sqlite").exists() and len(stage_keys(run)) >= kill_after:
                     time.sleep(0.3 if kill_after == demos + 1 else 0.0)
                     break
             except sqlite3.OperationalError:
@@ -144,12 +140,12 @@ def test_killed_in_training_and_in_an_experiment_then_resumed_equals_uninterrupt
     result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     resumed = json.loads(result.stdout)
-    assert _keys(run) == _keys(reference)
+    assert stage_keys(run) == stage_keys(reference)
     log = RunLog.read(reference)
     try:
         assert resumed["table_iv"] == json.loads(json.dumps(table_iv_rows(log)))
         assert resumed["table_v"] == json.loads(json.dumps(table_v_rows(log)[0]))
-        for obj, k, stage in _keys(reference):
+        for obj, k, stage in stage_keys(reference):
             if stage in ("cae", "mtrnn"):
                 a = RunLog.read(run)
                 try:
