@@ -297,14 +297,6 @@ GRASP_HELP = (
 )
 
 
-def _check_sensor(sensor: str) -> str:
-    from bootstrap.sensors import SENSORS
-
-    if sensor not in SENSORS:
-        raise BadInput(f"--sensor {sensor}: must be one of {', '.join(SENSORS)}")
-    return sensor
-
-
 def _object_list(text: Optional[str], catalog) -> list[str]:
     from bootstrap.cycle.results import campaign_objects
 
@@ -335,14 +327,12 @@ def _campaign(
     """
     _seed(seed)
     run_dir = _run_dir(run)
-    _check_sensor(sensor)
-    _surface(surface)
-    _features(features)
+    from bootstrap.api import check_campaign_options, run_campaign
+
+    check_campaign_options(sensor, surface, features)
     ids = pick(_catalog(catalog, reference=True))
     calibration = _calibration(haptic_calibration)
-    from bootstrap.api import run_campaign  # the simulator, once the options are checked
-
-    return run_campaign(
+    return run_campaign(  # imports the simulator, now that the options are checked
         run_dir, ids, sensor, surface, seed, catalog, grasp_pose, features=features, haptic_calibration=calibration,
         catalog_option=_catalog_option(catalog), progress=progress,
     )
