@@ -186,6 +186,19 @@ def test_sweep_commands_refuse_bad_input_with_exit_2(tmp_path, run, args, fragme
     assert not (tmp_path / "out").exists()
 
 
+def test_ray_not_installed_is_refused_before_the_sweep_folder_is_made(tmp_path, run, monkeypatch):
+    """`--engine ray` where Ray cannot be imported: exit 2, one line naming the extra, no progress bar, no folder."""
+    import importlib.util
+
+    find_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *args: None if name == "ray" else find_spec(name, *args))
+    (tmp_path / "good.toml").write_text('[grid]\nseed = [0]\n')
+    result = run(["sweep", "run", "good.toml", "--out", "out", "--engine", "ray"], tmp_path)
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.strip().splitlines() == ["bootstrap: --engine ray: Ray is not installed; install the extra: pip install -e '.[cluster]'"]
+    assert not (tmp_path / "out").exists()
+
+
 def test_sweep_init_writes_the_example(tmp_path, run):
     """`sweep init FILE` writes the example spec and prints its path."""
     result = run(["sweep", "init", "new.toml"], tmp_path)

@@ -16,6 +16,7 @@ with that message (`bootstrap.sweep.task.check_sweep_visible`).
 
 from __future__ import annotations
 
+import importlib.util
 from typing import Callable, Sequence
 
 from bootstrap.errors import BadInput
@@ -26,11 +27,20 @@ OBJECT_STORE_BYTES = 100 * 1024 * 1024
 """Object store of a local Ray instance (Ray's minimum is 75 MB)."""
 
 
+RAY_MISSING = "--engine ray: Ray is not installed; install the extra: pip install -e '.[cluster]'"
+
+
+def check_ray_installed() -> None:
+    """`BadInput` when Ray cannot be imported (checked before the sweep's folder is made; Ray itself is not loaded)."""
+    if importlib.util.find_spec("ray") is None:
+        raise BadInput(RAY_MISSING)
+
+
 def _import_ray():
     try:
         import ray
     except ImportError:
-        raise BadInput("--engine ray: Ray is not installed; install the extra: pip install -e '.[cluster]'") from None
+        raise BadInput(RAY_MISSING) from None
     return ray
 
 

@@ -39,7 +39,7 @@ def default_workers() -> int:
 
 
 def check_engine(engine: str, workers: int | None, address: str | None) -> int:
-    """The number of workers for ``engine``; `BadInput` for an unknown engine or option that does not fit."""
+    """The number of workers for ``engine``; `BadInput` for an unknown engine, one not installed, or an option that does not fit."""
     if engine not in ENGINES:
         raise BadInput(f"--engine {engine}: must be one of {', '.join(ENGINES)}")
     if address is not None and engine != "ray":
@@ -48,6 +48,10 @@ def check_engine(engine: str, workers: int | None, address: str | None) -> int:
         raise BadInput(f"--workers {workers}: with --address the cluster's CPUs decide; leave --workers out")
     if workers is not None and workers < 1:
         raise BadInput(f"--workers {workers}: must be an integer >= 1")
+    if engine == "ray":
+        from bootstrap.sweep.ray_engine import check_ray_installed
+
+        check_ray_installed()
     return default_workers() if workers is None else workers
 
 
