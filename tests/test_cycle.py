@@ -85,6 +85,20 @@ def test_repeating_does_no_work_and_logs_nothing_twice(uninterrupted):
     assert stage_keys(run) == before
 
 
+def test_the_cycle_command_prints_the_campaigns_row(uninterrupted, tmp_path, run):
+    """`cycle sponge_s --json` on a new run prints the campaign's first row; run again, the same row and no new stage."""
+    _, rows = uninterrupted
+    folder = tmp_path / "cycle"
+    command = ["cycle", "sponge_s", "--run", str(folder), "--json"]
+    first = run(command, tmp_path)
+    assert first.returncode == 0, first.stderr
+    assert json.loads(first.stdout) == rows[0]
+    keys = stage_keys(folder)
+    again = run(command, tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout) == rows[0] and stage_keys(folder) == keys
+
+
 def test_table_reads_the_log(uninterrupted):
     """table_rows from a read-only log equals the rows the run returned."""
     run, rows = uninterrupted
