@@ -145,12 +145,9 @@ def _seed(seed: int) -> int:
 
 
 def _format(fmt: str) -> str:
-    """``--format`` of a table: one of `bootstrap.report.table.FORMATS`."""
-    from bootstrap.report.table import FORMATS
+    from bootstrap.report.table import check_format
 
-    if fmt not in FORMATS:
-        raise BadInput(f"--format {fmt}: must be one of {', '.join(FORMATS)}")
-    return fmt
+    return check_format(fmt)
 
 
 @app.command("objects")

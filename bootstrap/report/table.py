@@ -15,10 +15,16 @@ from bootstrap.errors import BadInput
 FORMATS = ("markdown", "csv", "latex", "json")
 
 
-def format_table(rows: Sequence[dict[str, Any]], columns: Sequence[str], fmt: str) -> str:
-    """Render rows with the given columns; json is a list of objects with exactly those keys."""
+def check_format(fmt: str) -> str:
+    """``fmt`` (``--format``) if it is one of `FORMATS`, else `BadInput` listing them."""
     if fmt not in FORMATS:
         raise BadInput(f"--format {fmt}: must be one of {', '.join(FORMATS)}")
+    return fmt
+
+
+def format_table(rows: Sequence[dict[str, Any]], columns: Sequence[str], fmt: str) -> str:
+    """Render rows with the given columns; json is a list of objects with exactly those keys."""
+    check_format(fmt)
     if fmt == "json":
         return json.dumps([{column: row.get(column) for column in columns} for row in rows])
     if fmt == "markdown":
