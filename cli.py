@@ -139,9 +139,9 @@ def _existing_run(run_dir: Path) -> Path:
 
 
 def _seed(seed: int) -> int:
-    if seed < 0:
-        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
-    return seed
+    from bootstrap.seeding import check_seed
+
+    return check_seed(seed)
 
 
 def _format(fmt: str) -> str:

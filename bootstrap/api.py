@@ -109,9 +109,9 @@ def run_campaign(
     from bootstrap.cycle.results import campaign_objects
     from bootstrap.haptic.calibration import shipped_with_file
     from bootstrap.report.console import campaign_progress
+    from bootstrap.seeding import check_seed
 
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    check_seed(seed)
     config = experiment(sensor, surface, grasp_pose, settings, features)
     directory = DEFAULT_CATALOG_DIR if catalog is None else catalog
     specs = load_catalog(directory)

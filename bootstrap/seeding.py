@@ -13,6 +13,8 @@ import re
 
 import numpy as np
 
+from bootstrap.errors import BadInput
+
 NAME_PATTERN: re.Pattern[str] = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
 """Allowed object and stage names (they become parts of telemetry file names)."""
 
@@ -33,6 +35,13 @@ def check_stage_key(object: str, iteration: int, stage: str) -> tuple[str, int, 
     if isinstance(iteration, bool) or not isinstance(iteration, (int, np.integer)) or iteration < 0:
         raise ValueError(f"iteration = {iteration!r}: must be an integer >= 0")
     return (object, int(iteration), stage)
+
+
+def check_seed(seed: int) -> int:
+    """A user's ``--seed``: ``seed`` if it is an integer >= 0, else `BadInput` saying so."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    return int(seed)
 
 
 def stage_seed(seed: int, object: str, iteration: int, stage: str) -> np.random.SeedSequence:

@@ -50,7 +50,7 @@ from bootstrap.haptic import ParticleSet, SampleLabel, Task, estimate_effect, re
 from bootstrap.experiments.haptic_calibration import calibrate_object, calibration_for
 from bootstrap.haptic.calibration import AbsorbCalibration, calibration_or_shipped, contact_model_for
 from bootstrap.haptic.contact_model import ContactModel
-from bootstrap.seeding import stage_rng
+from bootstrap.seeding import check_seed, stage_rng
 from bootstrap.sensors.haptic import tool_footprint
 from bootstrap.sim.arm_model import LEVEL_FLANGE_MATRIX
 from bootstrap.sim.chippings import ChippingSpec
@@ -169,8 +169,7 @@ def check_options(options: HapticOptions) -> None:
         raise BadInput(f"TASK {options.task!r}: must be one of {', '.join(TASKS)}")
     if isinstance(options.pushes, bool) or not 0 <= options.pushes <= MAX_PUSHES:
         raise BadInput(f"--push = {options.pushes}: must be an integer from 0 to {MAX_PUSHES}")
-    if options.seed < 0:
-        raise BadInput(f"--seed = {options.seed}: must be an integer >= 0")
+    check_seed(options.seed)
 
 
 def _snapshot(world: World, scenario: HapticScenario) -> np.ndarray:

@@ -42,6 +42,7 @@ from bootstrap.learned.teacher import STEPS, TeachingStyle, home_pose, placement
 from bootstrap.learned.training import deterministic, load_weights, save_weights, train_cae, train_mtrnn
 from bootstrap.learned.wipe_rule import side_coverage, side_success
 from bootstrap.runlog import RunConfig, RunLog
+from bootstrap.seeding import check_seed
 from bootstrap.sim.target_scene import TargetScene, TargetSceneConfig
 from bootstrap.targets import targets_hash
 
@@ -317,8 +318,7 @@ def run_mtrnn(
 ) -> dict[str, float]:
     """Open (create or resume) a run and run its missing stages; returns the wall time per stage kind."""
     chosen = preset(preset_name)
-    if seed < 0:
-        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+    check_seed(seed)
     if not training_ids(targets):
         raise BadInput("--targets: no target has role = \"training\"")
     with RunLog.open(run_dir, run_config(targets, seed, chosen)) as log:
