@@ -580,7 +580,6 @@ def mtrnn_table_command(
     fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
 ) -> None:
     """Print Table IV (experiment 1) and Table V (experiment 2): success rates per side, beside the paper's."""
-    _need_torch()
     from bootstrap.report.mtrnn_report import mtrnn_tables
 
     _format(fmt)
@@ -598,7 +597,6 @@ def mtrnn_plot_command(
     video: bool = typer.Option(False, "--video", help="Also write a short video of one trial (experiment 1, untrained 1)."),
 ) -> None:
     """Write the figures: Cs PCA at step 20 (Fig. 8), joints against the nearest demonstration (Fig. 10), tactile traces (Fig. 11), loss curves."""
-    _need_torch()
     from bootstrap.files import check_output_dir
     from bootstrap.report.mtrnn_plots import plot_mtrnn_run
 

@@ -22,6 +22,18 @@ def test_without_torch_a_mtrnn_command_exits_2(run, monkeypatch, tmp_path):
     assert not (tmp_path / "r").exists()
 
 
+@pytest.mark.parametrize("command", ["table", "plot"])
+def test_reading_a_run_needs_no_torch(run, monkeypatch, tmp_path, command):
+    """Without PyTorch, `mtrnn table` and `mtrnn plot` still read runs: a folder without a log is named as such."""
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "torch" else real(name, *a))
+    result = run(["mtrnn", command, "--run", str(tmp_path / "none")], ROOT)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [f"bootstrap: --run {tmp_path / 'none'}: no run log there (expected {tmp_path / 'none' / 'log.sqlite'})"]
+
+
 def test_unknown_preset_and_missing_run_exit_2(run, tmp_path):
     """An unknown --preset and a --run without a log exit 2 naming the option."""
     pytest.importorskip("torch")  # without it the missing extra answers first (tested above)
