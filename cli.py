@@ -117,11 +117,9 @@ def _notify(message: str) -> None:
 
 
 def _features(features: str) -> str:
-    from bootstrap.models.features import FEATURES
+    from bootstrap.api import check_features
 
-    if features not in FEATURES:
-        raise BadInput(f"--features {features}: must be one of {', '.join(FEATURES)}")
-    return features
+    return check_features(features)
 
 
 def _run_dir(text: str) -> Path:

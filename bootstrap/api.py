@@ -28,7 +28,7 @@ if TYPE_CHECKING:  # the simulator and pandas load on first use, so that a bad o
     from bootstrap.sweep.manifest import SweepStatus
     from bootstrap.sweep.spec import SweepSpec
 
-__all__ = ["check_campaign_options", "experiment", "load_run", "load_sweep", "plot_sweep", "run_campaign", "run_sweep", "sweep_status", "sweep_tables"]
+__all__ = ["check_campaign_options", "check_features", "experiment", "load_run", "load_sweep", "plot_sweep", "run_campaign", "run_sweep", "sweep_status", "sweep_tables"]
 
 
 def load_run(run_dir: Path | str, per_period: bool = False) -> pd.DataFrame:
@@ -46,20 +46,27 @@ def load_sweep(sweep_dir: Path | str, per_period: bool = False) -> pd.DataFrame:
     return sweep_frame(sweep_dir, per_period)
 
 
+def check_features(features: str) -> str:
+    """``features`` if it names a feature set (`bootstrap.models.features.FEATURES`), else `BadInput` naming ``--features``."""
+    from bootstrap.models.features import FEATURES
+
+    if features not in FEATURES:
+        raise BadInput(f"--features {features}: must be one of {', '.join(FEATURES)}")
+    return features
+
+
 def check_campaign_options(sensor: str, surface: str, features: str) -> None:
     """`BadInput` naming ``--sensor``, ``--surface`` or ``--features`` for a value outside its choices.
 
     Light (no simulator): the CLI checks its options with it before the simulator loads.
     """
-    from bootstrap.models.features import FEATURES
     from bootstrap.sensors import SENSORS
     from bootstrap.surfaces import get_surface
 
     if sensor not in SENSORS:
         raise BadInput(f"--sensor {sensor}: must be one of {', '.join(SENSORS)}")
     get_surface(surface)
-    if features not in FEATURES:
-        raise BadInput(f"--features {features}: must be one of {', '.join(FEATURES)}")
+    check_features(features)
 
 
 def experiment(
