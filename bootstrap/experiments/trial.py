@@ -11,12 +11,13 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import Mapping, Sequence
 
 from bootstrap import __version__
 from bootstrap.catalog import REFERENCE_OBJECT, ObjectSpec, catalog_hash
+from bootstrap.errors import BadInput
+from bootstrap.files import write_atomically
 from bootstrap.primitives.demonstration import shipped_demonstration_path
 from bootstrap.records import to_jsonable
 from bootstrap.seeding import stage_rng
@@ -95,14 +96,11 @@ def ground_reference(
 
 
 def _store(path: Path, data: dict) -> None:
-    """Write a cache entry atomically; a cache that cannot be written is skipped."""
+    """Write a cache entry atomically (`bootstrap.files.write_atomically`); a cache that cannot be written is skipped."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=".grounding-", suffix=".tmp")
-        with os.fdopen(handle, "w") as out:
-            json.dump(data, out)
-        os.replace(temporary, path)
-    except OSError:
+        write_atomically(path, json.dumps(data).encode())
+    except (OSError, BadInput):  # BadInput: a symlink planted at the entry's name
         pass
 
 
