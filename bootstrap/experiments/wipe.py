@@ -28,6 +28,7 @@ from bootstrap.sim.world import World, WorldConfig
 from bootstrap.skills.wiping import GroundedAction, WipeParameters, WipeTrial
 from bootstrap.surfaces import SURFACES
 
+
 @dataclass(frozen=True)
 class WipeOptions:
     """What the user chose for one experiment."""
