@@ -23,7 +23,7 @@ def spec_of(text: str, base: Path = Path("/tmp")):
 
 
 def test_the_example_spec_is_valid_and_init_writes_it(tmp_path):
-    """`sweep init` writes the commented example, which parses to a grid of 2 sensors x 5 seeds; it never overwrites."""
+    """`sweep init` writes the commented example, which parses to a grid of 2 sensors x 5 seeds; it never overwrites, nor writes through a link."""
     path = write_example(tmp_path / "sweep.toml")
     spec = load_spec(path)
     assert spec.grid == {"sensor": ("camera", "haptic"), "seed": (0, 1, 2, 3, 4)}
@@ -31,6 +31,10 @@ def test_the_example_spec_is_valid_and_init_writes_it(tmp_path):
     assert path.read_text() == EXAMPLE_SPEC
     with pytest.raises(BadInput, match="exists"):
         write_example(path)
+    (tmp_path / "planted.toml").symlink_to(tmp_path / "victim.toml")  # a dangling link is not followed
+    with pytest.raises(BadInput, match="exists"):
+        write_example(tmp_path / "planted.toml")
+    assert not (tmp_path / "victim.toml").exists()
 
 
 @pytest.mark.parametrize(

@@ -30,6 +30,7 @@ from typing import Any, Mapping
 
 from bootstrap.catalog import DEFAULT_CATALOG_DIR
 from bootstrap.errors import BadInput
+from bootstrap.files import check_output_file, write_atomically
 from bootstrap.records import flatten
 from bootstrap.sweep.settings import (
     check_catalog,
@@ -194,11 +195,11 @@ three = ["sponge_s", "foam", "metal_can"]
 
 
 def write_example(path: Path | str) -> Path:
-    """Write `EXAMPLE_SPEC` to ``path``; `BadInput` if it exists or its folder does not."""
+    """Write `EXAMPLE_SPEC` to ``path`` atomically; `BadInput` if it exists (a symlink too) or cannot be written."""
     path = Path(path)
-    if path.exists():
+    if path.exists() or path.is_symlink():
         raise BadInput(f"{path}: exists; choose another file (sweep init never overwrites)")
     if not path.parent.is_dir():
         raise BadInput(f"{path}: directory {path.parent} does not exist")
-    path.write_text(EXAMPLE_SPEC, encoding="utf-8")
+    write_atomically(check_output_file("FILE", path), EXAMPLE_SPEC.encode("utf-8"))
     return path
