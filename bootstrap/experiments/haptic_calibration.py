@@ -200,7 +200,6 @@ def calibration_for(
     base: AbsorbCalibration | None,
     surface: str,
     calibrate: Callable[[], AbsorbCalibration],
-    catalog_option: str = "",
     notify: Callable[[str], None] | None = None,
 ) -> AbsorbCalibration:
     """The contact models a command estimates ``spec`` with: ``base`` (default: shipped) if it covers the tool.
@@ -209,7 +208,7 @@ def calibration_for(
     (``calibrate()``, a one-tool calibration merged into ``base``; ``notify`` is told
     first, in one line); elsewhere `BadInput` names the way out (`no_calibration_message`).
     """
-    base = check_calibration(spec.id, base, surface, catalog_option)
+    base = check_calibration(spec.id, base, surface)
     if base.covers(spec.id):
         return base
     if notify is not None:

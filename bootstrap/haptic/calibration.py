@@ -179,15 +179,15 @@ def contact_model_for(tool_id: str, task: Task | str, calibration: AbsorbCalibra
     return calibration_or_shipped(calibration).model_for(tool_id)
 
 
-def load_calibration_file(path: str | Path, option: str = "--haptic-calibration") -> AbsorbCalibration:
+def load_calibration_file(path: str | Path) -> AbsorbCalibration:
     """Read a calibration file a user gives (as `bootstrap calibrate-haptic --out` writes it).
 
     Raises
     ------
     BadInput
-        One line naming the option, the file and what is wrong.
+        One line naming ``--haptic-calibration``, the file and what is wrong.
     """
-    where = f"{option} {path}"
+    where = f"--haptic-calibration {path}"
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as error:

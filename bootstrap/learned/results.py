@@ -51,14 +51,14 @@ def _rates(trials: list[dict[str, Any]]) -> dict[str, float | None]:
     return rates
 
 
-def table_iv_rows(log: RunLog, with_paper: bool = True) -> list[dict[str, Any]]:
-    """Rows ``object, method, trials, left, upper, right`` (%), then the paper's."""
+def table_iv_rows(log: RunLog) -> list[dict[str, Any]]:
+    """Rows ``object, method, trials, left, upper, right`` (%), then the paper's (when the run's objects are its)."""
     rows = []
     trials = _trials(log, "exp1")
     for (target, method), payloads in trials.items():
         rows.append({"object": target, "method": method, "trials": len(payloads), **_rates(payloads)})
     rows.sort(key=lambda row: (row["object"], _method_order(row["method"])))
-    if with_paper and {row["object"] for row in rows} <= set(PAPER_TABLE_IV):
+    if {row["object"] for row in rows} <= set(PAPER_TABLE_IV):
         for target, (left, upper, right) in PAPER_TABLE_IV.items():
             rows.append({"object": target, "method": "paper", "trials": 3, "left": left, "upper": upper, "right": right})
     return rows
@@ -73,8 +73,8 @@ def table_v_columns(targets: list[str]) -> tuple[str, ...]:
     return ("method", "trials", *sides, "mean")
 
 
-def table_v_rows(log: RunLog, with_paper: bool = True) -> tuple[list[dict[str, Any]], tuple[str, ...]]:
-    """Rows per method of experiment 2 (%), then the paper's; and the columns."""
+def table_v_rows(log: RunLog) -> tuple[list[dict[str, Any]], tuple[str, ...]]:
+    """Rows per method of experiment 2 (%), then the paper's (when the run's targets are its); and the columns."""
     trials = _trials(log, "exp2")
     targets = sorted({target for target, _ in trials}, key=lambda t: (PAPER_TARGETS.index(t) if t in PAPER_TARGETS else 99, t))
     methods = sorted({method for _, method in trials}, key=_method_order)
@@ -89,7 +89,7 @@ def table_v_rows(log: RunLog, with_paper: bool = True) -> tuple[list[dict[str, A
                     values.append(rate)
         row["mean"] = sum(values) / len(values) if values else None
         rows.append(row)
-    if with_paper and set(targets) == set(PAPER_TARGETS):
+    if set(targets) == set(PAPER_TARGETS):
         for method, per_target in PAPER_TABLE_V.items():
             row = {"method": f"paper {method}", "trials": 6}
             values = []

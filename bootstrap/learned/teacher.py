@@ -174,8 +174,8 @@ def teacher_path(spec, style: TeachingStyle, home_xz_m: np.ndarray) -> tuple[np.
         segments.append((t, duration, fn))
         t += duration
 
-    def move(p0, a0, p1, a1, exponent=1.0):
-        return lambda tau: (p0 + _ease(tau, exponent)[:, None] * (p1 - p0), a0 + _ease(tau, exponent) * (a1 - a0))
+    def move(p0, a0, p1, a1):
+        return lambda tau: (p0 + _ease(tau)[:, None] * (p1 - p0), a0 + _ease(tau) * (a1 - a0))
 
     add(NOMINAL_S["approach"] * style.approach_scale, move(home_xz_m, home_angle, start_off, _angle(normal[first])))
     add(NOMINAL_S["press"], move(start_off, _angle(normal[first]), start_in, _angle(normal[first])))

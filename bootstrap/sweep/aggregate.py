@@ -61,13 +61,13 @@ def condition_keys(sweep_dir: Path | str) -> list[str]:
     return [key for key in read_manifest(sweep_dir).spec["grid"] if key != "seed"]
 
 
-def check_by(by: Sequence[str], sweep_dir: Path | str, option: str = "--by") -> list[str]:
+def check_by(by: Sequence[str], sweep_dir: Path | str) -> list[str]:
     """``by`` if every key is a setting of the sweep's spec (grid or fixed); `BadInput` listing them otherwise."""
     spec = read_manifest(sweep_dir).spec
     settings = [*spec["grid"], *spec["fixed"]]
     for key in by:
         if key not in settings:
-            raise BadInput(f"{option} {','.join(by)}: {key!r} is not a setting of this sweep (settings: {', '.join(settings)})")
+            raise BadInput(f"--by {','.join(by)}: {key!r} is not a setting of this sweep (settings: {', '.join(settings)})")
     return list(by)
 
 
