@@ -65,12 +65,6 @@ class Manifest:
         data = {"kind": MANIFEST_KIND, "format": MANIFEST_FORMAT, **self.__dict__}
         return json.dumps(data, indent=1, sort_keys=False)
 
-    def point(self, name: str) -> dict[str, Any]:
-        for entry in self.points:
-            if entry["name"] == name:
-                return entry
-        raise KeyError(name)
-
 
 def manifest_path(sweep_dir: Path) -> Path:
     return Path(sweep_dir) / MANIFEST_NAME
