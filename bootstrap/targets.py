@@ -167,6 +167,7 @@ class ProfilePath:
 
     @classmethod
     def of(cls, spec: TargetSpec, step_m: float = 0.001) -> "ProfilePath":
+        """``spec``'s outline resampled every ``step_m`` (m) or a little less along each edge."""
         outline = spec.outline_m
         pieces, normals = [outline[:1]], []
         for start, end in zip(outline[:-1], outline[1:]):

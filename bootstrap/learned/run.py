@@ -99,10 +99,12 @@ def run_config(targets: Mapping[str, Any], seed: int, chosen: Preset) -> RunConf
 
 
 def training_ids(targets: Mapping[str, Any]) -> list[str]:
+    """Ids of the targets with ``role = "training"`` (the demonstrations' targets), in the mapping's order."""
     return [t for t, spec in targets.items() if spec.role == "training"]
 
 
 def untrained_ids(targets: Mapping[str, Any]) -> list[str]:
+    """Ids of the targets with ``role = "untrained"`` (experiment 1's), in the mapping's order."""
     return [t for t, spec in targets.items() if spec.role == "untrained"]
 
 

@@ -39,6 +39,7 @@ class Point:
 
     @property
     def seed(self) -> int:
+        """The point's seed (its ``seed`` setting)."""
         return int(self.settings["seed"])
 
 

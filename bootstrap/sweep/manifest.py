@@ -67,6 +67,7 @@ class Manifest:
 
 
 def manifest_path(sweep_dir: Path) -> Path:
+    """``<sweep_dir>/sweep.json``."""
     return Path(sweep_dir) / MANIFEST_NAME
 
 
@@ -250,6 +251,7 @@ class SweepStatus:
 
     @property
     def counts(self) -> dict[str, int]:
+        """Points per status, in `STATUSES` order."""
         return {status: sum(1 for p in self.points if p.status == status) for status in STATUSES}
 
     def to_dict(self) -> dict[str, Any]:
