@@ -165,10 +165,10 @@ def test_bad_media_options(tmp_path, run, option, make, fragment):
 def test_frames_and_video_are_written(tmp_path):
     """--frames saves one PNG per period and --video an MP4 of head-camera frames."""
     import cv2
+    import numpy as np
 
     from bootstrap.catalog import load_catalog
     from bootstrap.experiments.wipe import WipeOptions, run_wipe
-    from bootstrap.sensors.media import read_video_frames
 
     catalog = load_catalog()
     frames, video = tmp_path / "frames", tmp_path / "trial.mp4"
@@ -176,7 +176,12 @@ def test_frames_and_video_are_written(tmp_path):
     pngs = sorted(frames.glob("*.png"))
     assert [p.name for p in pngs] == ["sponge_s_period_01.png", "sponge_s_period_02.png"]
     assert cv2.imread(str(pngs[0])).shape == (240, 320, 3)
-    clip = read_video_frames(video)
+    capture = cv2.VideoCapture(str(video))
+    clip = []
+    while (frame := capture.read())[0]:
+        clip.append(frame[1])
+    capture.release()
+    clip = np.asarray(clip)
     assert clip.shape[1:] == (240, 320, 3)
     assert clip.shape[0] >= int(result.trial.sim_s * 10) - 1
 

@@ -6,7 +6,6 @@ from contextlib import ExitStack
 from pathlib import Path
 
 import cv2
-import numpy as np
 
 from bootstrap.errors import BadInput, BootstrapError
 from bootstrap.files import atomic_path, make_output_dir, write_atomically
@@ -87,16 +86,3 @@ class MediaRecorder:
         if self._writer is not None:
             self._writer.release()
             self._writer = None
-
-
-def read_video_frames(path: Path) -> np.ndarray:
-    """All frames of a video as (N, H, W, 3) RGB uint8 (for tests and tools)."""
-    capture = cv2.VideoCapture(str(path))
-    frames = []
-    while True:
-        ok, frame = capture.read()
-        if not ok:
-            break
-        frames.append(cv2.cvtColor(frame, cv2.COLOR_BGR2RGB))
-    capture.release()
-    return np.asarray(frames)
