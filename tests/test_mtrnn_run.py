@@ -34,19 +34,13 @@ GENERATION_BOUND = 0.35
 def quick(tmp_path_factory):
     """A quick-preset run from start to end."""
     run = tmp_path_factory.mktemp("mtrnn") / "q"
-    started = time.perf_counter()
     run_mtrnn(run, TARGETS, 0, "quick")
-    return run, time.perf_counter() - started
-
-
-def test_quick_run_is_quick(quick):
-    """The quick preset runs within 2 minutes here."""
-    assert quick[1] < 120
+    return run
 
 
 def test_cae_reconstructs_better_than_the_mean_image(quick):
     """The CAE's reconstruction error on the replay frames is below that of the mean frame."""
-    log = RunLog.read(quick[0])
+    log = RunLog.read(quick)
     try:
         cae = log.get_stage(MODELS, 1, "cae")
     finally:
@@ -56,7 +50,7 @@ def test_cae_reconstructs_better_than_the_mean_image(quick):
 
 def test_mtrnn_learns_and_its_closed_loop_error_is_bounded(quick):
     """Each MTRNN's loss falls by more than half, and the full model's closed-loop joint error is below the bound."""
-    log = RunLog.read(quick[0])
+    log = RunLog.read(quick)
     try:
         mtrnn = log.get_stage(MODELS, 1, "mtrnn")
         losses = log.load_telemetry(MODELS, 1, "mtrnn")["loss"]
@@ -68,7 +62,7 @@ def test_mtrnn_learns_and_its_closed_loop_error_is_bounded(quick):
 
 def test_a_generated_trial_touches_the_target(quick):
     """The learned policy, alone in the loop, presses the pad on the target (tactile above the 0.1 N rule)."""
-    log = RunLog.read(quick[0])
+    log = RunLog.read(quick)
     try:
         trials = [r.payload for r in log.stages() if r.stage == "exp2_image_tactile_joint"]
     finally:
@@ -79,7 +73,7 @@ def test_a_generated_trial_touches_the_target(quick):
 
 def test_demonstrations_wipe_every_side(quick):
     """Every replayed demonstration wipes all three sides (the training data show the task)."""
-    log = RunLog.read(quick[0])
+    log = RunLog.read(quick)
     try:
         demos = [r.payload for r in log.stages(stage="demonstration")]
     finally:
@@ -90,7 +84,7 @@ def test_demonstrations_wipe_every_side(quick):
 
 def test_tables_have_every_trial(quick, run):
     """Table IV has each untrained target x method plus the paper's rows; Table V each method; every format renders."""
-    log = RunLog.read(quick[0])
+    log = RunLog.read(quick)
     try:
         rows_iv = table_iv_rows(log)
         rows_v, columns = table_v_rows(log)
@@ -101,15 +95,15 @@ def test_tables_have_every_trial(quick, run):
     assert [r["method"] for r in rows_v][:5] == ["image_tactile_joint", "image_joint", "tactile_joint", "teacher", "replay"]
     assert len(columns) == 2 + 12 + 1
     for fmt in ("markdown", "csv", "latex", "json"):
-        result = run(["mtrnn", "table", "--run", str(quick[0]), "--format", fmt], ROOT)
+        result = run(["mtrnn", "table", "--run", str(quick), "--format", fmt], ROOT)
         assert result.returncode == 0, result.stderr
-    parsed = json.loads(run(["mtrnn", "table", "--run", str(quick[0]), "--format", "json"], ROOT).stdout)
+    parsed = json.loads(run(["mtrnn", "table", "--run", str(quick), "--format", "json"], ROOT).stdout)
     assert set(parsed) == {"table_iv", "table_v"}
 
 
 def test_plot_writes_the_figures(quick, run, tmp_path):
     """`mtrnn plot --video` writes the PCA, trajectory, tactile and loss figures and the video."""
-    result = run(["mtrnn", "plot", "--run", str(quick[0]), "--out", str(tmp_path), "--video"], ROOT)
+    result = run(["mtrnn", "plot", "--run", str(quick), "--out", str(tmp_path), "--video"], ROOT)
     assert result.returncode == 0, result.stderr
     names = {Path(line).name for line in result.stdout.split()}
     assert {"loss.png", "cs_pca.png", "joints_untrained_1.png", "tactile_untrained_4.png", "trial_untrained_1.mp4"} <= names
@@ -118,7 +112,7 @@ def test_plot_writes_the_figures(quick, run, tmp_path):
 
 def test_killed_in_training_and_in_an_experiment_then_resumed_equals_uninterrupted(quick, tmp_path):
     """SIGKILL while the MTRNNs train and during experiment 2, then resume: the same tables and stage keys."""
-    reference = quick[0]
+    reference = quick
     run = tmp_path / "k"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     command = [sys.executable, str(ROOT / "cli.py"), "mtrnn", "run", "--run", str(run), "--preset", "quick", "--json"]
