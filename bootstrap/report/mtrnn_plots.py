@@ -41,6 +41,7 @@ def plot_mtrnn_run(log: RunLog, out_dir: Path, video: bool = False) -> list[Path
     mtrnn = log.get_stage("models", 1, "mtrnn")
     if mtrnn is None:
         raise BadInput(f"--run {log.run_dir}: the MTRNNs are not trained yet; run `bootstrap mtrnn run` first")
+    frames = _video_frames(log) if video else None  # refused before any figure is written
     out_dir = make_output_dir("--out", out_dir)
     paths = [_loss(log, out_dir, mtrnn), _pca(log, out_dir, mtrnn)]
     joints = Ranges.from_dict(mtrnn["scalers"]["joint"])
@@ -50,8 +51,8 @@ def plot_mtrnn_run(log: RunLog, out_dir: Path, video: bool = False) -> list[Path
         if not arrays:
             continue
         paths += _trajectories(log, out_dir, target, arrays, joints, demos)
-    if video:
-        paths.append(_video(log, out_dir))
+    if frames is not None:
+        paths.append(_video(frames, out_dir))
     return paths
 
 
@@ -122,11 +123,15 @@ def _trajectories(log: RunLog, out_dir: Path, target: str, arrays: dict, joints:
     return [joint_path, tactile_path]
 
 
-def _video(log: RunLog, out_dir: Path) -> Path:
+def _video_frames(log: RunLog) -> np.ndarray:
+    """Experiment 1's first learned trial on the first figure object, as the camera saw it (N, H, W, 3) uint8."""
     arrays = log.load_telemetry(FIGURE_OBJECTS[0], 1, LEARNED)
     if not arrays or "trial_images" not in arrays:
         raise BadInput(f"--video: run {log.run_dir} has no frames of experiment 1's first trial on {FIGURE_OBJECTS[0]}")
-    frames = arrays["trial_images"]
+    return arrays["trial_images"]
+
+
+def _video(frames: np.ndarray, out_dir: Path) -> Path:
     path = out_dir / f"trial_{FIGURE_OBJECTS[0]}.mp4"
     height, width = frames.shape[1:3]
     size = (width * VIDEO_SCALE, height * VIDEO_SCALE)
