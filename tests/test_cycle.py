@@ -179,7 +179,8 @@ def test_second_campaign_on_a_live_run_exits_2(tmp_path):
     """A campaign on a run that a live process holds exits 2 with 'run DIR is in use by pid N'."""
     run = tmp_path / "live"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    command = [sys.executable, str(ROOT / "cli.py"), "campaign", "--run", str(run), "--objects", "sponge_s", "--json"]
+    # The whole default campaign (about 40 s): the holder is still at work when the second one asks.
+    command = [sys.executable, str(ROOT / "cli.py"), "campaign", "--run", str(run), "--json"]
     holder = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.time() + 60
@@ -187,6 +188,7 @@ def test_second_campaign_on_a_live_run_exits_2(tmp_path):
             time.sleep(0.05)
         time.sleep(0.5)
         second = subprocess.run(command, env=env, capture_output=True, text=True, timeout=60)
+        assert holder.poll() is None, "the holder finished before the second campaign asked"
         assert second.returncode == 2
         assert f"run {run} is in use by pid {holder.pid}" in second.stderr
         assert len(second.stderr.strip().splitlines()) == 1
