@@ -11,7 +11,7 @@ from bootstrap.errors import BadInput  # noqa: E402
 from bootstrap.learned.mtrnn import CF, CS, INPUT_SETS, IO, MTRNN, connectivity, generation_alpha, io_mask  # noqa: E402
 from bootstrap.learned.normalise import Ranges, joint_ranges, tactile_ranges  # noqa: E402
 from bootstrap.learned.policy import single_model  # noqa: E402
-from bootstrap.learned.training import fit_mtrnn, load_weights, save_weights, train_mtrnn  # noqa: E402
+from bootstrap.learned.training import CheckpointSelection, fit_mtrnn, load_weights, save_weights, train_mtrnn  # noqa: E402
 from bootstrap.learned.wipe_rule import side_coverage, side_success  # noqa: E402
 from bootstrap.targets import load_targets  # noqa: E402
 
@@ -41,6 +41,23 @@ def test_one_step_equals_eqs_1_to_3_by_hand():
         np.testing.assert_allclose(out[0, :, t].detach().numpy(), y[:, :IO], atol=1e-5)
         np.testing.assert_allclose(slow[0, :, t].detach().numpy(), y[:, IO + CF:], atol=1e-5)
         x_io = 0.9 * y[:, :IO] + 0.1 * data[0, :, t + 1]
+
+
+def test_the_settled_initial_state_is_steps_with_the_first_input_held():
+    """initial_state(x0, k) equals k steps from zero with x0 as input, and teacher_forced starts from it."""
+    model = _model([io_mask(INPUT_SETS["image_tactile_joint"])])
+    rng = np.random.default_rng(5)
+    data = torch.from_numpy(rng.uniform(-0.9, 0.9, (1, 2, 4, IO)).astype(np.float32))
+    with torch.no_grad():
+        state = model.zero_state(2)
+        for _ in range(3):
+            _, state = model.step(data[:, :, 0], state)
+        settled = model.initial_state(data[:, :, 0], 3)
+        torch.testing.assert_close(settled[0], state[0])
+        first, _ = model.step(data[:, :, 0], state)
+        out, _ = model.teacher_forced(data, settle_steps=3)
+        torch.testing.assert_close(out[:, :, 0], first)
+        assert torch.equal(model.initial_state(data[:, :, 0], 0)[0], model.zero_state(2)[0])
 
 
 def test_connections_are_the_classic_mtrnns():
@@ -82,6 +99,47 @@ def test_models_side_by_side_equal_models_alone():
     fit_mtrnn(alone, data, 3)
     torch.testing.assert_close(together.weight[1:2], alone.weight, rtol=1e-5, atol=1e-6)
     torch.testing.assert_close(together.bias[1:2], alone.bias, rtol=1e-5, atol=1e-6)
+
+
+def test_checkpoint_selection_keeps_each_models_best_checkpoint():
+    """Each model gets back the weights of its best-scoring checkpoint (the later one on a tie); other iterations are not scored."""
+    rng = np.random.default_rng(4)
+    data = rng.uniform(-0.9, 0.9, (3, 6, IO))
+    masks = np.array([io_mask(m) for m in INPUT_SETS.values()])
+    scores = iter([np.array([0.5, 0.2, 0.1]), np.array([0.4, 0.2, 0.3]), np.array([0.1, 0.1, 0.2])])
+    snapshots = {}
+
+    def score(model):
+        snapshots[len(snapshots)] = model.weight.detach().clone()
+        return next(scores)
+
+    selection = CheckpointSelection(2, score)
+    model = MTRNN(masks, torch.Generator().manual_seed(6))
+    fit_mtrnn(model, data, 6, on_iteration=selection)
+    assert selection.iterations == [2, 4, 6]
+    selection.restore_best(model)
+    for m, checkpoint in enumerate([0, 1, 1]):
+        torch.testing.assert_close(model.weight[m], snapshots[checkpoint][m])
+    assert selection.summary(["a", "b", "c"])["selected_iteration"] == {"a": 2, "b": 4, "c": 4}
+
+
+def test_the_learning_rate_decays_to_its_final_share():
+    """With final_lr_share < 1 the cosine schedule ends the training at that share of the start rate."""
+    data = np.random.default_rng(7).uniform(-0.9, 0.9, (2, 5, IO))
+    model = MTRNN(np.array([io_mask(INPUT_SETS["image_joint"])]), torch.Generator().manual_seed(8))
+    seen = []
+    original = torch.optim.Adam.step
+
+    def spy(self, *args, **kwargs):
+        seen.append(self.param_groups[0]["lr"])
+        return original(self, *args, **kwargs)
+
+    torch.optim.Adam.step = spy
+    try:
+        fit_mtrnn(model, data, 4, final_lr_share=0.1)
+    finally:
+        torch.optim.Adam.step = original
+    assert seen[0] == pytest.approx(1e-3) and seen[-1] == pytest.approx(1e-3 * (0.1 + 0.9 * 0.5 * (1 + np.cos(np.pi * 3 / 4))))
 
 
 def test_training_is_deterministic():

@@ -14,9 +14,12 @@ computation: each model m has its own weights (M, N, N) and an IO mask; the IO n
 model lacks are held at 0 in its inputs and left out of its loss, so the model is
 exactly an MTRNN with only its IO nodes (their weights get no gradient).
 
-The initial state is zero for every node and every sequence (no per-sequence learned
-Cs(0)): what the model knows of the target comes from its inputs, the first image
-foremost, and builds up in Cs over the first steps (the paper reads Cs at step 20).
+The initial state (`MTRNN.initial_state`) is the same rule for every sequence, in
+training and in the loop, with no per-sequence learned Cs(0): from zero, the network runs
+``settle_steps`` steps with its input held at the step-0 data (the robot waits at home and
+looks), so it starts from a state that has seen the target instead of lunging from zero.
+What the model knows of the target comes from its inputs, the first image foremost, and
+builds up in Cs over the first steps (the paper reads Cs at step 20).
 Training minimises eq. (4), E = sum_t sum_io (y_i(t-1) - T_i(t))^2, by BPTT (autograd).
 """
 
@@ -114,13 +117,25 @@ class MTRNN(nn.Module):
         y = torch.tanh(u)
         return y[..., :IO], (u, y)
 
-    def teacher_forced(self, data: torch.Tensor, alpha: float = TRAIN_ALPHA) -> tuple[torch.Tensor, torch.Tensor]:
+    def initial_state(
+        self, x0: torch.Tensor, settle_steps: int, weight_t: torch.Tensor | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """The state (u, y) at step 0: zero, then ``settle_steps`` steps with the input held at x0 (M, B, 34)."""
+        state = self.zero_state(x0.shape[1])
+        for _ in range(settle_steps):
+            _, state = self.step(x0, state, weight_t)
+        return state
+
+    def teacher_forced(
+        self, data: torch.Tensor, alpha: float = TRAIN_ALPHA, settle_steps: int = 0
+    ) -> tuple[torch.Tensor, torch.Tensor]:
         """Run over sequences (M, B, T, 34) with eq. (3)'s feedback; returns outputs (M, B, T-1, 34) and Cs (M, B, T-1, 13).
 
-        Output t predicts the data at t + 1.
+        Output t predicts the data at t + 1.  The state at step 0 is `initial_state` after
+        ``settle_steps`` steps.
         """
         weight_t = (self.weight * self.connections).transpose(1, 2)
-        state = self.zero_state(data.shape[1])
+        state = self.initial_state(data[:, :, 0], settle_steps, weight_t)
         x = data[:, :, 0]
         outputs, slow = [], []
         for t in range(data.shape[2] - 1):
@@ -130,12 +145,12 @@ class MTRNN(nn.Module):
             x = alpha * y_io + (1 - alpha) * data[:, :, t + 1]
         return torch.stack(outputs, dim=2), torch.stack(slow, dim=2)
 
-    def loss(self, data: torch.Tensor) -> torch.Tensor:
+    def loss(self, data: torch.Tensor, settle_steps: int = 0) -> torch.Tensor:
         """Eq. (4) per model (M,): squared error of each output against the next step's data, over its IO nodes.
 
         Averaged over sequences and steps (a constant factor on eq. 4's sum).
         """
-        outputs, _ = self.teacher_forced(data)
+        outputs, _ = self.teacher_forced(data, settle_steps=settle_steps)
         error = (outputs - data[:, :, 1:]) ** 2 * self.io_mask.unsqueeze(2)
         return error.sum(dim=-1).mean(dim=(1, 2))
 

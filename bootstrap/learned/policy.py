@@ -5,7 +5,8 @@ scales the live joint angles, tactile reading and the CAE's features of the came
 to [-0.9, 0.9], mixes them with its own previous output by eq. (3) with the generation
 feedback rates (joints 1.0: the joint input is the model's own previous prediction;
 tactile and image 0.2: mostly the live data), steps the MTRNN once and commands the
-joint part of its output as the next step's joint angles.  Nothing else plans.
+joint part of its output as the next step's joint angles.  Nothing else plans.  At the
+first step the state is settled on the first reading (`MTRNN.initial_state`), as in training.
 
 `NearestReplay` looks at the first frame, finds the training demonstration whose first
 frame has the nearest CAE features, and replays that demonstration's commands open loop:
@@ -55,11 +56,12 @@ def single_model(models: MTRNN, index: int) -> MTRNN:
 class MTRNNPolicy:
     """The closed-loop commander: CAE features + MTRNN, eq. (3) with the generation alphas."""
 
-    def __init__(self, cae: CAE, model: MTRNN, scalers: Scalers) -> None:
+    def __init__(self, cae: CAE, model: MTRNN, scalers: Scalers, settle_steps: int = 0) -> None:
         if model.n_models != 1:
             raise ValueError("MTRNNPolicy drives the arm with one model; use single_model()")
         self.cae, self.model, self.scalers = cae, model, scalers
         self.alpha = torch.from_numpy(generation_alpha().astype(np.float32))
+        self.settle_steps = settle_steps
         self.state = model.zero_state(1)
         self.previous: torch.Tensor | None = None
         self.inputs: list[np.ndarray] = []
@@ -72,6 +74,8 @@ class MTRNNPolicy:
         data = torch.from_numpy(self.scalers.scale(joints, tactile, features).astype(np.float32)).view(1, 1, IO)
         x = data if self.previous is None else self.alpha * self.previous + (1 - self.alpha) * data
         with torch.no_grad():
+            if self.previous is None:
+                self.state = self.model.initial_state(data.view(1, 1, IO), self.settle_steps)
             y, self.state = self.model.step(x, self.state)
         self.previous = y
         self.features.append(features)

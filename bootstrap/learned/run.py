@@ -39,7 +39,9 @@ from bootstrap.learned.mtrnn import INPUT_SETS, MODALITY_SLICES, MTRNN, generati
 from bootstrap.learned.normalise import feature_ranges, joint_ranges, tactile_ranges
 from bootstrap.learned.policy import MTRNNPolicy, NearestReplay, Scalers, single_model
 from bootstrap.learned.teacher import STEPS, TeachingStyle, home_pose, placement_jitter, plan_joints, sample_style
-from bootstrap.learned.training import deterministic, load_weights, save_weights, train_cae, train_mtrnn
+from bootstrap.learned.training import (
+    CheckpointSelection, deterministic, load_weights, save_weights, train_cae, train_mtrnn,
+)
 from bootstrap.learned.wipe_rule import side_coverage, side_success
 from bootstrap.runlog import RunConfig, RunLog
 from bootstrap.seeding import check_seed
@@ -68,17 +70,29 @@ class Preset:
     exp1_trials: int
     exp2_trials: int
     jitter_m: float = 0.005
+    settle_steps: int = 0
+    final_lr_share: float = 1.0
+    select_every: int = 0
+    validation_trials: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
 PRESETS: dict[str, Preset] = {
-    "paper": Preset("paper", demos_per_target=8, cae_iterations=1000, mtrnn_iterations=5000, exp1_trials=3, exp2_trials=6),
-    "quick": Preset("quick", demos_per_target=2, cae_iterations=120, mtrnn_iterations=250, exp1_trials=1, exp2_trials=1),
+    "paper": Preset(
+        "paper", demos_per_target=8, cae_iterations=1000, mtrnn_iterations=2000, exp1_trials=3, exp2_trials=6,
+        settle_steps=10, final_lr_share=0.05, select_every=500, validation_trials=3,
+    ),
+    "quick": Preset(
+        "quick", demos_per_target=2, cae_iterations=120, mtrnn_iterations=250, exp1_trials=1, exp2_trials=1,
+        settle_steps=10, final_lr_share=0.05, select_every=250, validation_trials=1,
+    ),
 }
-"""``paper``: the paper's 8 demonstrations per object, 3 and 6 trials, and the iterations that
-converge here (docs/decisions.md); ``quick``: a small run for the test suite."""
+"""``paper``: the paper's 8 demonstrations per object, 3 and 6 trials; 2,000 MTRNN iterations
+with the learning rate decaying to 5 %, the checkpoint of every 500 that wipes most sides of
+3 validation placements per training target kept (docs/decisions.md); ``quick``: a small
+run for the test suite (its one checkpoint is the last)."""
 
 
 def preset(name: str) -> Preset:
@@ -216,30 +230,66 @@ class MtrnnRun:
         data = scalers.scale(demos["joints"], demos["tactile"], features)
         masks = np.array([io_mask(modalities) for modalities in INPUT_SETS.values()])
         seed = self.log.stage_seed(MODELS, 1, "mtrnn")
+        cae = self._cae()
+        chosen = self.preset
+        selection = CheckpointSelection(chosen.select_every, lambda m: self._validation_success(cae, m, scalers))
         model, losses = train_mtrnn(
-            data, masks, self.preset.mtrnn_iterations, seed, lambda **f: self._report(object=MODELS, trial=0, **f)
+            data, masks, chosen.mtrnn_iterations, seed, lambda **f: self._report(object=MODELS, trial=0, **f),
+            settle_steps=chosen.settle_steps,
+            final_lr_share=chosen.final_lr_share, on_iteration=selection,
         )
+        selection.restore_best(model)
         path = self._weights_path("mtrnn.npz")
         sha = save_weights(path, model)
         with torch.no_grad():
             batch = torch.from_numpy(data.astype(np.float32)).unsqueeze(0).expand(len(masks), -1, -1, -1).contiguous()
-            _, slow = model.teacher_forced(batch)
-        errors = generation_errors(model, data)
+            _, slow = model.teacher_forced(batch, settle_steps=chosen.settle_steps)
+        errors = generation_errors(model, data, chosen.settle_steps)
         payload = {
-            "weights": path.name, "sha256": sha, "iterations": self.preset.mtrnn_iterations,
+            "weights": path.name, "sha256": sha, "iterations": chosen.mtrnn_iterations,
             "input_sets": list(INPUT_SETS), "scalers": scalers.to_dict(),
             "final_loss": {name: float(losses[-1, m]) for m, name in enumerate(INPUT_SETS)},
             "generation_joint_rmse": {name: float(errors[m]) for m, name in enumerate(INPUT_SETS)},
             "demonstrations": demos["names"], "demonstration_targets": demos["targets"],
+            **selection.summary(list(INPUT_SETS)),
         }
-        return payload, {"loss": losses, "cs": slow.numpy()}
+        telemetry = {"loss": losses, "cs": slow.numpy()}
+        if selection.scores:
+            telemetry["validation_iterations"] = np.array(selection.iterations)
+            telemetry["validation_success"] = np.array(selection.scores)
+        return payload, telemetry
+
+    def _cae(self) -> CAE:
+        """The trained CAE from its hash-checked weight file."""
+        payload = self.log.get_stage(MODELS, 1, "cae")
+        return load_weights(self._weights_path(payload["weights"]), payload["sha256"], CAE())
+
+    def _validation_success(self, cae: CAE, models: MTRNN, scalers: Scalers) -> np.ndarray:
+        """Each model's mean side success (M,) in the loop on the training targets' validation placements.
+
+        Placement k of a target is drawn from the key (target, k, "validation_placement"),
+        its scene from (target, k, "validation_trial"): disjoint from every experiment's
+        keys, so the selection never sees an experiment's trials.
+        """
+        rates = np.zeros(models.n_models)
+        for m in range(models.n_models):
+            one = single_model(models, m)
+            wiped = []
+            for target in training_ids(self.targets):
+                for k in range(1, self.preset.validation_trials + 1):
+                    offset = placement_jitter(self._rng(target, k, "validation_placement"), self.preset.jitter_m)
+                    with TargetScene(self.targets[target], self.scene, self._rng(target, k, "validation_trial"), offset) as scene:
+                        commander = MTRNNPolicy(cae, one, scalers, self.preset.settle_steps)
+                        episode = run_episode(scene, home_pose(scene), commander, keep_images=False)
+                    wiped += [v for v in self._scores(target, episode)["success"].values() if v is not None]
+            rates[m] = float(np.mean(wiped))
+        return rates
 
     def models(self) -> tuple[CAE, MTRNN, Scalers]:
         """The trained CAE, MTRNNs and scalers, loaded from their hash-checked weight files."""
         if self._models is None:
-            cae_payload = self.log.get_stage(MODELS, 1, "cae")
             mtrnn_payload = self.log.get_stage(MODELS, 1, "mtrnn")
-            cae = load_weights(self._weights_path(cae_payload["weights"]), cae_payload["sha256"], CAE())
+            cae = self._cae()
             masks = np.array([io_mask(INPUT_SETS[name]) for name in mtrnn_payload["input_sets"]])
             mtrnn = load_weights(
                 self._weights_path(mtrnn_payload["weights"]), mtrnn_payload["sha256"], MTRNN(masks, torch.Generator().manual_seed(0))
@@ -266,7 +316,7 @@ class MtrnnRun:
                 commander = NearestReplay(cae, first, demos["commands"], demos["names"])
             else:
                 index = list(self.log.get_stage(MODELS, 1, "mtrnn")["input_sets"]).index(method)
-                commander = MTRNNPolicy(cae, single_model(mtrnn, index), scalers)
+                commander = MTRNNPolicy(cae, single_model(mtrnn, index), scalers, self.preset.settle_steps)
             episode = run_episode(scene, home, commander, keep_images=keep_images)
         if isinstance(commander, NearestReplay):
             extra["nearest_demonstration"] = commander.names[commander.chosen]
@@ -294,7 +344,7 @@ class MtrnnRun:
         return folder / name
 
 
-def generation_errors(model: MTRNN, data: np.ndarray) -> np.ndarray:
+def generation_errors(model: MTRNN, data: np.ndarray, settle_steps: int = 0) -> np.ndarray:
     """Closed-loop joint error (M,) of each model on sequences (B, T, 34): RMS, scaled units.
 
     Generation as in the loop (eq. 3 with alpha 1.0 for joints, 0.2 for the rest), the
@@ -305,7 +355,7 @@ def generation_errors(model: MTRNN, data: np.ndarray) -> np.ndarray:
     batch = torch.from_numpy(data.astype(np.float32)).unsqueeze(0).expand(model.n_models, -1, -1, -1)
     joints = MODALITY_SLICES["joint"]
     with torch.no_grad():
-        state = model.zero_state(batch.shape[1])
+        state = model.initial_state(batch[:, :, 0], settle_steps)
         x = batch[:, :, 0]
         squared = torch.zeros(model.n_models)
         for t in range(batch.shape[2] - 1):

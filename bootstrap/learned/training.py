@@ -71,31 +71,93 @@ def train_cae(
 
 
 def train_mtrnn(
-    data: np.ndarray, masks: np.ndarray, iterations: int, seed: np.random.SeedSequence, progress: Progress = None
+    data: np.ndarray, masks: np.ndarray, iterations: int, seed: np.random.SeedSequence, progress: Progress = None, **options
 ) -> tuple[MTRNN, np.ndarray]:
     """Train one MTRNN per mask side by side on sequences (B, T, 34) scaled to [-0.9, 0.9].
 
     Returns the models and the loss (eq. 4 per sequence and step) per iteration and model,
-    (iterations, M).
+    (iterations, M).  ``options`` are `fit_mtrnn`'s.
     """
     model = MTRNN(masks, torch_generator(seed))
-    return model, fit_mtrnn(model, data, iterations, progress)
+    return model, fit_mtrnn(model, data, iterations, progress, **options)
 
 
-def fit_mtrnn(model: MTRNN, data: np.ndarray, iterations: int, progress: Progress = None) -> np.ndarray:
-    """BPTT with Adam on eq. (4) for every model of ``model`` at once; the loss (iterations, M)."""
+def fit_mtrnn(
+    model: MTRNN,
+    data: np.ndarray,
+    iterations: int,
+    progress: Progress = None,
+    settle_steps: int = 0,
+    final_lr_share: float = 1.0,
+    on_iteration: Callable[[int, MTRNN], None] | None = None,
+) -> np.ndarray:
+    """BPTT with Adam on eq. (4) for every model of ``model`` at once; the loss (iterations, M).
+
+    Eq. (3)'s feedback rate is the paper's 0.9; the state at step 0 is `MTRNN.initial_state`
+    after ``settle_steps`` steps; the learning rate decays by cosine from `MTRNN_LEARNING_RATE`
+    to ``final_lr_share`` of it over the iterations; ``on_iteration(i, model)`` is called
+    after iteration i (1-based).
+    """
     optimiser = torch.optim.Adam(model.parameters(), lr=MTRNN_LEARNING_RATE)
+    schedule = torch.optim.lr_scheduler.LambdaLR(
+        optimiser, lambda i: final_lr_share + (1 - final_lr_share) * 0.5 * (1 + np.cos(np.pi * min(i, iterations) / iterations))
+    )
     batch = torch.from_numpy(np.asarray(data, np.float32)).unsqueeze(0).expand(model.n_models, -1, -1, -1).contiguous()
     losses = np.zeros((iterations, model.n_models))
     for iteration in range(iterations):
         optimiser.zero_grad()
-        loss = model.loss(batch)
+        loss = model.loss(batch, settle_steps=settle_steps)
         loss.sum().backward()
         optimiser.step()
+        schedule.step()
         losses[iteration] = loss.detach().numpy()
         if progress is not None:
             progress(stage="mtrnn", iteration=iteration + 1, total=iterations, loss=float(losses[iteration].mean()))
+        if on_iteration is not None:
+            on_iteration(iteration + 1, model)
     return losses
+
+
+class CheckpointSelection:
+    """Keeps, per model, the weights of the checkpoint that scored best on validation (an ``on_iteration`` hook).
+
+    Every ``every`` iterations (0: never) ``score(model)`` gives each model's validation
+    score (M,); a model's best checkpoint is the one with the highest score, the later
+    one on a tie.
+    """
+
+    def __init__(self, every: int, score: Callable[[MTRNN], np.ndarray]) -> None:
+        self.every, self.score = every, score
+        self.iterations: list[int] = []
+        self.scores: list[np.ndarray] = []
+        self._best: dict[int, tuple[float, int, torch.Tensor, torch.Tensor]] = {}
+
+    def __call__(self, iteration: int, model: MTRNN) -> None:
+        if self.every <= 0 or iteration % self.every:
+            return
+        with torch.no_grad():
+            scores = np.asarray(self.score(model), float)
+            for m, value in enumerate(scores):
+                if m not in self._best or value >= self._best[m][0]:
+                    self._best[m] = (float(value), iteration, model.weight[m].clone(), model.bias[m].clone())
+        self.iterations.append(iteration)
+        self.scores.append(scores)
+
+    def restore_best(self, model: MTRNN) -> None:
+        """Put each model's best checkpoint into ``model`` (nothing when there was no checkpoint)."""
+        with torch.no_grad():
+            for m, (_, _, weight, bias) in self._best.items():
+                model.weight[m].copy_(weight)
+                model.bias[m].copy_(bias)
+
+    def summary(self, names: list[str]) -> dict[str, dict[str, float]]:
+        """``selected_iteration`` and its ``validation_success`` per model name (empty without checkpoints)."""
+        if not self._best:
+            return {}
+        return {
+            "selected_iteration": {names[m]: best[1] for m, best in self._best.items()},
+            "validation_success": {names[m]: best[0] for m, best in self._best.items()},
+        }
 
 
 def save_weights(path: Path, module: torch.nn.Module) -> str:
