@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import sqlite3
 import subprocess
 import sys
@@ -19,6 +20,10 @@ os.environ["WIPE_BOOTSTRAP_CACHE"] = tempfile.mkdtemp(prefix="wipe-bootstrap-tes
 # One BLAS thread, as the CLI runs (cli.py): small arrays, and the second core is busy.
 for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_variable, "1")
+# Started as a background job, pytest inherits an ignored SIGINT, and so would every CLI
+# process a test interrupts; a handled one is reset to the default in each child.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def run_process(args: list[str], cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
