@@ -42,3 +42,21 @@ def test_unknown_preset_and_missing_run_exit_2(run, tmp_path):
     assert not (tmp_path / "r").exists()
     result = run(["mtrnn", "table", "--run", str(tmp_path / "none")], ROOT)
     assert result.returncode == 2 and "no run log there" in result.stderr
+
+
+def test_a_target_the_arm_cannot_wipe_exits_2_before_the_run(run, tmp_path):
+    """A valid but unreachable target (a 160 mm dome with a 100 mm rim) exits 2 naming its file; no run folder is made."""
+    pytest.importorskip("torch")
+    targets = tmp_path / "targets"
+    targets.mkdir()
+    for name in ("big_cube", "small_bowl"):
+        (targets / f"{name}.toml").write_text((ROOT / "objects" / "targets" / f"{name}.toml").read_text())
+    (targets / "tall_dome.toml").write_text(
+        'name = "tall dome"\nprofile = "dome"\nrole = "untrained"\nbottom_width_mm = 100.0\n'
+        "upper_width_mm = 60.0\nheight_mm = 160.0\ndepth_mm = 150.0\nfriction = 0.5\n"
+    )
+    result = run(["mtrnn", "run", "--run", str(tmp_path / "r"), "--targets", str(targets), "--preset", "quick"], ROOT)
+    assert result.returncode == 2, result.stderr
+    [line] = result.stderr.strip().splitlines()
+    assert "tall_dome.toml: the arm cannot wipe this dome (100/60/160 mm" in line
+    assert not (tmp_path / "r").exists()

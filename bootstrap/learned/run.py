@@ -32,13 +32,21 @@ import numpy as np
 import torch
 
 from bootstrap import __version__
-from bootstrap.errors import BadInput
+from bootstrap.errors import BadInput, ControlError
 from bootstrap.learned.cae import CAE, encode, reconstruction_error
 from bootstrap.learned.episode import Episode, ReplayCommander, run_episode
 from bootstrap.learned.mtrnn import INPUT_SETS, MODALITY_SLICES, MTRNN, generation_alpha, io_mask
 from bootstrap.learned.normalise import feature_ranges, joint_ranges, tactile_ranges
 from bootstrap.learned.policy import MTRNNPolicy, NearestReplay, Scalers, single_model
-from bootstrap.learned.teacher import STEPS, TeachingStyle, home_pose, placement_jitter, plan_joints, sample_style
+from bootstrap.learned.teacher import (
+    STEPS,
+    TeachingStyle,
+    check_reachable,
+    home_pose,
+    placement_jitter,
+    plan_joints,
+    sample_style,
+)
 from bootstrap.learned.training import (
     CheckpointSelection, deterministic, load_weights, save_weights, train_cae, train_mtrnn,
 )
@@ -93,6 +101,10 @@ PRESETS: dict[str, Preset] = {
 with the learning rate decaying to 5 %, the checkpoint of every 500 that wipes most sides of
 3 validation placements per training target kept (docs/decisions.md); ``quick``: a small
 run for the test suite (its one checkpoint is the last)."""
+
+
+DEMONSTRATION_DRAWS = 20
+"""Styles a demonstration may draw before one the arm can follow (a person would not teach an unreachable pose)."""
 
 
 def preset(name: str) -> Preset:
@@ -182,11 +194,16 @@ class MtrnnRun:
     # ---------------------------------------------------------------- stages
     def _demonstration(self, target: str, k: int):
         rng = self._rng(target, k, "demonstration")
-        style = sample_style(rng, self.preset.jitter_m)
-        with TargetScene(self.targets[target], self.scene, rng, style.offset_xy_m) as scene:
-            waypoints, _, _ = plan_joints(scene, style)
-            episode = run_episode(scene, home_pose(scene), ReplayCommander(waypoints))
-        return {"style": style.to_dict(), **self._scores(target, episode)}, episode.arrays("demo")
+        for _ in range(DEMONSTRATION_DRAWS):
+            style = sample_style(rng, self.preset.jitter_m)
+            with TargetScene(self.targets[target], self.scene, rng, style.offset_xy_m) as scene:
+                try:
+                    waypoints, _, _ = plan_joints(scene, style)
+                except ControlError:
+                    continue  # a pose the arm cannot take (a deep press at a far placement): draw again
+                episode = run_episode(scene, home_pose(scene), ReplayCommander(waypoints))
+            return {"style": style.to_dict(), **self._scores(target, episode)}, episode.arrays("demo")
+        raise ControlError(f"{target}: no demonstration the arm can follow in {DEMONSTRATION_DRAWS} draws")
 
     def _demo_arrays(self) -> dict[str, Any]:
         """Every demonstration's arrays, stacked in plan order (read from the log once)."""
@@ -365,14 +382,32 @@ def generation_errors(model: MTRNN, data: np.ndarray, settle_steps: int = 0) -> 
     return np.sqrt(squared.numpy() / (batch.shape[2] - 1))
 
 
-def run_mtrnn(
-    run_dir: Path, targets: Mapping[str, Any], seed: int, preset_name: str, progress: Callable[..., None] | None = None
-) -> dict[str, float]:
-    """Open (create or resume) a run and run its missing stages; returns the wall time per stage kind."""
+_REACHABLE: set[tuple[str, float]] = set()
+"""(targets hash, jitter) pairs this process has checked with `check_reachable`."""
+
+
+def check_inputs(targets: Mapping[str, Any], seed: int, preset_name: str) -> Preset:
+    """Every check of a run's inputs (BadInput), before anything is written; the preset.
+
+    The preset and seed, a training target, and that the arm can wipe every target
+    (`bootstrap.learned.teacher.check_reachable`, once per process for the same targets).
+    """
     chosen = preset(preset_name)
     check_seed(seed)
     if not training_ids(targets):
         raise BadInput("--targets: no target has role = \"training\"")
+    key = (targets_hash(targets), chosen.jitter_m)
+    if key not in _REACHABLE:
+        check_reachable(targets, TargetSceneConfig(), chosen.jitter_m)
+        _REACHABLE.add(key)
+    return chosen
+
+
+def run_mtrnn(
+    run_dir: Path, targets: Mapping[str, Any], seed: int, preset_name: str, progress: Callable[..., None] | None = None
+) -> dict[str, float]:
+    """Open (create or resume) a run and run its missing stages; returns the wall time per stage kind."""
+    chosen = check_inputs(targets, seed, preset_name)
     with RunLog.open(run_dir, run_config(targets, seed, chosen)) as log:
         return MtrnnRun(log, targets, chosen, progress).run()
 

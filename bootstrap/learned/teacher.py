@@ -20,13 +20,15 @@ interpolates at the control rate.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
+from typing import Mapping
 
 import numpy as np
 
-from bootstrap.errors import ControlError
+from bootstrap.errors import BadInput, ControlError
 from bootstrap.sim.kinematics import LOWER_RAD, UPPER_RAD
-from bootstrap.sim.target_scene import PadSpec, TargetScene, face_rotation
+from bootstrap.sim.target_scene import PadSpec, TargetScene, TargetSceneConfig, face_rotation
+from bootstrap.targets import TargetSpec
 
 STEPS: int = 108
 """Steps of one motion (the paper: 21.6 s at 5 Hz)."""
@@ -263,3 +265,32 @@ def plan_joints(scene: TargetScene, style: TeachingStyle) -> tuple[np.ndarray, n
         q = solve_seeded(scene, q, world[k], face_rotation(normals[k]))
         joints[k] = q
     return joints, tcp, normals
+
+
+def check_reachable(targets: Mapping[str, TargetSpec], config: TargetSceneConfig, jitter_m: float) -> None:
+    """Refuse, before a run starts, a target whose wipe the arm cannot follow.
+
+    The teacher's nominal plan (5 mm press, nominal speeds) is solved for every target at
+    the four corners of its placement jitter (+-``jitter_m`` in world x and y).  A
+    demonstration that draws a pose the arm cannot take draws again (`bootstrap.learned.run`).
+
+    Raises
+    ------
+    BadInput
+        Naming the target's file, its size and what the arm failed to reach.
+    """
+    style = TeachingStyle()
+    corners = [(sx * jitter_m, sy * jitter_m) for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)]
+    for spec in targets.values():
+        for offset in corners:
+            with TargetScene(spec, config, np.random.default_rng(0), offset) as scene:
+                try:
+                    plan_joints(scene, replace(style, offset_xy_m=offset))
+                except ControlError as error:
+                    size = f"{spec.bottom_width_mm:g}/{'-' if spec.upper_width_mm is None else f'{spec.upper_width_mm:g}'}/{spec.height_mm:g} mm"
+                    raise BadInput(
+                        f"{spec.source}: the arm cannot wipe this {spec.profile} ({size}, placed "
+                        f"{offset[0] * 1000:+.0f}/{offset[1] * 1000:+.0f} mm): {error}; the shipped targets "
+                        f"(objects/targets) are all reachable"
+                    ) from None
+

@@ -60,8 +60,9 @@ def mtrnn_run(run_dir, targets, seed: int, preset: str, as_json: bool) -> str:
     import time
 
     from bootstrap.learned.results import stage_times
-    from bootstrap.learned.run import run_mtrnn
+    from bootstrap.learned.run import check_inputs, run_mtrnn
 
+    check_inputs(targets, seed, preset)  # bad input answers before the progress display starts
     started = time.perf_counter()
     with mtrnn_progress(enabled=not as_json) as progress:
         run_mtrnn(run_dir, targets, seed, preset, progress)
