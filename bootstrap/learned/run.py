@@ -382,24 +382,17 @@ def generation_errors(model: MTRNN, data: np.ndarray, settle_steps: int = 0) -> 
     return np.sqrt(squared.numpy() / (batch.shape[2] - 1))
 
 
-_REACHABLE: set[tuple[str, float]] = set()
-"""(targets hash, jitter) pairs this process has checked with `check_reachable`."""
-
-
 def check_inputs(targets: Mapping[str, Any], seed: int, preset_name: str) -> Preset:
     """Every check of a run's inputs (BadInput), before anything is written; the preset.
 
     The preset and seed, a training target, and that the arm can wipe every target
-    (`bootstrap.learned.teacher.check_reachable`, once per process for the same targets).
+    (`bootstrap.learned.teacher.check_reachable`).
     """
     chosen = preset(preset_name)
     check_seed(seed)
     if not training_ids(targets):
         raise BadInput("--targets: no target has role = \"training\"")
-    key = (targets_hash(targets), chosen.jitter_m)
-    if key not in _REACHABLE:
-        check_reachable(targets, TargetSceneConfig(), chosen.jitter_m)
-        _REACHABLE.add(key)
+    check_reachable(targets, TargetSceneConfig(), chosen.jitter_m)
     return chosen
 
 
@@ -407,7 +400,13 @@ def run_mtrnn(
     run_dir: Path, targets: Mapping[str, Any], seed: int, preset_name: str, progress: Callable[..., None] | None = None
 ) -> dict[str, float]:
     """Open (create or resume) a run and run its missing stages; returns the wall time per stage kind."""
-    chosen = check_inputs(targets, seed, preset_name)
+    return run_checked(run_dir, targets, seed, check_inputs(targets, seed, preset_name), progress)
+
+
+def run_checked(
+    run_dir: Path, targets: Mapping[str, Any], seed: int, chosen: Preset, progress: Callable[..., None] | None = None
+) -> dict[str, float]:
+    """`run_mtrnn` with inputs `check_inputs` has passed (``chosen`` is the preset it returned)."""
     with RunLog.open(run_dir, run_config(targets, seed, chosen)) as log:
         return MtrnnRun(log, targets, chosen, progress).run()
 

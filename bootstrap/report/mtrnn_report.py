@@ -50,7 +50,7 @@ def mtrnn_tables(log: RunLog, fmt: str) -> str:
 
 
 def mtrnn_run(run_dir, targets, seed: int, preset: str, as_json: bool) -> str:
-    """Run (or resume) `bootstrap.learned.run.run_mtrnn` with a progress display; the text to print.
+    """Run (or resume) an mtrnn run (`bootstrap.learned.run.run_mtrnn`) with a progress display; the text to print.
 
     JSON: ``run``, ``wall_s`` (this call), ``stage_wall_s`` (every logged stage, summed per
     kind), ``peak_rss_mib`` (this process), ``table_iv``, ``table_v``.
@@ -60,12 +60,12 @@ def mtrnn_run(run_dir, targets, seed: int, preset: str, as_json: bool) -> str:
     import time
 
     from bootstrap.learned.results import stage_times
-    from bootstrap.learned.run import check_inputs, run_mtrnn
+    from bootstrap.learned.run import check_inputs, run_checked
 
-    check_inputs(targets, seed, preset)  # bad input answers before the progress display starts
+    chosen = check_inputs(targets, seed, preset)  # bad input answers before the progress display starts
     started = time.perf_counter()
     with mtrnn_progress(enabled=not as_json) as progress:
-        run_mtrnn(run_dir, targets, seed, preset, progress)
+        run_checked(run_dir, targets, seed, chosen, progress)
     wall = time.perf_counter() - started
     log = RunLog.read(run_dir)
     try:
