@@ -10,8 +10,9 @@ torch = pytest.importorskip("torch")
 from bootstrap.errors import BadInput  # noqa: E402
 from bootstrap.learned.mtrnn import CF, CS, INPUT_SETS, IO, MTRNN, connectivity, generation_alpha, io_mask  # noqa: E402
 from bootstrap.learned.normalise import Ranges, joint_ranges, tactile_ranges  # noqa: E402
-from bootstrap.learned.policy import single_model  # noqa: E402
-from bootstrap.learned.training import CheckpointSelection, fit_mtrnn, load_weights, save_weights, train_mtrnn  # noqa: E402
+from bootstrap.learned.training import (  # noqa: E402
+    CheckpointSelection, fit_mtrnn, load_weights, pick_restarts, save_weights, train_mtrnn,
+)
 from bootstrap.learned.wipe_rule import side_coverage, side_success  # noqa: E402
 from bootstrap.targets import load_targets  # noqa: E402
 
@@ -94,7 +95,7 @@ def test_models_side_by_side_equal_models_alone():
     data = rng.uniform(-0.9, 0.9, (3, 6, IO))
     masks = np.array([io_mask(m) for m in INPUT_SETS.values()])
     together = MTRNN(masks, torch.Generator().manual_seed(5))
-    alone = single_model(together, 1)
+    alone = together.subset([1])
     fit_mtrnn(together, data, 3)
     fit_mtrnn(alone, data, 3)
     torch.testing.assert_close(together.weight[1:2], alone.weight, rtol=1e-5, atol=1e-6)
@@ -121,6 +122,26 @@ def test_checkpoint_selection_keeps_each_models_best_checkpoint():
     for m, checkpoint in enumerate([0, 1, 1]):
         torch.testing.assert_close(model.weight[m], snapshots[checkpoint][m])
     assert selection.summary(["a", "b", "c"])["selected_iteration"] == {"a": 2, "b": 4, "c": 4}
+
+
+def test_restart_zero_draws_the_weights_of_a_run_without_restarts():
+    """Tiling the input sets' masks for restarts keeps the first restart's initial weights those of the untiled batch."""
+    masks = np.array([io_mask(m) for m in INPUT_SETS.values()])
+    alone = MTRNN(masks, torch.Generator().manual_seed(9))
+    tiled = MTRNN(np.tile(masks, (3, 1)), torch.Generator().manual_seed(9))
+    assert torch.equal(tiled.weight[:3], alone.weight)
+    assert not torch.equal(tiled.weight[3:6], alone.weight)
+    picked = tiled.subset([4, 0])
+    assert torch.equal(picked.weight, tiled.weight[[4, 0]]) and torch.equal(picked.io_mask, tiled.io_mask[[4, 0]])
+
+
+def test_pick_restarts_keeps_each_sets_best_validation_then_lowest_loss():
+    """Per input set the restart with the best validation score is kept, the lower final loss breaking a tie or standing in without validation."""
+    # two input sets, three restarts: model r * 2 + s
+    scores = np.array([0.5, 0.7, 0.9, 0.7, 0.9, 0.6])
+    losses = np.array([1.0, 2.0, 3.0, 1.5, 0.5, 1.0])
+    assert pick_restarts(scores, losses, 2) == [4, 3]
+    assert pick_restarts(np.full(6, np.nan), losses, 2) == [4, 5]
 
 
 def test_the_learning_rate_decays_to_its_final_share():

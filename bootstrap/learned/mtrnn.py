@@ -100,6 +100,16 @@ class MTRNN(nn.Module):
         tau = torch.cat([torch.full((IO,), TAU["io"]), torch.full((CF,), TAU["cf"]), torch.full((CS,), TAU["cs"])])
         self.register_buffer("rate", 1.0 / tau)
 
+    def subset(self, indices: list[int]) -> "MTRNN":
+        """Models ``indices`` of this batch as a new batched MTRNN, in that order (copies, shared nothing)."""
+        picked = self.io_mask[list(indices), 0].numpy().astype(bool)
+        models = MTRNN(picked, torch.Generator().manual_seed(0))
+        with torch.no_grad():
+            models.weight.copy_(self.weight[list(indices)])
+            models.bias.copy_(self.bias[list(indices)])
+        models.eval()
+        return models
+
     def zero_state(self, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
         """(u, y) of every node, (M, batch, N), all zero."""
         u = torch.zeros(self.n_models, batch, IO + CF + CS)

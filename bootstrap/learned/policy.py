@@ -42,23 +42,12 @@ class Scalers:
         return cls(Ranges.from_dict(data["joint"]), Ranges.from_dict(data["tactile"]), Ranges.from_dict(data["feature"]))
 
 
-def single_model(models: MTRNN, index: int) -> MTRNN:
-    """Model ``index`` of a batched MTRNN as a one-model MTRNN (shared nothing)."""
-    mask = models.io_mask[index, 0].numpy().astype(bool)
-    one = MTRNN(mask[None, :], torch.Generator().manual_seed(0))
-    with torch.no_grad():
-        one.weight.copy_(models.weight[index:index + 1])
-        one.bias.copy_(models.bias[index:index + 1])
-    one.eval()
-    return one
-
-
 class MTRNNPolicy:
     """The closed-loop commander: CAE features + MTRNN, eq. (3) with the generation alphas."""
 
     def __init__(self, cae: CAE, model: MTRNN, scalers: Scalers, settle_steps: int = 0) -> None:
         if model.n_models != 1:
-            raise ValueError("MTRNNPolicy drives the arm with one model; use single_model()")
+            raise ValueError("MTRNNPolicy drives the arm with one model; use MTRNN.subset([m])")
         self.cae, self.model, self.scalers = cae, model, scalers
         self.alpha = torch.from_numpy(generation_alpha().astype(np.float32))
         self.settle_steps = settle_steps

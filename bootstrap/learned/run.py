@@ -37,7 +37,7 @@ from bootstrap.learned.cae import CAE, encode, reconstruction_error
 from bootstrap.learned.episode import Episode, ReplayCommander, run_episode
 from bootstrap.learned.mtrnn import INPUT_SETS, MODALITY_SLICES, MTRNN, generation_alpha, io_mask
 from bootstrap.learned.normalise import feature_ranges, joint_ranges, tactile_ranges
-from bootstrap.learned.policy import MTRNNPolicy, NearestReplay, Scalers, single_model
+from bootstrap.learned.policy import MTRNNPolicy, NearestReplay, Scalers
 from bootstrap.learned.teacher import (
     STEPS,
     TeachingStyle,
@@ -48,7 +48,7 @@ from bootstrap.learned.teacher import (
     sample_style,
 )
 from bootstrap.learned.training import (
-    CheckpointSelection, deterministic, load_weights, save_weights, train_cae, train_mtrnn,
+    CheckpointSelection, deterministic, load_weights, pick_restarts, save_weights, train_cae, train_mtrnn,
 )
 from bootstrap.learned.wipe_rule import side_coverage, side_success
 from bootstrap.runlog import RunConfig, RunLog
@@ -82,6 +82,7 @@ class Preset:
     final_lr_share: float = 1.0
     select_every: int = 0
     validation_trials: int = 0
+    restarts: int = 1
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -90,7 +91,7 @@ class Preset:
 PRESETS: dict[str, Preset] = {
     "paper": Preset(
         "paper", demos_per_target=8, cae_iterations=1000, mtrnn_iterations=2000, exp1_trials=3, exp2_trials=6,
-        settle_steps=10, final_lr_share=0.05, select_every=500, validation_trials=3,
+        settle_steps=10, final_lr_share=0.05, select_every=500, validation_trials=3, restarts=3,
     ),
     "quick": Preset(
         "quick", demos_per_target=2, cae_iterations=120, mtrnn_iterations=250, exp1_trials=1, exp2_trials=1,
@@ -245,32 +246,44 @@ class MtrnnRun:
         features = self.log.load_telemetry(MODELS, 1, "cae")["features"]
         scalers = Scalers(joint_ranges(demos["joints"]), tactile_ranges(demos["tactile"]), feature_ranges(features))
         data = scalers.scale(demos["joints"], demos["tactile"], features)
-        masks = np.array([io_mask(modalities) for modalities in INPUT_SETS.values()])
+        names = list(INPUT_SETS)
+        # model r * len(names) + s is restart r of input set s (restart 0 draws the weights one run alone would)
+        masks = np.tile([io_mask(INPUT_SETS[name]) for name in names], (self.preset.restarts, 1))
         seed = self.log.stage_seed(MODELS, 1, "mtrnn")
         cae = self._cae()
         chosen = self.preset
         selection = CheckpointSelection(chosen.select_every, lambda m: self._validation_success(cae, m, scalers))
-        model, losses = train_mtrnn(
+        trained, losses = train_mtrnn(
             data, masks, chosen.mtrnn_iterations, seed, lambda **f: self._report(object=MODELS, trial=0, **f),
             settle_steps=chosen.settle_steps,
             final_lr_share=chosen.final_lr_share, on_iteration=selection,
         )
-        selection.restore_best(model)
+        selection.restore_best(trained)
+        kept = pick_restarts(selection.best_scores(len(masks)), losses[-1], len(names))
+        model = trained.subset(kept)
         path = self._weights_path("mtrnn.npz")
         sha = save_weights(path, model)
         with torch.no_grad():
-            batch = torch.from_numpy(data.astype(np.float32)).unsqueeze(0).expand(len(masks), -1, -1, -1).contiguous()
+            batch = torch.from_numpy(data.astype(np.float32)).unsqueeze(0).expand(len(names), -1, -1, -1).contiguous()
             _, slow = model.teacher_forced(batch, settle_steps=chosen.settle_steps)
         errors = generation_errors(model, data, chosen.settle_steps)
+        summary = selection.summary([f"{names[m % len(names)]}#{m // len(names)}" for m in range(len(masks))])
         payload = {
             "weights": path.name, "sha256": sha, "iterations": chosen.mtrnn_iterations,
-            "input_sets": list(INPUT_SETS), "scalers": scalers.to_dict(),
-            "final_loss": {name: float(losses[-1, m]) for m, name in enumerate(INPUT_SETS)},
-            "generation_joint_rmse": {name: float(errors[m]) for m, name in enumerate(INPUT_SETS)},
+            "input_sets": names, "scalers": scalers.to_dict(),
+            "final_loss": {name: float(losses[-1, m]) for name, m in zip(names, kept)},
+            "generation_joint_rmse": {name: float(errors[s]) for s, name in enumerate(names)},
             "demonstrations": demos["names"], "demonstration_targets": demos["targets"],
-            **selection.summary(list(INPUT_SETS)),
+            "restarts": chosen.restarts,
+            "selected_restart": {name: m // len(names) for name, m in zip(names, kept)},
+            **{
+                field: {name: values[f"{name}#{m // len(names)}"] for name, m in zip(names, kept)}
+                for field, values in summary.items()
+            },
         }
-        telemetry = {"loss": losses, "cs": slow.numpy()}
+        telemetry = {"loss": losses[:, kept], "cs": slow.numpy()}
+        if chosen.restarts > 1:
+            telemetry["restart_loss"] = losses
         if selection.scores:
             telemetry["validation_iterations"] = np.array(selection.iterations)
             telemetry["validation_success"] = np.array(selection.scores)
@@ -289,11 +302,15 @@ class MtrnnRun:
         keys, so the selection never sees an experiment's trials.
         """
         rates = np.zeros(models.n_models)
+        total = models.n_models * len(training_ids(self.targets)) * self.preset.validation_trials
+        done = 0
         for m in range(models.n_models):
-            one = single_model(models, m)
+            one = models.subset([m])
             wiped = []
             for target in training_ids(self.targets):
                 for k in range(1, self.preset.validation_trials + 1):
+                    self._report(stage="mtrnn", object=MODELS, validated=done, total=total)
+                    done += 1
                     offset = placement_jitter(self._rng(target, k, "validation_placement"), self.preset.jitter_m)
                     with TargetScene(self.targets[target], self.scene, self._rng(target, k, "validation_trial"), offset) as scene:
                         commander = MTRNNPolicy(cae, one, scalers, self.preset.settle_steps)
@@ -333,7 +350,7 @@ class MtrnnRun:
                 commander = NearestReplay(cae, first, demos["commands"], demos["names"])
             else:
                 index = list(self.log.get_stage(MODELS, 1, "mtrnn")["input_sets"]).index(method)
-                commander = MTRNNPolicy(cae, single_model(mtrnn, index), scalers, self.preset.settle_steps)
+                commander = MTRNNPolicy(cae, mtrnn.subset([index]), scalers, self.preset.settle_steps)
             episode = run_episode(scene, home, commander, keep_images=keep_images)
         if isinstance(commander, NearestReplay):
             extra["nearest_demonstration"] = commander.names[commander.chosen]

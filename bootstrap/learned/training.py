@@ -150,6 +150,10 @@ class CheckpointSelection:
                 model.weight[m].copy_(weight)
                 model.bias[m].copy_(bias)
 
+    def best_scores(self, n_models: int) -> np.ndarray:
+        """Each model's best validation score (n_models,); NaN for a model never scored."""
+        return np.array([self._best[m][0] if m in self._best else np.nan for m in range(n_models)])
+
     def summary(self, names: list[str]) -> dict[str, dict[str, float]]:
         """``selected_iteration`` and its ``validation_success`` per model name (empty without checkpoints)."""
         if not self._best:
@@ -158,6 +162,23 @@ class CheckpointSelection:
             "selected_iteration": {names[m]: best[1] for m, best in self._best.items()},
             "validation_success": {names[m]: best[0] for m, best in self._best.items()},
         }
+
+
+def pick_restarts(scores: np.ndarray, final_losses: np.ndarray, n_sets: int) -> list[int]:
+    """The model kept per input set among its restarts, as indices into the batch.
+
+    Model ``r * n_sets + s`` is restart r of input set s; ``scores`` (M,) are the best
+    validation scores (`CheckpointSelection.best_scores`, NaN without validation),
+    ``final_losses`` (M,) the last iteration's losses.  The highest score wins, the lower
+    final loss on a tie (and without validation).
+    """
+    scores = np.nan_to_num(np.asarray(scores, float), nan=-np.inf)
+    restarts = len(scores) // n_sets
+    kept = []
+    for s in range(n_sets):
+        candidates = [r * n_sets + s for r in range(restarts)]
+        kept.append(min(candidates, key=lambda m: (-scores[m], final_losses[m])))
+    return kept
 
 
 def save_weights(path: Path, module: torch.nn.Module) -> str:

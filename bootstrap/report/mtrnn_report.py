@@ -15,7 +15,7 @@ from bootstrap.runlog import RunLog
 
 @contextmanager
 def mtrnn_progress(enabled: bool = True) -> Iterator[Callable[..., None] | None]:
-    """Rich progress of a run: stages done of all, what runs now (demonstration, iteration and loss, trial)."""
+    """Rich progress of a run: stages done of all, what runs now (demonstration, iteration and loss, a checkpoint's validation trials, trial)."""
     if not enabled:
         yield None
         return
@@ -27,7 +27,11 @@ def mtrnn_progress(enabled: bool = True) -> Iterator[Callable[..., None] | None]
     training = progress.add_task("training", total=1, what="training", detail="", visible=False)
 
     def report(stage: str, object: str = "", trial: int = 0, done: int | None = None, total: int | None = None,
-               iteration: int | None = None, loss: float | None = None, **_: Any) -> None:
+               iteration: int | None = None, loss: float | None = None, validated: int | None = None,
+               **_: Any) -> None:
+        if validated is not None:
+            progress.update(training, detail=f"checkpoint: validation trial {validated}/{total}")
+            return
         if iteration is not None:
             progress.update(training, visible=True, total=total, completed=iteration, what=stage, detail=f"loss {loss:.4g}")
             return
