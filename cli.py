@@ -574,18 +574,26 @@ def mtrnn_run_command(
 
 @mtrnn_app.command("table")
 def mtrnn_table_command(
-    run: Path = typer.Option(..., "--run", help="Run directory to read (not modified)."),
+    run: list[Path] = typer.Option(
+        ..., "--run",
+        help="Run directory to read (not modified); give --run several times to pool the trials of runs that differ only in their seed.",
+    ),
     fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
 ) -> None:
     """Print Table IV (experiment 1) and Table V (experiment 2): success rates per side, beside the paper's."""
+    from bootstrap.learned.results import check_poolable
     from bootstrap.report.mtrnn_report import mtrnn_tables
 
     _format(fmt)
-    log = _run_log(run)
+    logs = []
     try:
-        print(mtrnn_tables(log, fmt))
+        for folder in run:
+            logs.append(_run_log(folder))
+        check_poolable(logs, [str(folder) for folder in run])
+        print(mtrnn_tables(logs, fmt))
     finally:
-        log.close()
+        for log in logs:
+            log.close()
 
 
 @mtrnn_app.command("plot")

@@ -5,12 +5,19 @@ tactile and joint input; the teacher; the nearest-demonstration replay), the sha
 trials whose left, upper and right side were wiped.  Table V: experiment 2, per method
 (the three input sets and the two baselines), the same per training target and side, and
 the mean over the 12 sides.
+
+Several runs of one study (the same targets and preset, different seeds) pool their
+trials: each rate is over every run's trials, and Table V adds ``runs`` and ``mean sd``,
+the standard deviation of the runs' own means (ddof 1).
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Sequence
 
+import numpy as np
+
+from bootstrap.errors import BadInput
 from bootstrap.runlog import RunLog
 from bootstrap.targets import SIDES
 
@@ -32,13 +39,31 @@ PAPER_TABLE_V: dict[str, dict[str, tuple[float, float, float]]] = {
 PAPER_TARGETS = ("big_cube", "small_cube", "big_bowl", "small_bowl")
 
 
-def _trials(log: RunLog, experiment: str) -> dict[tuple[str, str], list[dict[str, Any]]]:
-    """Logged trial payloads by (target, method)."""
+def check_poolable(logs: Sequence[RunLog], names: Sequence[str]) -> None:
+    """BadInput unless the runs (``names``: how the user gave them) are one study: same targets and settings, distinct seeds."""
+    first = logs[0].config
+    seeds = {first.seed: names[0]}
+    for log, name in zip(logs[1:], names[1:]):
+        config = log.config
+        if (config.sensor, config.catalog_hash, config.parameters) != (first.sensor, first.catalog_hash, first.parameters):
+            raise BadInput(f"--run {name}: its targets or settings differ from --run {names[0]}'s; pool only runs of one study (seeds)")
+        if config.seed in seeds:
+            raise BadInput(f"--run {name}: seed {config.seed} again (--run {seeds[config.seed]}); pool runs of different seeds")
+        seeds[config.seed] = name
+
+
+def _logs(logs: RunLog | Sequence[RunLog]) -> list[RunLog]:
+    return [logs] if isinstance(logs, RunLog) else list(logs)
+
+
+def _trials(logs: RunLog | Sequence[RunLog], experiment: str) -> dict[tuple[str, str], list[dict[str, Any]]]:
+    """Logged trial payloads by (target, method), over every run."""
     out: dict[tuple[str, str], list[dict[str, Any]]] = {}
-    for record in log.stages():
-        if record.stage.startswith(f"{experiment}_"):
-            method = record.stage.split("_", 1)[1]
-            out.setdefault((record.object, method), []).append(record.payload)
+    for log in _logs(logs):
+        for record in log.stages():
+            if record.stage.startswith(f"{experiment}_"):
+                method = record.stage.split("_", 1)[1]
+                out.setdefault((record.object, method), []).append(record.payload)
     return out
 
 
@@ -51,10 +76,10 @@ def _rates(trials: list[dict[str, Any]]) -> dict[str, float | None]:
     return rates
 
 
-def table_iv_rows(log: RunLog) -> list[dict[str, Any]]:
+def table_iv_rows(logs: RunLog | Sequence[RunLog]) -> list[dict[str, Any]]:
     """Rows ``object, method, trials, left, upper, right`` (%), then the paper's (when the run's objects are its)."""
     rows = []
-    trials = _trials(log, "exp1")
+    trials = _trials(logs, "exp1")
     for (target, method), payloads in trials.items():
         rows.append({"object": target, "method": method, "trials": len(payloads), **_rates(payloads)})
     rows.sort(key=lambda row: (row["object"], _method_order(row["method"])))
@@ -73,21 +98,23 @@ def table_v_columns(targets: list[str]) -> tuple[str, ...]:
     return ("method", "trials", *sides, "mean")
 
 
-def table_v_rows(log: RunLog) -> tuple[list[dict[str, Any]], tuple[str, ...]]:
-    """Rows per method of experiment 2 (%), then the paper's (when the run's targets are its); and the columns."""
-    trials = _trials(log, "exp2")
+def table_v_rows(logs: RunLog | Sequence[RunLog]) -> tuple[list[dict[str, Any]], tuple[str, ...]]:
+    """Rows per method of experiment 2 (%), then the paper's (when the runs' targets are its); and the columns.
+
+    With several runs the columns end with ``runs`` and ``mean sd`` (the runs' means' sd).
+    """
+    runs = _logs(logs)
+    trials = _trials(runs, "exp2")
     targets = sorted({target for target, _ in trials}, key=lambda t: (PAPER_TARGETS.index(t) if t in PAPER_TARGETS else 99, t))
     methods = sorted({method for _, method in trials}, key=_method_order)
     rows = []
     for method in methods:
         row: dict[str, Any] = {"method": method, "trials": min(len(trials.get((t, method), [])) for t in targets)}
-        values = []
-        for target in targets:
-            for side, rate in _rates(trials.get((target, method), [])).items():
-                row[f"{target} {side[0].upper()}"] = rate
-                if rate is not None:
-                    values.append(rate)
-        row["mean"] = sum(values) / len(values) if values else None
+        row.update(_side_rates(trials, targets, method))
+        if len(runs) > 1:
+            means = [_side_rates(_trials(log, "exp2"), targets, method)["mean"] for log in runs]
+            row["runs"] = len(runs)
+            row["mean sd"] = float(np.std(means, ddof=1)) if None not in means else None
         rows.append(row)
     if set(targets) == set(PAPER_TARGETS):
         for method, per_target in PAPER_TABLE_V.items():
@@ -99,7 +126,21 @@ def table_v_rows(log: RunLog) -> tuple[list[dict[str, Any]], tuple[str, ...]]:
                     values.append(float(rate))
             row["mean"] = sum(values) / len(values)
             rows.append(row)
-    return rows, table_v_columns(targets)
+    columns = table_v_columns(targets)
+    return rows, (*columns, "runs", "mean sd") if len(runs) > 1 else columns
+
+
+def _side_rates(trials: dict[tuple[str, str], list[dict[str, Any]]], targets: list[str], method: str) -> dict[str, Any]:
+    """``<target> L|U|R`` (%) of one method and their ``mean`` over the sides the targets have."""
+    row: dict[str, Any] = {}
+    values = []
+    for target in targets:
+        for side, rate in _rates(trials.get((target, method), [])).items():
+            row[f"{target} {side[0].upper()}"] = rate
+            if rate is not None:
+                values.append(rate)
+    row["mean"] = sum(values) / len(values) if values else None
+    return row
 
 
 def stage_times(log: RunLog) -> dict[str, float]:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from contextlib import contextmanager
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, Sequence
 
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -42,10 +42,10 @@ def mtrnn_progress(enabled: bool = True) -> Iterator[Callable[..., None] | None]
         yield report
 
 
-def mtrnn_tables(log: RunLog, fmt: str) -> str:
-    """Table IV and Table V of a run in one of `bootstrap.report.table.FORMATS`."""
-    rows_v, columns_v = table_v_rows(log)
-    table_iv = format_table(table_iv_rows(log), TABLE_IV_COLUMNS, fmt)
+def mtrnn_tables(logs: RunLog | Sequence[RunLog], fmt: str) -> str:
+    """Table IV and Table V of a run, or of several runs' trials pooled, in one of `bootstrap.report.table.FORMATS`."""
+    rows_v, columns_v = table_v_rows(logs)
+    table_iv = format_table(table_iv_rows(logs), TABLE_IV_COLUMNS, fmt)
     table_v = format_table(rows_v, columns_v, fmt)
     if fmt == "json":
         return f'{{"table_iv": {table_iv}, "table_v": {table_v}}}'

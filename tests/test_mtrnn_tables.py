@@ -1,0 +1,60 @@
+"""Tables IV and V pooled over several runs of one study: rates over every run's trials, the runs' spread (no torch needed)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from bootstrap.learned.results import table_iv_rows, table_v_rows
+from bootstrap.runlog import RunConfig, RunLog
+
+ROOT = Path(__file__).resolve().parent.parent
+SETTINGS = {"preset": {"name": "paper"}}
+
+
+def _run(folder: Path, seed: int, wiped: dict[str, list[tuple[bool, bool, bool]]], settings=SETTINGS) -> Path:
+    """A run log holding experiment-2 and -1 trials of the full model with the given (left, upper, right) successes."""
+    with RunLog.open(folder, RunConfig(seed, "targets", "mtrnn", settings, "test")) as log:
+        for target, trials in wiped.items():
+            experiment = "exp1" if target.startswith("untrained") else "exp2"
+            for k, (left, upper, right) in enumerate(trials, start=1):
+                success = {"left": left, "upper": upper, "right": right}
+                log.record_stage(target, k, f"{experiment}_image_tactile_joint", {"success": success})
+    return folder
+
+
+def test_pooled_rates_are_over_every_runs_trials_and_the_sd_over_the_runs_means(tmp_path):
+    """Two runs pool their trials per side; `mean sd` is the sd (ddof 1) of each run's mean over the sides."""
+    first = _run(tmp_path / "a", 0, {"cube": [(True, True, False), (True, True, True)], "untrained_1": [(True, False, True)]})
+    second = _run(tmp_path / "b", 1, {"cube": [(True, False, False), (True, True, False)], "untrained_1": [(True, True, True)]})
+    logs = [RunLog.read(first), RunLog.read(second)]
+    try:
+        rows, columns = table_v_rows(logs)
+        iv = table_iv_rows(logs)
+    finally:
+        for log in logs:
+            log.close()
+    assert columns[-2:] == ("runs", "mean sd")
+    (row,) = rows
+    assert row["trials"] == 4 and row["runs"] == 2
+    assert (row["cube L"], row["cube U"], row["cube R"]) == (100.0, 75.0, 25.0)
+    means = [100 * (2 + 2 + 1) / 6, 100 * (2 + 1 + 0) / 6]
+    assert np.isclose(row["mean"], np.mean(means)) and np.isclose(row["mean sd"], np.std(means, ddof=1))
+    assert [(r["trials"], r["left"], r["upper"], r["right"]) for r in iv if r["method"] != "paper"] == [(2, 100.0, 50.0, 100.0)]
+
+
+def test_mtrnn_table_pools_runs_and_refuses_a_repeated_seed_or_other_settings(run, tmp_path):
+    """`mtrnn table --run A --run B` prints the pooled tables; the same seed twice or other settings exit 2 with one line."""
+    a = _run(tmp_path / "a", 0, {"cube": [(True, True, True)]})
+    b = _run(tmp_path / "b", 1, {"cube": [(True, False, True)]})
+    again = _run(tmp_path / "again", 0, {"cube": [(True, True, True)]})
+    other = _run(tmp_path / "other", 2, {"cube": [(True, True, True)]}, {"preset": {"name": "quick"}})
+    result = run(["mtrnn", "table", "--run", str(a), "--run", str(b), "--format", "json"], ROOT)
+    assert result.returncode == 0, result.stderr
+    (row,) = json.loads(result.stdout)["table_v"]
+    assert row["cube U"] == 50.0 and row["runs"] == 2
+    for folder, words in ((again, "seed 0 again"), (other, "settings differ")):
+        result = run(["mtrnn", "table", "--run", str(a), "--run", str(folder)], ROOT)
+        assert result.returncode == 2 and result.stderr.count("\n") == 1 and words in result.stderr
