@@ -7,11 +7,12 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from bootstrap.errors import BadInput  # noqa: E402
+from bootstrap.errors import BadInput, ControlError  # noqa: E402
+from bootstrap.learned.cae import CAE, to_tensor  # noqa: E402
 from bootstrap.learned.mtrnn import CF, CS, INPUT_SETS, IO, MTRNN, connectivity, generation_alpha, io_mask  # noqa: E402
 from bootstrap.learned.normalise import Ranges, joint_ranges, tactile_ranges  # noqa: E402
 from bootstrap.learned.training import (  # noqa: E402
-    CheckpointSelection, fit_mtrnn, load_weights, pick_restarts, save_weights, train_mtrnn,
+    CheckpointSelection, fit_mtrnn, load_weights, pick_restarts, save_weights, train_cae_drawn, train_mtrnn,
 )
 from bootstrap.learned.wipe_rule import side_coverage, side_success  # noqa: E402
 from bootstrap.targets import load_targets  # noqa: E402
@@ -227,3 +228,27 @@ def test_wipe_rule_half_a_side_fails():
     coverage = side_coverage(spec.profile_path, force, tcp, normal)
     assert 0.4 < coverage["left"] < 2 / 3
     assert side_success(coverage)["left"] is False
+
+
+def test_the_cae_encoder_sees_frames_centred_on_the_training_mean():
+    """After start_from, the mean training image encodes as a zero input would, and the output starts at that image."""
+    frames = np.random.default_rng(3).integers(0, 256, (6, 96, 128, 3), dtype=np.uint8)
+    model = CAE()
+    images = to_tensor(frames)
+    model.start_from(images)
+    mean = images.mean(dim=0, keepdim=True)
+    with torch.no_grad():
+        torch.testing.assert_close(model.features(mean), model.encoder(torch.zeros_like(mean)))
+        assert float(model.input_scale) == pytest.approx(float(images.std()))
+
+
+def test_a_cae_stuck_at_the_mean_image_is_drawn_again_then_refused():
+    """A CAE not below the stuck share of the mean image's error is drawn again; after the last draw the stage fails."""
+    frames = np.random.default_rng(5).integers(0, 256, (8, 96, 128, 3), dtype=np.uint8)
+    seed = np.random.SeedSequence(1)
+    model, losses, quality = train_cae_drawn(frames, 2, seed, stuck_share=10.0)
+    assert quality["draws"] == 1 and len(losses) == 2 and quality["reconstruction_error"] < 10 * quality["mean_image_error"]
+    seen = []
+    with pytest.raises(ControlError, match="stayed at the mean image in 2 draws"):
+        train_cae_drawn(frames, 1, np.random.SeedSequence(1), lambda **f: seen.append(f), draws=2, stuck_share=0.0)
+    assert len(seen) == 2

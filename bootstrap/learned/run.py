@@ -33,7 +33,7 @@ import torch
 
 from bootstrap import __version__
 from bootstrap.errors import BadInput, ControlError
-from bootstrap.learned.cae import CAE, encode, reconstruction_error
+from bootstrap.learned.cae import CAE, encode
 from bootstrap.learned.episode import Episode, ReplayCommander, run_episode
 from bootstrap.learned.mtrnn import INPUT_SETS, MODALITY_SLICES, MTRNN, generation_alpha, io_mask
 from bootstrap.learned.normalise import feature_ranges, joint_ranges, tactile_ranges
@@ -48,7 +48,7 @@ from bootstrap.learned.teacher import (
     sample_style,
 )
 from bootstrap.learned.training import (
-    CheckpointSelection, deterministic, load_weights, pick_restarts, save_weights, train_cae, train_mtrnn,
+    CheckpointSelection, deterministic, load_weights, pick_restarts, save_weights, train_cae_drawn, train_mtrnn,
 )
 from bootstrap.learned.wipe_rule import side_coverage, side_success
 from bootstrap.runlog import RunConfig, RunLog
@@ -227,16 +227,13 @@ class MtrnnRun:
         frames = images.reshape(-1, *images.shape[2:])
         seed = self.log.stage_seed(MODELS, 1, "cae")
         total = self.preset.cae_iterations
-        model, losses = train_cae(frames, total, seed, lambda **f: self._report(object=MODELS, trial=0, **f))
+        model, losses, quality = train_cae_drawn(frames, total, seed, lambda **f: self._report(object=MODELS, trial=0, **f))
         path = self._weights_path("cae.npz")
         sha = save_weights(path, model)
         features = encode(model, frames).reshape(*images.shape[:2], -1)
-        check = frames[:: max(1, len(frames) // 400)]
-        mean_error = float(((check / 255.0 - (frames / 255.0).mean(axis=0)) ** 2).mean())
         payload = {
             "weights": path.name, "sha256": sha, "iterations": total, "final_loss": float(losses[-1]),
-            "reconstruction_error": reconstruction_error(model, check), "mean_image_error": mean_error,
-            "threads": CAE_THREADS,
+            **quality, "threads": CAE_THREADS,
         }
         return payload, {"loss": losses, "features": features}
 

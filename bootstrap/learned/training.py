@@ -20,9 +20,9 @@ from typing import Callable
 import numpy as np
 import torch
 
-from bootstrap.errors import BadInput
+from bootstrap.errors import BadInput, ControlError
 from bootstrap.files import write_atomically
-from bootstrap.learned.cae import CAE, to_tensor
+from bootstrap.learned.cae import CAE, reconstruction_error, to_tensor
 from bootstrap.learned.mtrnn import MTRNN, load_state_arrays, state_arrays
 
 Progress = Callable[..., None] | None
@@ -30,6 +30,10 @@ Progress = Callable[..., None] | None
 CAE_LEARNING_RATE: float = 1e-3
 MTRNN_LEARNING_RATE: float = 1e-3
 CAE_BATCH: int = 32
+CAE_DRAWS: int = 3
+"""Initial weights the CAE may draw before one leaves the mean image (`train_cae_drawn`)."""
+CAE_STUCK_SHARE: float = 0.9
+"""A CAE whose reconstruction error is not below this share of the mean image's is stuck there."""
 
 
 def deterministic(threads: int) -> None:
@@ -52,7 +56,7 @@ def train_cae(
     init, batches = seed.spawn(2)
     torch.manual_seed(int(init.generate_state(1)[0]))
     model = CAE()
-    model.start_from_mean(to_tensor(images[:: max(1, len(images) // 512)]))
+    model.start_from(to_tensor(images[:: max(1, len(images) // 512)]))
     optimiser = torch.optim.Adam(model.parameters(), lr=CAE_LEARNING_RATE)
     rng = np.random.default_rng(batches)
     losses = np.zeros(iterations)
@@ -68,6 +72,30 @@ def train_cae(
             progress(stage="cae", iteration=iteration + 1, total=iterations, loss=losses[iteration])
     model.eval()
     return model, losses
+
+
+def train_cae_drawn(
+    images: np.ndarray, iterations: int, seed: np.random.SeedSequence, progress: Progress = None,
+    draws: int = CAE_DRAWS, stuck_share: float = CAE_STUCK_SHARE,
+) -> tuple[CAE, np.ndarray, dict[str, float]]:
+    """`train_cae`, drawn again (from ``seed``'s children) while the CAE stays at the mean image.
+
+    A CAE is stuck when its reconstruction error on every ~N/400-th frame is not below
+    ``stuck_share`` of the mean image's.  Returns the model, its losses and
+    ``reconstruction_error``, ``mean_image_error`` and ``draws``; ControlError after
+    ``draws`` stuck ones.
+    """
+    check = images[:: max(1, len(images) // 400)]
+    mean_error = float(((check / 255.0 - (images / 255.0).mean(axis=0)) ** 2).mean())
+    for draw, draw_seed in enumerate([seed, *seed.spawn(draws - 1)], start=1):
+        model, losses = train_cae(images, iterations, draw_seed, progress)
+        error = reconstruction_error(model, check)
+        if error < stuck_share * mean_error:
+            return model, losses, {"reconstruction_error": error, "mean_image_error": mean_error, "draws": draw}
+    raise ControlError(
+        f"the CAE stayed at the mean image in {draws} draws (reconstruction error {error:.4f}, "
+        f"mean image {mean_error:.4f}): are the frames all alike?"
+    )
 
 
 def train_mtrnn(
