@@ -8,7 +8,6 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from bootstrap.errors import BadInput, ControlError  # noqa: E402
-from bootstrap.learned.cae import CAE, to_tensor  # noqa: E402
 from bootstrap.learned.mtrnn import CF, CS, INPUT_SETS, IO, MTRNN, connectivity, generation_alpha, io_mask  # noqa: E402
 from bootstrap.learned.normalise import Ranges, joint_ranges, tactile_ranges  # noqa: E402
 from bootstrap.learned.training import (  # noqa: E402
@@ -228,18 +227,6 @@ def test_wipe_rule_half_a_side_fails():
     coverage = side_coverage(spec.profile_path, force, tcp, normal)
     assert 0.4 < coverage["left"] < 2 / 3
     assert side_success(coverage)["left"] is False
-
-
-def test_the_cae_encoder_sees_frames_centred_on_the_training_mean():
-    """After start_from, the mean training image encodes as a zero input would, and the output starts at that image."""
-    frames = np.random.default_rng(3).integers(0, 256, (6, 96, 128, 3), dtype=np.uint8)
-    model = CAE()
-    images = to_tensor(frames)
-    model.start_from(images)
-    mean = images.mean(dim=0, keepdim=True)
-    with torch.no_grad():
-        torch.testing.assert_close(model.features(mean), model.encoder(torch.zeros_like(mean)))
-        assert float(model.input_scale) == pytest.approx(float(images.std()))
 
 
 def test_a_cae_stuck_at_the_mean_image_is_drawn_again_then_refused():

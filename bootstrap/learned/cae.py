@@ -4,10 +4,8 @@ Encoder: four stride-2 4x4 convolutions (3 -> 8 -> 16 -> 32 -> 32 channels, 96 x
 6 x 8), a fully connected layer to 15 features (tanh, so that every feature is
 bounded); decoder: the mirror image (fully connected, four transposed convolutions),
 plus a learned per-pixel offset that starts at the mean training image, through a
-sigmoid to pixels.  ReLU between layers, as in the paper.  The encoder sees the frame
-minus the mean training image, divided by the training pixels' standard deviation (fixed
-buffers, set with the offset by `CAE.start_from`), so it starts on what differs between
-frames.  Trained on the replay frames to reconstruct them (mean squared pixel error).
+sigmoid to pixels.  ReLU between layers, as in the paper.  Trained on the replay frames to
+reconstruct them (mean squared pixel error).
 """
 
 from __future__ import annotations
@@ -39,24 +37,15 @@ class CAE(nn.Module):
                 up.append(nn.ReLU())
         self.decoder = nn.Sequential(*up)
         self.pixel_logit = nn.Parameter(torch.zeros(1, CHANNELS[0], 96, 128))
-        self.register_buffer("input_mean", torch.zeros(1, CHANNELS[0], 96, 128))
-        self.register_buffer("input_scale", torch.ones(()))
 
-    def start_from(self, images: torch.Tensor) -> None:
-        """Fix the encoder's input centring to the training images' mean and sd, and start the output at the mean image."""
-        mean = images.mean(dim=0, keepdim=True)
-        clamped = mean.clamp(0.02, 0.98)
+    def start_from_mean(self, images: torch.Tensor) -> None:
+        """Start the output at the mean training image (its per-pixel logit), so learning begins there."""
+        mean = images.mean(dim=0, keepdim=True).clamp(0.02, 0.98)
         with torch.no_grad():
-            self.pixel_logit.copy_(torch.log(clamped / (1 - clamped)))
-            self.input_mean.copy_(mean)
-            self.input_scale.copy_(images.std().clamp_min(1e-3))
-
-    def features(self, images: torch.Tensor) -> torch.Tensor:
-        """The 15 features (B, 15) in [-1, 1] of images (B, 3, 96, 128) in [0, 1]."""
-        return self.encoder((images - self.input_mean) / self.input_scale)
+            self.pixel_logit.copy_(torch.log(mean / (1 - mean)))
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
-        return torch.sigmoid(self.decoder(self.features(images)) + self.pixel_logit)
+        return torch.sigmoid(self.decoder(self.encoder(images)) + self.pixel_logit)
 
 
 def to_tensor(images_uint8: np.ndarray) -> torch.Tensor:
@@ -69,7 +58,7 @@ def encode(model: CAE, images_uint8: np.ndarray, batch: int = 256) -> np.ndarray
     out = []
     with torch.no_grad():
         for start in range(0, len(images_uint8), batch):
-            out.append(model.features(to_tensor(images_uint8[start:start + batch])).numpy())
+            out.append(model.encoder(to_tensor(images_uint8[start:start + batch])).numpy())
     return np.concatenate(out).astype(np.float64) if out else np.zeros((0, FEATURES))
 
 

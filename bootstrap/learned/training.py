@@ -56,7 +56,7 @@ def train_cae(
     init, batches = seed.spawn(2)
     torch.manual_seed(int(init.generate_state(1)[0]))
     model = CAE()
-    model.start_from(to_tensor(images[:: max(1, len(images) // 512)]))
+    model.start_from_mean(to_tensor(images[:: max(1, len(images) // 512)]))
     optimiser = torch.optim.Adam(model.parameters(), lr=CAE_LEARNING_RATE)
     rng = np.random.default_rng(batches)
     losses = np.zeros(iterations)
