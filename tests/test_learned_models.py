@@ -11,7 +11,7 @@ from bootstrap.errors import BadInput, ControlError  # noqa: E402
 from bootstrap.learned.mtrnn import CF, CS, INPUT_SETS, IO, MTRNN, connectivity, generation_alpha, io_mask  # noqa: E402
 from bootstrap.learned.normalise import Ranges, joint_ranges, tactile_ranges  # noqa: E402
 from bootstrap.learned.training import (  # noqa: E402
-    CheckpointSelection, fit_mtrnn, load_weights, pick_restarts, save_weights, train_cae_drawn, train_mtrnn,
+    CheckpointSelection, fit_mtrnn, load_weights, pick_restarts, save_weights, train_cae, train_cae_drawn, train_mtrnn,
 )
 from bootstrap.learned.wipe_rule import side_coverage, side_success  # noqa: E402
 from bootstrap.targets import load_targets  # noqa: E402
@@ -235,6 +235,8 @@ def test_a_cae_stuck_at_the_mean_image_is_drawn_again_then_refused():
     seed = np.random.SeedSequence(1)
     model, losses, quality = train_cae_drawn(frames, 2, seed, stuck_share=10.0)
     assert quality["draws"] == 1 and len(losses) == 2 and quality["reconstruction_error"] < 10 * quality["mean_image_error"]
+    alone, alone_losses = train_cae(frames, 2, np.random.SeedSequence(1))
+    np.testing.assert_array_equal(losses, alone_losses)  # a first draw that learns is train_cae's own
     seen = []
     with pytest.raises(ControlError, match="stayed at the mean image in 2 draws"):
         train_cae_drawn(frames, 1, np.random.SeedSequence(1), lambda **f: seen.append(f), draws=2, stuck_share=0.0)

@@ -87,11 +87,13 @@ def train_cae_drawn(
     """
     check = images[:: max(1, len(images) // 400)]
     mean_error = float(((check / 255.0 - (images / 255.0).mean(axis=0)) ** 2).mean())
-    for draw, draw_seed in enumerate([seed, *seed.spawn(draws - 1)], start=1):
+    draw_seed = seed
+    for draw in range(1, draws + 1):
         model, losses = train_cae(images, iterations, draw_seed, progress)
         error = reconstruction_error(model, check)
         if error < stuck_share * mean_error:
             return model, losses, {"reconstruction_error": error, "mean_image_error": mean_error, "draws": draw}
+        draw_seed = seed.spawn(1)[0]  # after train_cae's own children, so the first draw is train_cae(seed)
     raise ControlError(
         f"the CAE stayed at the mean image in {draws} draws (reconstruction error {error:.4f}, "
         f"mean image {mean_error:.4f}): are the frames all alike?"
