@@ -575,7 +575,7 @@ def mtrnn_run_command(
 @mtrnn_app.command("table")
 def mtrnn_table_command(
     run: list[Path] = typer.Option(
-        ..., "--run",
+        ..., "--run", metavar="DIR",
         help="Run directory to read (not modified); give --run several times to pool the trials of runs that differ only in their seed.",
     ),
     fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
