@@ -104,7 +104,11 @@ def table_v_rows(logs: RunLog | Sequence[RunLog]) -> tuple[list[dict[str, Any]],
     With several runs the columns end with ``runs`` and ``mean sd`` (the runs' means' sd).
     """
     runs = _logs(logs)
-    trials = _trials(runs, "exp2")
+    per_run = [_trials(log, "exp2") for log in runs]
+    trials: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for run_trials in per_run:
+        for key, payloads in run_trials.items():
+            trials.setdefault(key, []).extend(payloads)
     targets = sorted({target for target, _ in trials}, key=lambda t: (PAPER_TARGETS.index(t) if t in PAPER_TARGETS else 99, t))
     methods = sorted({method for _, method in trials}, key=_method_order)
     rows = []
@@ -112,7 +116,7 @@ def table_v_rows(logs: RunLog | Sequence[RunLog]) -> tuple[list[dict[str, Any]],
         row: dict[str, Any] = {"method": method, "trials": min(len(trials.get((t, method), [])) for t in targets)}
         row.update(_side_rates(trials, targets, method))
         if len(runs) > 1:
-            means = [_side_rates(_trials(log, "exp2"), targets, method)["mean"] for log in runs]
+            means = [_side_rates(run_trials, targets, method)["mean"] for run_trials in per_run]
             row["runs"] = len(runs)
             row["mean sd"] = float(np.std(means, ddof=1)) if None not in means else None
         rows.append(row)

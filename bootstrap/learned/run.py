@@ -264,7 +264,6 @@ class MtrnnRun:
             batch = torch.from_numpy(data.astype(np.float32)).unsqueeze(0).expand(len(names), -1, -1, -1).contiguous()
             _, slow = model.teacher_forced(batch, settle_steps=chosen.settle_steps)
         errors = generation_errors(model, data, chosen.settle_steps)
-        summary = selection.summary([f"{names[m % len(names)]}#{m // len(names)}" for m in range(len(masks))])
         payload = {
             "weights": path.name, "sha256": sha, "iterations": chosen.mtrnn_iterations,
             "input_sets": names, "scalers": scalers.to_dict(),
@@ -273,10 +272,7 @@ class MtrnnRun:
             "demonstrations": demos["names"], "demonstration_targets": demos["targets"],
             "restarts": chosen.restarts,
             "selected_restart": {name: m // len(names) for name, m in zip(names, kept)},
-            **{
-                field: {name: values[f"{name}#{m // len(names)}"] for name, m in zip(names, kept)}
-                for field, values in summary.items()
-            },
+            **selection.summary(names, kept),
         }
         telemetry = {"loss": losses[:, kept], "cs": slow.numpy()}
         if chosen.restarts > 1:

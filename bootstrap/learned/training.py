@@ -86,7 +86,7 @@ def train_cae_drawn(
     ``draws`` stuck ones.
     """
     check = images[:: max(1, len(images) // 400)]
-    mean_error = float(((check / 255.0 - (images / 255.0).mean(axis=0)) ** 2).mean())
+    mean_error = float(((check / 255.0 - images.mean(axis=0) / 255.0) ** 2).mean())  # no float copy of every frame
     draw_seed = seed
     for draw in range(1, draws + 1):
         model, losses = train_cae(images, iterations, draw_seed, progress)
@@ -184,13 +184,17 @@ class CheckpointSelection:
         """Each model's best validation score (n_models,); NaN for a model never scored."""
         return np.array([self._best[m][0] if m in self._best else np.nan for m in range(n_models)])
 
-    def summary(self, names: list[str]) -> dict[str, dict[str, float]]:
-        """``selected_iteration`` and its ``validation_success`` per model name (empty without checkpoints)."""
+    def summary(self, names: list[str], models: list[int] | None = None) -> dict[str, dict[str, float]]:
+        """``selected_iteration`` and its ``validation_success`` under ``names[i]`` for model ``models[i]``.
+
+        ``models`` defaults to every model in order; empty without checkpoints.
+        """
         if not self._best:
             return {}
+        picked = list(range(len(names))) if models is None else models
         return {
-            "selected_iteration": {names[m]: best[1] for m, best in self._best.items()},
-            "validation_success": {names[m]: best[0] for m, best in self._best.items()},
+            "selected_iteration": {name: self._best[m][1] for name, m in zip(names, picked)},
+            "validation_success": {name: self._best[m][0] for name, m in zip(names, picked)},
         }
 
 
