@@ -24,7 +24,7 @@ import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 from bootstrap.errors import BadInput
 from bootstrap.shapes import Shape
@@ -95,7 +95,8 @@ REQUIRED_KEYS: tuple[str, ...] = (
 
 _NUMBER_KEYS: tuple[str, ...] = REQUIRED_KEYS[3:]
 
-_ID_PATTERN = re.compile(r"[a-z0-9_]+")
+_ID_PATTERN = re.compile(r"[a-z0-9][a-z0-9_]{0,99}")
+"""A file's stem: it becomes the object of run-log stage keys (`bootstrap.seeding.NAME_PATTERN`)."""
 
 _CONTROL_CHARACTER = re.compile(r"[\x00-\x1f\x7f-\x9f]")
 """C0 and C1 control characters (newline, tab, the ESC of terminal codes), refused in names."""
@@ -230,12 +231,21 @@ def load_object(path: str | Path) -> ObjectSpec:
     BadInput
         One line naming the file, the key, the value and what is allowed.
     """
+    return load_entry(path, "object", _spec_from_table)
+
+
+def load_entry(path: str | Path, what: str, build: Callable[[dict[str, Any], str, Path, str], Any]) -> Any:
+    """Read one catalog file (`read_catalog_file`) and ``build(data, id, path, where)`` its spec.
+
+    A value nested so deeply that rendering it for a message recurses too far is refused
+    as BadInput like any other bad value.
+    """
     path = Path(path)
-    object_id, where, data = read_catalog_file(path, "object")
+    entry_id, where, data = read_catalog_file(path, what)
     try:
-        return _spec_from_table(data, object_id, path, where)
+        return build(data, entry_id, path, where)
     except RecursionError:  # rendering a deeply nested value for the message
-        raise BadInput(f"{where}: a value is nested too deeply (an object file is flat)") from None
+        raise BadInput(f"{where}: a value is nested too deeply ({_article(what)} {what} file is flat)") from None
 
 
 def read_catalog_file(path: Path, what: str) -> tuple[str, str, dict[str, Any]]:
@@ -252,8 +262,8 @@ def read_catalog_file(path: Path, what: str) -> tuple[str, str, dict[str, Any]]:
     entry_id = path.stem
     if not _ID_PATTERN.fullmatch(entry_id):
         raise BadInput(
-            f"{where}: {what} id {entry_id!r} (the file's stem) must consist of "
-            "lowercase letters, digits and underscores"
+            f"{where}: {what} id {entry_id!r} (the file's stem) must be 1-100 "
+            "lowercase letters, digits and underscores, starting with a letter or digit"
         )
     raw = _read_bounded(path, where, what)
     try:

@@ -33,7 +33,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from bootstrap.catalog import _display, _number, _require, _show, catalog_files, catalog_hash, read_catalog_file
+from bootstrap.catalog import _display, _number, _require, _show, catalog_files, catalog_hash, load_entry
 from bootstrap.errors import BadInput
 
 DEFAULT_TARGETS_DIR: Path = Path(__file__).resolve().parent.parent / "objects" / "targets"
@@ -206,9 +206,7 @@ def load_target(path: str | Path) -> TargetSpec:
     BadInput
         One line naming the file, the key, the value and what is allowed.
     """
-    path = Path(path)
-    target_id, where, data = read_catalog_file(path, "target")
-    return _spec_from_table(data, target_id, path, where)
+    return load_entry(path, "target", _spec_from_table)
 
 
 def load_targets(directory: str | Path = DEFAULT_TARGETS_DIR) -> dict[str, TargetSpec]:

@@ -237,9 +237,9 @@ def test_bad_file_raises_one_line_naming_file_key_value(in_tmp, lines, expected)
         assert part in message
 
 
-@pytest.mark.parametrize("stem", ["Can", "metal-can", "can.v2", "dose ñ"])
+@pytest.mark.parametrize("stem", ["Can", "metal-can", "can.v2", "dose ñ", "_can", "c" * 101])
 def test_bad_file_stem_is_rejected(in_tmp, stem):
-    """A file whose stem is not lowercase letters, digits and underscores is BadInput naming it."""
+    """A stem that is not 1-100 lowercase letters, digits and underscores led by a letter or digit is BadInput naming it."""
     path = write_object(in_tmp / "objects", {}, stem=stem)
     with pytest.raises(BadInput, match="lowercase letters, digits and underscores") as caught:
         load_object(path)

@@ -137,6 +137,22 @@ def test_bad_files_give_one_line_errors(tmp_path, changes, message):
     assert message in text and "cube.toml" in text and "\n" not in text
 
 
+@pytest.mark.parametrize("depth", [50, 300, 400, 500, 1000, 20000])
+def test_a_deeply_nested_value_is_one_line_bad_input(tmp_path, depth):
+    """A value nested at any depth is BadInput naming the file (never a RecursionError, wherever Python's limit falls)."""
+    path = write(tmp_path, {"name": "[" * depth + "1" + "]" * depth})
+    with pytest.raises(BadInput) as error:
+        load_target(path)
+    assert "cube.toml" in str(error.value) and "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize("stem", ["_cube", "Cube", "c" * 101])
+def test_a_stem_that_cannot_name_a_stage_is_refused(tmp_path, stem):
+    """A file stem that could not be a run-log object (leading '_', capitals, over 100 characters) is BadInput."""
+    with pytest.raises(BadInput, match="must be 1-100 lowercase letters"):
+        load_target(write(tmp_path, {}, stem=stem))
+
+
 def test_directory_errors(tmp_path):
     """A missing directory, an empty one, or one without a training target is refused with --targets named."""
     with pytest.raises(BadInput, match="--targets .*no such directory"):
