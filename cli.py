@@ -136,6 +136,24 @@ def _existing_run(run_dir: Path) -> Path:
     return check_run_folder(run_dir)
 
 
+def _read_run(run_dir: Path, paper3: bool):
+    """``--run`` of a reader, its log opened read-only; BadInput when it is a run of the other kind.
+
+    ``paper3``: the command reads paper-3 (``mtrnn``) runs, else learning-cycle runs.
+    """
+    from bootstrap.learned.keys import RUN_KIND
+    from bootstrap.runlog import RunLog
+
+    log = RunLog.read(_existing_run(run_dir))
+    sensor = log.config.sensor
+    if (sensor == RUN_KIND) != paper3:
+        log.close()
+        if paper3:
+            raise BadInput(f"--run {run_dir}: a learning-cycle run ({sensor} sensor), not a paper-3 run; read it with `bootstrap table`, `plot` or `evaluate`")
+        raise BadInput(f"--run {run_dir}: a paper-3 (mtrnn) run, not a learning-cycle run; read it with `bootstrap mtrnn table` or `mtrnn plot`")
+    return log
+
+
 def _seed(seed: int) -> int:
     from bootstrap.seeding import check_seed
 
@@ -403,11 +421,9 @@ def table_command(
     run_dir = _run_dir(run)
     from bootstrap.cycle.results import TABLE_COLUMNS, table_rows
     from bootstrap.report.table import format_table
-    from bootstrap.runlog import RunLog
 
     _format(fmt)
-    _existing_run(run_dir)
-    with RunLog.read(run_dir) as log, log.decoding():
+    with _read_run(run_dir, paper3=False) as log, log.decoding():
         rows = table_rows(log)
     print(format_table(rows, TABLE_COLUMNS, fmt))
 
@@ -418,7 +434,8 @@ def plot_command(
     out: Optional[Path] = typer.Option(None, "--out", help="Directory for the PNGs (default: DIR/plots)."),
 ) -> None:
     """Write the run's figures: force and dirt per phase (Fig. 5), predictions against measurements, dirt fields."""
-    run_dir = _existing_run(_run_dir(run))
+    run_dir = _run_dir(run)
+    _read_run(run_dir, paper3=False).close()
     from bootstrap.files import check_output_dir
     from bootstrap.report.plots import plot_run
 
@@ -439,12 +456,10 @@ def evaluate_command(
     run_dir = _run_dir(run)
     if features is not None:
         _features(features)
-    _existing_run(run_dir)
     from bootstrap.cycle.evaluation import evaluate_run
     from bootstrap.report.evaluation import evaluation_text
-    from bootstrap.runlog import RunLog
 
-    with RunLog.read(run_dir) as log, log.decoding():
+    with _read_run(run_dir, paper3=False) as log, log.decoding():
         evaluation = evaluate_run(log, features)
     print(json.dumps(evaluation.to_dict()) if as_json else evaluation_text(evaluation))
 
@@ -548,15 +563,9 @@ def _need_torch() -> None:
         raise BadInput(f"mtrnn: PyTorch is not installed; install the learned extra: {TORCH_INSTALL}")
 
 
-def _run_log(run: Path):
-    from bootstrap.runlog import RunLog
-
-    return RunLog.read(_existing_run(run))
-
-
 @mtrnn_app.command("run")
 def mtrnn_run_command(
-    run: Path = typer.Option(..., "--run", help=RUN_HELP),
+    run: str = typer.Option(..., "--run", help=RUN_HELP),
     targets: Optional[Path] = typer.Option(None, "--targets", help=TARGETS_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
     preset: str = typer.Option("paper", "--preset", help="paper (8 demonstrations per object, 3 and 6 trials) or quick."),
@@ -567,30 +576,37 @@ def mtrnn_run_command(
     from bootstrap.report.mtrnn_report import mtrnn_run
     from bootstrap.targets import DEFAULT_TARGETS_DIR, load_targets
 
+    run_dir = _run_dir(run)
     specs = load_targets(targets if targets is not None else DEFAULT_TARGETS_DIR)
     _session.resumable = True  # an interrupt from here on: running it again resumes
-    print(mtrnn_run(run, specs, seed, preset, as_json))
+    print(mtrnn_run(run_dir, specs, seed, preset, as_json))
 
 
 @mtrnn_app.command("table")
 def mtrnn_table_command(
-    run: list[Path] = typer.Option(
+    run: list[str] = typer.Option(
         ..., "--run", metavar="DIR",
         help="Run directory to read (not modified); give --run several times to pool the trials of runs that differ only in their seed.",
     ),
     fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
+    table: str = typer.Option(
+        "all", "--table", help="iv, v or all (both; in csv and latex each follows a comment line naming it).",
+    ),
 ) -> None:
     """Print Table IV (experiment 1) and Table V (experiment 2): success rates per side, beside the paper's."""
     from bootstrap.learned.results import check_poolable
-    from bootstrap.report.mtrnn_report import mtrnn_tables
+    from bootstrap.report.mtrnn_report import check_table, mtrnn_tables
 
     _format(fmt)
+    check_table(table)
+    folders = [_run_dir(text) for text in run]
     logs = []
     try:
-        for folder in run:
-            logs.append(_run_log(folder))
-        check_poolable(logs, [str(folder) for folder in run])
-        print(mtrnn_tables(logs, fmt))
+        for folder in folders:
+            logs.append(_read_run(folder, paper3=True))
+        check_poolable(logs, [str(folder) for folder in folders])
+        with logs[0].decoding():
+            print(mtrnn_tables(logs, fmt, table))
     finally:
         for log in logs:
             log.close()
@@ -598,18 +614,21 @@ def mtrnn_table_command(
 
 @mtrnn_app.command("plot")
 def mtrnn_plot_command(
-    run: Path = typer.Option(..., "--run", help="Run directory to read (not modified)."),
+    run: str = typer.Option(..., "--run", help="Run directory to read (not modified)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Directory for the figures (default: DIR/plots)."),
-    video: bool = typer.Option(False, "--video", help="Also write a short video of one trial (experiment 1, untrained 1)."),
+    video: bool = typer.Option(False, "--video", help="Also write a short video of one trial (experiment 1, first trial on the first untrained target)."),
 ) -> None:
     """Write the figures: Cs PCA at step 20 (Fig. 8), joints against the nearest demonstration (Fig. 10), tactile traces (Fig. 11), loss curves."""
     from bootstrap.files import check_output_dir
     from bootstrap.report.mtrnn_plots import plot_mtrnn_run
 
-    log = _run_log(run)
+    run_dir = _run_dir(run)
+    log = _read_run(run_dir, paper3=True)
     try:
-        target = check_output_dir("--out", out if out is not None else run / "plots")
-        for path in plot_mtrnn_run(log, target, video):
+        target = check_output_dir("--out", out if out is not None else run_dir / "plots")
+        with log.decoding():
+            paths = plot_mtrnn_run(log, target, video)
+        for path in paths:
             print(path)
     finally:
         log.close()

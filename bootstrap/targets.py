@@ -155,7 +155,8 @@ class ProfilePath:
     arc_m : ndarray (N,)
         Arc length from the left bottom corner (m).
     normals : ndarray (N, 2)
-        Outward unit normal (x, z) of the segment each point starts (the last: the one it ends).
+        Outward unit normal (x, z) of the segment that ends at each point (the first point:
+        the segment it starts), so an outline corner takes the normal of the edge before it.
     side : ndarray (N,) of int
         Index into `SIDES` of each point.
     """
@@ -179,7 +180,6 @@ class ProfilePath:
             normals.append(np.repeat([[-tangent[1], tangent[0]]], count, axis=0))
         points = np.vstack(pieces)
         normal = np.vstack((normals[0][:1], np.vstack(normals)))
-        normal[0] = normal[1]
         arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))))
         side = _side_labels(spec, points)
         return cls(points, arc, normal, side)

@@ -8,7 +8,8 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from bootstrap.errors import BadInput, ControlError  # noqa: E402
-from bootstrap.learned.mtrnn import CF, CS, INPUT_SETS, IO, MTRNN, connectivity, generation_alpha, io_mask  # noqa: E402
+from bootstrap.learned.keys import INPUT_SETS  # noqa: E402
+from bootstrap.learned.mtrnn import CF, CS, IO, MTRNN, connectivity, generation_alpha, io_mask  # noqa: E402
 from bootstrap.learned.normalise import Ranges, joint_ranges, tactile_ranges  # noqa: E402
 from bootstrap.learned.training import (  # noqa: E402
     CheckpointSelection, fit_mtrnn, load_weights, pick_restarts, save_weights, train_cae, train_cae_drawn, train_mtrnn,

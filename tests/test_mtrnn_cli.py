@@ -60,3 +60,15 @@ def test_a_target_the_arm_cannot_wipe_exits_2_before_the_run(run, tmp_path):
     [line] = result.stderr.strip().splitlines()
     assert "tall_dome.toml: the arm cannot wipe this dome (100/60/160 mm" in line
     assert not (tmp_path / "r").exists()
+
+
+def test_a_folder_that_is_not_a_run_answers_before_the_progress_display(run, tmp_path):
+    """`mtrnn run` on a non-empty folder without a log prints one line (no progress bar) and exits 2; the folder is unchanged."""
+    pytest.importorskip("torch")
+    folder = tmp_path / "notes"
+    folder.mkdir()
+    (folder / "x.txt").write_text("mine")
+    result = run(["mtrnn", "run", "--run", str(folder), "--preset", "quick"], ROOT)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [result.stderr.strip()] and "is not empty" in result.stderr
+    assert sorted(p.name for p in folder.iterdir()) == ["x.txt"]

@@ -17,7 +17,8 @@ import pytest
 pytest.importorskip("torch")
 
 from bootstrap.learned.results import TABLE_IV_COLUMNS, table_iv_rows, table_v_rows  # noqa: E402
-from bootstrap.learned.run import MODELS, run_mtrnn  # noqa: E402
+from bootstrap.learned.keys import MODELS  # noqa: E402
+from bootstrap.learned.run import run_mtrnn  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 from bootstrap.targets import load_targets  # noqa: E402
 from conftest import stage_keys  # noqa: E402

@@ -58,3 +58,40 @@ def test_mtrnn_table_pools_runs_and_refuses_a_repeated_seed_or_other_settings(ru
     for folder, words in ((again, "seed 0 again"), (other, "settings differ")):
         result = run(["mtrnn", "table", "--run", str(a), "--run", str(folder)], ROOT)
         assert result.returncode == 2 and result.stderr.count("\n") == 1 and words in result.stderr
+
+
+def test_one_table_prints_bare_and_both_carry_comment_titles(run, tmp_path):
+    """`--table v --format csv` is one CSV (header first); `--format latex` marks each table's title as a % comment."""
+    a = _run(tmp_path / "a", 0, {"cube": [(True, True, True)], "untrained_1": [(True, False, True)]})
+    result = run(["mtrnn", "table", "--run", str(a), "--table", "v", "--format", "csv"], ROOT)
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.strip().splitlines()
+    assert lines[0].startswith("method,trials,cube L") and len(lines) == 2
+    result = run(["mtrnn", "table", "--run", str(a), "--format", "latex"], ROOT)
+    assert [line[:10] for line in result.stdout.splitlines() if line.startswith("%")] == ["% Table IV", "% Table V "]
+    result = run(["mtrnn", "table", "--run", str(a), "--table", "vi"], ROOT)
+    assert result.returncode == 2 and result.stderr.strip() == "bootstrap: --table vi: must be one of iv, v, all"
+
+
+def test_readers_refuse_a_run_of_the_other_kind_and_a_damaged_payload(run, tmp_path):
+    """A learning-cycle run in `mtrnn table`/`plot`, a paper-3 run in `table`/`evaluate`/`plot`, a payload without
+    `success`, and an empty --run each exit 2 with one line; nothing is written."""
+    paper3 = _run(tmp_path / "m", 0, {"cube": [(True, True, True)]})
+    with RunLog.open(tmp_path / "c", RunConfig(0, "catalog", "camera", {}, "test")):
+        pass
+    with RunLog.open(tmp_path / "bad", RunConfig(0, "targets", "mtrnn", SETTINGS, "test")) as log:
+        log.record_stage("cube", 1, "exp2_image_tactile_joint", {"coverage": {}})
+    cases = [
+        (["mtrnn", "table", "--run", str(tmp_path / "c")], "a learning-cycle run (camera sensor), not a paper-3 run"),
+        (["mtrnn", "plot", "--run", str(tmp_path / "c")], "a learning-cycle run (camera sensor), not a paper-3 run"),
+        (["table", "--run", str(paper3)], "a paper-3 (mtrnn) run, not a learning-cycle run"),
+        (["evaluate", "--run", str(paper3)], "a paper-3 (mtrnn) run, not a learning-cycle run"),
+        (["plot", "--run", str(paper3)], "a paper-3 (mtrnn) run, not a learning-cycle run"),
+        (["mtrnn", "table", "--run", str(tmp_path / "bad")], "not a usable run log (a stage payload has the wrong shape: KeyError: 'success')"),
+        (["mtrnn", "table", "--run", ""], "--run '': must name a run folder"),
+        (["mtrnn", "plot", "--run", ""], "--run '': must name a run folder"),
+    ]
+    for command, words in cases:
+        result = run(command, ROOT)
+        assert result.returncode == 2 and result.stderr.count("\n") == 1 and words in result.stderr, (command, result.stderr)
+    assert not (paper3 / "plots").exists() and not (tmp_path / "c" / "plots").exists()

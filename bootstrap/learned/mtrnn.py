@@ -38,13 +38,6 @@ TAU = {"io": 2.0, "cf": 5.0, "cs": 50.0}
 MODALITY_SLICES = {"joint": slice(0, JOINTS), "tactile": slice(JOINTS, JOINTS + TACTILE), "image": slice(JOINTS + TACTILE, IO)}
 """Where each modality sits among the IO nodes."""
 
-INPUT_SETS: dict[str, tuple[str, ...]] = {
-    "image_tactile_joint": ("image", "tactile", "joint"),
-    "image_joint": ("image", "joint"),
-    "tactile_joint": ("tactile", "joint"),
-}
-"""The input sets of Table V (experiment 2), each its own model."""
-
 TRAIN_ALPHA: float = 0.9
 GENERATION_ALPHA: dict[str, float] = {"joint": 1.0, "tactile": 0.2, "image": 0.2}
 

@@ -18,6 +18,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from bootstrap.errors import BadInput
+from bootstrap.learned.keys import EXP2_METHODS, stage_kind
 from bootstrap.runlog import RunLog
 from bootstrap.targets import SIDES
 
@@ -83,7 +84,7 @@ def table_iv_rows(logs: RunLog | Sequence[RunLog]) -> list[dict[str, Any]]:
     for (target, method), payloads in trials.items():
         rows.append({"object": target, "method": method, "trials": len(payloads), **_rates(payloads)})
     rows.sort(key=lambda row: (row["object"], _method_order(row["method"])))
-    if {row["object"] for row in rows} <= set(PAPER_TABLE_IV):
+    if rows and {row["object"] for row in rows} <= set(PAPER_TABLE_IV):
         for target, (left, upper, right) in PAPER_TABLE_IV.items():
             rows.append({"object": target, "method": "paper", "trials": 3, "left": left, "upper": upper, "right": right})
     return rows
@@ -151,11 +152,10 @@ def stage_times(log: RunLog) -> dict[str, float]:
     """Wall time (s) the logged stages took, summed per kind (demonstration, cae, mtrnn, exp1, exp2)."""
     times: dict[str, float] = {}
     for record in log.stages():
-        kind = record.stage.split("_")[0] if record.stage.startswith("exp") else record.stage
+        kind = stage_kind(record.stage)
         times[kind] = times.get(kind, 0.0) + float(record.payload.get("wall_s", 0.0))
     return times
 
 
 def _method_order(method: str) -> int:
-    order = ["image_tactile_joint", "image_joint", "tactile_joint", "teacher", "replay"]
-    return order.index(method) if method in order else len(order)
+    return EXP2_METHODS.index(method) if method in EXP2_METHODS else len(EXP2_METHODS)

@@ -35,7 +35,10 @@ from bootstrap import __version__
 from bootstrap.errors import BadInput, ControlError
 from bootstrap.learned.cae import CAE, encode
 from bootstrap.learned.episode import Episode, ReplayCommander, run_episode
-from bootstrap.learned.mtrnn import INPUT_SETS, MODALITY_SLICES, MTRNN, generation_alpha, io_mask
+from bootstrap.learned.keys import (
+    CS_STEP, EXP1_METHODS, EXP2_METHODS, FORCE_THRESHOLD_N, INPUT_SETS, MODELS, RUN_KIND,
+)
+from bootstrap.learned.mtrnn import MODALITY_SLICES, MTRNN, generation_alpha, io_mask
 from bootstrap.learned.normalise import feature_ranges, joint_ranges, tactile_ranges
 from bootstrap.learned.policy import MTRNNPolicy, NearestReplay, Scalers
 from bootstrap.learned.teacher import (
@@ -56,14 +59,8 @@ from bootstrap.seeding import check_seed
 from bootstrap.sim.target_scene import TargetScene, TargetSceneConfig
 from bootstrap.targets import targets_hash
 
-MODELS = "models"
-"""The object name of the training stages."""
-
-BASELINES: tuple[str, ...] = ("teacher", "replay")
-EXP1_METHODS: tuple[str, ...] = ("image_tactile_joint", *BASELINES)
-EXP2_METHODS: tuple[str, ...] = (*INPUT_SETS, *BASELINES)
 WEIGHTS_DIR = "weights"
-CAE_THREADS = 1
+TORCH_THREADS = 1
 """Torch threads of every stage: one (see docs/decisions.md, "One thread for torch")."""
 
 
@@ -98,10 +95,11 @@ PRESETS: dict[str, Preset] = {
         settle_steps=10, final_lr_share=0.05, select_every=250, validation_trials=1,
     ),
 }
-"""``paper``: the paper's 8 demonstrations per object, 3 and 6 trials; 2,000 MTRNN iterations
-with the learning rate decaying to 5 %, the checkpoint of every 500 that wipes most sides of
-3 validation placements per training target kept (docs/decisions.md); ``quick``: a small
-run for the test suite (its one checkpoint is the last)."""
+"""``paper``: the paper's 8 demonstrations per object, 3 and 6 trials; 3 restarts of each
+input set (9 MTRNNs side by side), 2,000 iterations with the learning rate decaying to 5 %;
+per input set the restart and checkpoint (every 500) that wipes most sides of 3 validation
+placements per training target is kept (docs/decisions.md); ``quick``: a small run for the
+test suite (one restart; its one checkpoint is the last)."""
 
 
 DEMONSTRATION_DRAWS = 20
@@ -122,7 +120,7 @@ def run_config(targets: Mapping[str, Any], seed: int, chosen: Preset) -> RunConf
         "preset": chosen.to_dict(),
         "scene": {"shoulder_xyz_m": list(scene.shoulder_xyz_m), "target_xy_m": list(scene.target_xy_m)},
     }
-    return RunConfig(seed, targets_hash(targets), "mtrnn", parameters, __version__)
+    return RunConfig(seed, targets_hash(targets), RUN_KIND, parameters, __version__)
 
 
 def training_ids(targets: Mapping[str, Any]) -> list[str]:
@@ -158,9 +156,8 @@ class MtrnnRun:
         keys += [(t, k, f"exp2_{m}") for t in training_ids(self.targets) for k in range(1, self.preset.exp2_trials + 1) for m in EXP2_METHODS]
         return keys
 
-    def run(self) -> dict[str, float]:
-        """Run every missing stage; returns the wall time (s) this call spent per stage kind."""
-        spent: dict[str, float] = {}
+    def run(self) -> None:
+        """Run every missing stage, in order (`plan`); each is logged with its ``wall_s``."""
         keys = self.plan()
         for index, (obj, k, stage) in enumerate(keys):
             if self.log.has_stage(obj, k, stage):
@@ -170,10 +167,7 @@ class MtrnnRun:
             payload, telemetry = self._stage(obj, k, stage)
             payload["wall_s"] = time.perf_counter() - started
             self.log.record_stage(obj, k, stage, payload, telemetry)
-            kind = stage.split("_")[0] if stage.startswith("exp") else stage
-            spent[kind] = spent.get(kind, 0.0) + payload["wall_s"]
         self._report(stage="done", object="", trial=0, done=len(keys), total=len(keys))
-        return spent
 
     def _report(self, **fields: Any) -> None:
         if self.progress is not None:
@@ -222,7 +216,7 @@ class MtrnnRun:
         return self._demos
 
     def _train_cae(self):
-        deterministic(CAE_THREADS)
+        deterministic(TORCH_THREADS)
         images = self._demo_arrays()["images"]
         frames = images.reshape(-1, *images.shape[2:])
         seed = self.log.stage_seed(MODELS, 1, "cae")
@@ -233,12 +227,12 @@ class MtrnnRun:
         features = encode(model, frames).reshape(*images.shape[:2], -1)
         payload = {
             "weights": path.name, "sha256": sha, "iterations": total, "final_loss": float(losses[-1]),
-            **quality, "threads": CAE_THREADS,
+            **quality, "threads": TORCH_THREADS,
         }
         return payload, {"loss": losses, "features": features}
 
     def _train_mtrnn(self):
-        deterministic(1)
+        deterministic(TORCH_THREADS)
         demos = self._demo_arrays()
         features = self.log.load_telemetry(MODELS, 1, "cae")["features"]
         scalers = Scalers(joint_ranges(demos["joints"]), tactile_ranges(demos["tactile"]), feature_ranges(features))
@@ -268,6 +262,7 @@ class MtrnnRun:
             "weights": path.name, "sha256": sha, "iterations": chosen.mtrnn_iterations,
             "input_sets": names, "scalers": scalers.to_dict(),
             "final_loss": {name: float(losses[-1, m]) for name, m in zip(names, kept)},
+            "selected_loss": {name: float(losses[selection.iteration_of(m) - 1, m]) for name, m in zip(names, kept)},
             "generation_joint_rmse": {name: float(errors[s]) for s, name in enumerate(names)},
             "demonstrations": demos["names"], "demonstration_targets": demos["targets"],
             "restarts": chosen.restarts,
@@ -325,7 +320,7 @@ class MtrnnRun:
         return self._models
 
     def _trial(self, target: str, k: int, experiment: str, method: str):
-        deterministic(1)
+        deterministic(TORCH_THREADS)
         cae, mtrnn, scalers = self.models()
         offset = placement_jitter(self._rng(target, k, f"{experiment}_placement"), self.preset.jitter_m)
         rng = self._rng(target, k, f"{experiment}_{method}")
@@ -349,14 +344,14 @@ class MtrnnRun:
             extra["nearest_demonstration"] = commander.names[commander.chosen]
         if isinstance(commander, MTRNNPolicy):
             records = {f"policy_{name}": value for name, value in commander.records().items()}
-            extra["cs_step20"] = records["policy_cs"][min(20, STEPS - 1)].tolist()
+            extra["cs_step20"] = records["policy_cs"][min(CS_STEP, STEPS - 1)].tolist()
         payload = {"offset_xy_m": list(offset), "method": method, **extra, **self._scores(target, episode)}
         return payload, {**episode.arrays("trial"), **records}
 
     # --------------------------------------------------------------- helpers
     def _scores(self, target: str, episode: Episode) -> dict[str, Any]:
         coverage = side_coverage(self.targets[target].profile_path, episode.sample_force, episode.sample_tcp_xz, episode.sample_normal_xz)
-        pressed = episode.sample_force > 0.1
+        pressed = episode.sample_force > FORCE_THRESHOLD_N
         return {
             "coverage": coverage,
             "success": side_success(coverage),
@@ -408,15 +403,16 @@ def check_inputs(targets: Mapping[str, Any], seed: int, preset_name: str) -> Pre
 
 def run_mtrnn(
     run_dir: Path, targets: Mapping[str, Any], seed: int, preset_name: str, progress: Callable[..., None] | None = None
-) -> dict[str, float]:
-    """Open (create or resume) a run and run its missing stages; returns the wall time per stage kind."""
-    return run_checked(run_dir, targets, seed, check_inputs(targets, seed, preset_name), progress)
+) -> None:
+    """Open (create or resume) a run and run its missing stages."""
+    chosen = check_inputs(targets, seed, preset_name)
+    with open_run(run_dir, targets, seed, chosen) as log:
+        MtrnnRun(log, targets, chosen, progress).run()
 
 
-def run_checked(
-    run_dir: Path, targets: Mapping[str, Any], seed: int, chosen: Preset, progress: Callable[..., None] | None = None
-) -> dict[str, float]:
-    """`run_mtrnn` with inputs `check_inputs` has passed (``chosen`` is the preset it returned)."""
-    with RunLog.open(run_dir, run_config(targets, seed, chosen)) as log:
-        return MtrnnRun(log, targets, chosen, progress).run()
+def open_run(run_dir: Path, targets: Mapping[str, Any], seed: int, chosen: Preset) -> RunLog:
+    """The run's log, created or resumed (`RunLog.open`: BadInput for a folder that is not this run's).
 
+    ``chosen`` is the preset `check_inputs` returned for these inputs.
+    """
+    return RunLog.open(run_dir, run_config(targets, seed, chosen))

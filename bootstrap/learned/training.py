@@ -54,8 +54,9 @@ def train_cae(
 ) -> tuple[CAE, np.ndarray]:
     """Train the CAE on frames (N, 96, 128, 3) uint8; returns the model and the loss per iteration."""
     init, batches = seed.spawn(2)
-    torch.manual_seed(int(init.generate_state(1)[0]))
-    model = CAE()
+    with torch.random.fork_rng(devices=[]):  # the initial weights' draw leaves torch's global generator as it was
+        torch.manual_seed(int(init.generate_state(1)[0]))
+        model = CAE()
     model.start_from_mean(to_tensor(images[:: max(1, len(images) // 512)]))
     optimiser = torch.optim.Adam(model.parameters(), lr=CAE_LEARNING_RATE)
     rng = np.random.default_rng(batches)
@@ -161,8 +162,10 @@ class CheckpointSelection:
         self.iterations: list[int] = []
         self.scores: list[np.ndarray] = []
         self._best: dict[int, tuple[float, int, torch.Tensor, torch.Tensor]] = {}
+        self._last = 0
 
     def __call__(self, iteration: int, model: MTRNN) -> None:
+        self._last = iteration
         if self.every <= 0 or iteration % self.every:
             return
         with torch.no_grad():
@@ -179,6 +182,10 @@ class CheckpointSelection:
             for m, (_, _, weight, bias) in self._best.items():
                 model.weight[m].copy_(weight)
                 model.bias[m].copy_(bias)
+
+    def iteration_of(self, model: int) -> int:
+        """The iteration (1-based) of model ``model``'s kept weights: its best checkpoint, or the last without one."""
+        return self._best[model][1] if model in self._best else self._last
 
     def best_scores(self, n_models: int) -> np.ndarray:
         """Each model's best validation score (n_models,); NaN for a model never scored."""

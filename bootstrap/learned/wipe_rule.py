@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from bootstrap.learned.keys import FORCE_THRESHOLD_N
 from bootstrap.learned.teacher import PAD_HALF_WIDTH_M
 from bootstrap.targets import SIDES, ProfilePath
 
-FORCE_THRESHOLD_N: float = 0.1
 SUCCESS_SHARE: float = 2.0 / 3.0
 FACE_CONFORM_M: float = 0.002
 """How far below the face's plane the soft cover still touches the surface (m)."""

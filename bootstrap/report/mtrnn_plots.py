@@ -4,11 +4,13 @@
   the training sequences as circles and the untrained objects' trials (experiment 1) as
   stars, coloured by object (the paper's Fig. 8);
 * ``joints_<object>.png``: the joint angles (scaled to [-0.9, 0.9]) of experiment 1's first
-  trial on untrained objects 1 and 4 (solid) against the nearest training demonstration
+  trial on the run's first and last untrained targets (untrained 1 and 4 of the shipped ones; solid) against the nearest training demonstration
   (dotted; nearest by the mean squared distance of the joint trajectories), Fig. 10;
 * ``tactile_<object>.png``: the same trials' tactile modules (sum of each module's 4 taxels, N), Fig. 11;
-* ``loss.png``: the CAE's and the three MTRNNs' training loss per iteration;
-* ``trial_untrained_1.mp4`` (``--video``): experiment 1's first learned trial on untrained 1 as the camera saw it.
+* ``loss.png``: the CAE's and the three MTRNNs' training loss per iteration, each MTRNN's
+  kept checkpoint marked;
+* ``trial_<object>.mp4`` (``--video``): experiment 1's first learned trial on the first
+  untrained target as the camera saw it.
 """
 
 from __future__ import annotations
@@ -25,55 +27,64 @@ from sklearn.decomposition import PCA  # noqa: E402
 
 from bootstrap.errors import BadInput, BootstrapError  # noqa: E402
 from bootstrap.files import atomic_path, make_output_dir  # noqa: E402
+from bootstrap.learned.keys import CS_STEP, EXP1_LEARNED, FORCE_THRESHOLD_N, MODELS  # noqa: E402
 from bootstrap.learned.normalise import Ranges  # noqa: E402
 from bootstrap.report.figures import save_figure  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 
-CS_STEP = 20
-LEARNED = "exp1_image_tactile_joint"
-FIGURE_OBJECTS = ("untrained_1", "untrained_4")
 VIDEO_SCALE = 4
 VIDEO_FPS = 5.0
 
 
 def plot_mtrnn_run(log: RunLog, out_dir: Path, video: bool = False) -> list[Path]:
     """Write the figures into ``out_dir`` (created), each atomically; returns their paths."""
-    mtrnn = log.get_stage("models", 1, "mtrnn")
+    mtrnn = log.get_stage(MODELS, 1, "mtrnn")
     if mtrnn is None:
         raise BadInput(f"--run {log.run_dir}: the MTRNNs are not trained yet; run `bootstrap mtrnn run` first")
-    frames = _video_frames(log) if video else None  # refused before any figure is written
+    figure_objects = _figure_objects(log)
+    frames = _video_frames(log, figure_objects) if video else None  # refused before any figure is written
     out_dir = make_output_dir("--out", out_dir)
     paths = [_loss(log, out_dir, mtrnn), _pca(log, out_dir, mtrnn)]
     joints = Ranges.from_dict(mtrnn["scalers"]["joint"])
     demos = {f"{r.object}_{r.iteration}": r for r in log.stages(stage="demonstration")}
-    for target in FIGURE_OBJECTS:
-        arrays = log.load_telemetry(target, 1, LEARNED)
+    for target in figure_objects:
+        arrays = log.load_telemetry(target, 1, EXP1_LEARNED)
         if not arrays:
             continue
         paths += _trajectories(log, out_dir, target, arrays, joints, demos)
     if frames is not None:
-        paths.append(_video(frames, out_dir))
+        paths.append(_video(frames, out_dir / f"trial_{figure_objects[0]}.mp4"))
     return paths
 
 
+def _figure_objects(log: RunLog) -> list[str]:
+    """The untrained targets of Figs. 10 and 11: the first and the last whose first learned trial is logged."""
+    logged = list(dict.fromkeys(r.object for r in log.stages(stage=EXP1_LEARNED) if r.iteration == 1))
+    return logged[:1] + logged[1:][-1:]
+
+
 def _loss(log: RunLog, out_dir: Path, mtrnn: dict) -> Path:
-    cae = log.load_telemetry("models", 1, "cae")["loss"]
-    losses = log.load_telemetry("models", 1, "mtrnn")["loss"]
+    cae = log.load_telemetry(MODELS, 1, "cae")["loss"]
+    losses = log.load_telemetry(MODELS, 1, "mtrnn")["loss"]
+    selected = mtrnn.get("selected_iteration", {})
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.6))
     left.semilogy(np.arange(1, len(cae) + 1), cae)
     left.set(title="CAE", xlabel="iteration", ylabel="mean squared pixel error")
     for m, name in enumerate(mtrnn["input_sets"]):
-        right.semilogy(np.arange(1, len(losses) + 1), losses[:, m], label=name.replace("_", " + "))
-    right.set(title="MTRNN, eq. (4)", xlabel="iteration", ylabel="loss per sequence and step")
+        right.semilogy(np.arange(1, len(losses) + 1), losses[:, m], color=f"C{m}", label=name.replace("_", " + "))
+        if name in selected:  # the checkpoint kept on validation (`bootstrap.learned.training.CheckpointSelection`)
+            it = int(selected[name])
+            right.plot(it, losses[it - 1, m], "o", color=f"C{m}", markeredgecolor="k")
+    right.set(title="MTRNN, eq. (4); o: the checkpoint kept", xlabel="iteration", ylabel="loss per sequence and step")
     right.legend()
     fig.tight_layout()
     return save_figure(fig, out_dir / "loss.png", dpi=110)
 
 
 def _pca(log: RunLog, out_dir: Path, mtrnn: dict) -> Path:
-    cs = log.load_telemetry("models", 1, "mtrnn")["cs"][0, :, CS_STEP]
+    cs = log.load_telemetry(MODELS, 1, "mtrnn")["cs"][0, :, CS_STEP]
     names = mtrnn["demonstration_targets"]
-    trials = [(r.object, r.payload["cs_step20"]) for r in log.stages(stage=LEARNED)]
+    trials = [(r.object, r.payload["cs_step20"]) for r in log.stages(stage=EXP1_LEARNED)]
     pca = PCA(n_components=2).fit(cs)
     fig, ax = plt.subplots(figsize=(6, 5))
     colours = {}
@@ -115,7 +126,7 @@ def _trajectories(log: RunLog, out_dir: Path, target: str, arrays: dict, joints:
     fig, ax = plt.subplots(figsize=(8, 3.5))
     for module in range(3):
         ax.plot(steps, tactile[:, 4 * module:4 * module + 4].sum(axis=1), label=f"module {module + 1}")
-    ax.axhline(0.1, color="k", lw=0.7, ls="--", label="0.1 N (wipe rule)")
+    ax.axhline(FORCE_THRESHOLD_N, color="k", lw=0.7, ls="--", label=f"{FORCE_THRESHOLD_N:g} N (wipe rule)")
     ax.set(title=f"{target}: tactile modules", xlabel="step (0.2 s)", ylabel="force (N)")
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -123,16 +134,15 @@ def _trajectories(log: RunLog, out_dir: Path, target: str, arrays: dict, joints:
     return [joint_path, tactile_path]
 
 
-def _video_frames(log: RunLog) -> np.ndarray:
+def _video_frames(log: RunLog, figure_objects: list[str]) -> np.ndarray:
     """Experiment 1's first learned trial on the first figure object, as the camera saw it (N, H, W, 3) uint8."""
-    arrays = log.load_telemetry(FIGURE_OBJECTS[0], 1, LEARNED)
+    arrays = log.load_telemetry(figure_objects[0], 1, EXP1_LEARNED) if figure_objects else {}
     if not arrays or "trial_images" not in arrays:
-        raise BadInput(f"--video: run {log.run_dir} has no frames of experiment 1's first trial on {FIGURE_OBJECTS[0]}")
+        raise BadInput(f"--video: run {log.run_dir} has no frames of experiment 1's first learned trial yet")
     return arrays["trial_images"]
 
 
-def _video(frames: np.ndarray, out_dir: Path) -> Path:
-    path = out_dir / f"trial_{FIGURE_OBJECTS[0]}.mp4"
+def _video(frames: np.ndarray, path: Path) -> Path:
     height, width = frames.shape[1:3]
     size = (width * VIDEO_SCALE, height * VIDEO_SCALE)
     with atomic_path(path) as temporary:

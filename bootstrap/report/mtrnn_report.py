@@ -8,6 +8,7 @@ from typing import Any, Callable, Iterator, Sequence
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+from bootstrap.errors import BadInput
 from bootstrap.learned.results import TABLE_IV_COLUMNS, table_iv_rows, table_v_rows
 from bootstrap.report.table import format_table
 from bootstrap.runlog import RunLog
@@ -42,15 +43,43 @@ def mtrnn_progress(enabled: bool = True) -> Iterator[Callable[..., None] | None]
         yield report
 
 
-def mtrnn_tables(logs: RunLog | Sequence[RunLog], fmt: str) -> str:
-    """Table IV and Table V of a run, or of several runs' trials pooled, in one of `bootstrap.report.table.FORMATS`."""
-    rows_v, columns_v = table_v_rows(logs)
-    table_iv = format_table(table_iv_rows(logs), TABLE_IV_COLUMNS, fmt)
-    table_v = format_table(rows_v, columns_v, fmt)
+TABLES: tuple[str, ...] = ("iv", "v", "all")
+"""What ``mtrnn table --table`` prints: Table IV, Table V or both."""
+
+_TITLES = {
+    "iv": "Table IV (experiment 1, untrained objects, % of trials wiped per side)",
+    "v": "Table V (experiment 2, training objects, % of trials wiped per side)",
+}
+_COMMENT = {"csv": "# ", "latex": "% "}
+"""How csv and latex mark a table's title line (a comment: pandas' ``comment="#"``, LaTeX's ``%``)."""
+
+
+def check_table(table: str) -> str:
+    """``--table`` checked (BadInput naming the allowed values)."""
+    if table not in TABLES:
+        raise BadInput(f"--table {table}: must be one of {', '.join(TABLES)}")
+    return table
+
+
+def mtrnn_tables(logs: RunLog | Sequence[RunLog], fmt: str, table: str = "all") -> str:
+    """Table IV and/or V (``table``: `TABLES`) of a run, or of several runs' trials pooled, in one of `bootstrap.report.table.FORMATS`.
+
+    One table prints bare (a csv file's worth); both print each under its title (markdown),
+    its title as a comment line (csv, latex), or as ``{"table_iv": ..., "table_v": ...}`` (json).
+    """
+    parts = {}
+    if table in ("iv", "all"):
+        parts["iv"] = format_table(table_iv_rows(logs), TABLE_IV_COLUMNS, fmt)
+    if table in ("v", "all"):
+        rows_v, columns_v = table_v_rows(logs)
+        parts["v"] = format_table(rows_v, columns_v, fmt)
+    if len(parts) == 1:
+        return next(iter(parts.values()))
     if fmt == "json":
-        return f'{{"table_iv": {table_iv}, "table_v": {table_v}}}'
-    return f"Table IV (experiment 1, untrained objects, % of trials wiped per side)\n\n{table_iv}\n\n" \
-           f"Table V (experiment 2, training objects, % of trials wiped per side)\n\n{table_v}"
+        return f'{{"table_iv": {parts["iv"]}, "table_v": {parts["v"]}}}'
+    if fmt in _COMMENT:
+        return "\n\n".join(f"{_COMMENT[fmt]}{_TITLES[name]}\n{text}" for name, text in parts.items())
+    return "\n\n".join(f"{_TITLES[name]}\n\n{text}" for name, text in parts.items())
 
 
 def mtrnn_run(run_dir, targets, seed: int, preset: str, as_json: bool) -> str:
@@ -64,12 +93,12 @@ def mtrnn_run(run_dir, targets, seed: int, preset: str, as_json: bool) -> str:
     import time
 
     from bootstrap.learned.results import stage_times
-    from bootstrap.learned.run import check_inputs, run_checked
+    from bootstrap.learned.run import MtrnnRun, check_inputs, open_run
 
     chosen = check_inputs(targets, seed, preset)  # bad input answers before the progress display starts
     started = time.perf_counter()
-    with mtrnn_progress(enabled=not as_json) as progress:
-        run_checked(run_dir, targets, seed, chosen, progress)
+    with open_run(run_dir, targets, seed, chosen) as log, mtrnn_progress(enabled=not as_json) as progress:
+        MtrnnRun(log, targets, chosen, progress).run()
     wall = time.perf_counter() - started
     log = RunLog.read(run_dir)
     try:

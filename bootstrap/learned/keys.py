@@ -1,0 +1,41 @@
+"""The names a paper-3 run logs its stages under, and the facts its readers share (no torch).
+
+`bootstrap.learned.run` writes these stages; the tables (`bootstrap.learned.results`) and
+the figures (`bootstrap.report.mtrnn_plots`) read them without importing torch or PyBullet.
+"""
+
+from __future__ import annotations
+
+RUN_KIND: str = "mtrnn"
+"""``RunConfig.sensor`` of a paper-3 run (image, touch and joints; not a learning-cycle run)."""
+
+MODELS: str = "models"
+"""The object of the training stages ``(MODELS, 1, "cae")`` and ``(MODELS, 1, "mtrnn")``."""
+
+INPUT_SETS: dict[str, tuple[str, ...]] = {
+    "image_tactile_joint": ("image", "tactile", "joint"),
+    "image_joint": ("image", "joint"),
+    "tactile_joint": ("tactile", "joint"),
+}
+"""The input sets of Table V (experiment 2), each its own model; the first is experiment 1's policy."""
+
+FULL_MODEL: str = next(iter(INPUT_SETS))
+"""The image + tactile + joint model, the learned policy of experiment 1."""
+
+BASELINES: tuple[str, ...] = ("teacher", "replay")
+EXP1_METHODS: tuple[str, ...] = (FULL_MODEL, *BASELINES)
+EXP2_METHODS: tuple[str, ...] = (*INPUT_SETS, *BASELINES)
+
+EXP1_LEARNED: str = f"exp1_{FULL_MODEL}"
+"""The stage of experiment 1's learned trials."""
+
+CS_STEP: int = 20
+"""The step whose slow context a learned trial logs (``cs_step20``; the paper's Fig. 8 reads step 20)."""
+
+FORCE_THRESHOLD_N: float = 0.1
+"""The paper's wipe rule (Sec. V-C): a summed tactile force above this counts as wiping (N)."""
+
+
+def stage_kind(stage: str) -> str:
+    """What a stage's wall time is summed under: ``exp1`` / ``exp2`` for trials, else the stage itself."""
+    return stage.split("_")[0] if stage.startswith("exp") else stage
