@@ -243,9 +243,9 @@ class ArmMount:
 def arm_urdf(spec: ShapeSpec | None, mount: ArmMount, grasp: np.ndarray | None = None) -> str:
     """URDF text of torso + 7-DoF arm + F/T sensor joint + hand (+ held object).
 
-    Joint order in the file (and so PyBullet's joint indices): 0 torso->arm base (fixed),
-    1..7 the arm joints of `ARM_JOINT_NAMES`, 8 the wrist force/torque sensor joint
-    (fixed, Wrist 2 -> hand), 9 the hand->object mount (fixed), when an object is held.
+    PyBullet's joint indices (the torso is the base link, so it has no joint): 0..6 the
+    arm joints of `ARM_JOINT_NAMES`, 7 the wrist force/torque sensor joint (fixed, Wrist 2
+    -> hand), 8 the hand->object mount (fixed), when an object is held; joint i moves link i.
 
     The mount joint always puts the object link's frame at the nominal grasp, where the
     robot believes the object is (its TCP); ``grasp`` (4, 4), a transform in that frame,

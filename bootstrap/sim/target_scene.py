@@ -34,7 +34,7 @@ from bootstrap.surfaces import SURFACES
 
 ARM_JOINTS = list(range(7))
 PAD_LINK = 8
-"""The pad is the URDF's held-object link (torso 0, arm joints 1..7, F/T sensor 8, mount 9)."""
+"""The pad is the URDF's held-object link, child of the mount joint 8 (arm joints 0..6, F/T sensor 7; `arm_urdf`)."""
 
 TARGET_RGBA = (0.15, 0.35, 0.85, 1.0)
 """The one blue of every target, as the paper painted them."""
