@@ -94,7 +94,7 @@ def test_teacher_replay_wipes_every_side_touching_with_the_pad_only(target_id):
     """The teacher's plan, replayed, wipes every side with a few newtons; no arm link but the pad touches the target."""
     spec = TARGETS[target_id]
     with _scene(target_id) as scene:
-        waypoints, _, _ = plan_joints(scene, TeachingStyle())
+        waypoints = plan_joints(scene, TeachingStyle())
         other_links = []
 
         def watch(t, s):

@@ -193,7 +193,7 @@ class MtrnnRun:
             style = sample_style(rng, self.preset.jitter_m)
             with TargetScene(self.targets[target], self.scene, rng, style.offset_xy_m) as scene:
                 try:
-                    waypoints, _, _ = plan_joints(scene, style)
+                    waypoints = plan_joints(scene, style)
                 except ControlError:
                     continue  # a pose the arm cannot take (a deep press at a far placement): draw again
                 episode = run_episode(scene, home_pose(scene), ReplayCommander(waypoints))
@@ -330,7 +330,7 @@ class MtrnnRun:
         with TargetScene(self.targets[target], self.scene, rng, offset) as scene:
             home = home_pose(scene)
             if method == "teacher":
-                waypoints, _, _ = plan_joints(scene, TeachingStyle(offset_xy_m=offset))
+                waypoints = plan_joints(scene, TeachingStyle(offset_xy_m=offset))
                 commander: Any = ReplayCommander(waypoints)
             elif method == "replay":
                 demos = self._demo_arrays()

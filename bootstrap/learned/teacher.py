@@ -249,11 +249,10 @@ def solve_seeded(scene: TargetScene, q_seed: np.ndarray, tcp: np.ndarray, rotati
     raise error
 
 
-def plan_joints(scene: TargetScene, style: TeachingStyle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def plan_joints(scene: TargetScene, style: TeachingStyle) -> np.ndarray:
     """The teacher's joint waypoints (STEPS, 7) for the scene's target and placement.
 
-    Returns the waypoints and the TCP plan it solved them for: points (STEPS, 2) in the
-    target frame and normals (STEPS, 2).
+    They are solved for `teacher_path`'s TCP points and normals, step by step from the home pose.
     """
     home_world = home_tcp_world(scene)
     home_xz = (home_world - scene.origin_m)[[0, 2]]
@@ -264,7 +263,7 @@ def plan_joints(scene: TargetScene, style: TeachingStyle) -> tuple[np.ndarray, n
     for k in range(STEPS):
         q = solve_seeded(scene, q, world[k], face_rotation(normals[k]))
         joints[k] = q
-    return joints, tcp, normals
+    return joints
 
 
 def check_reachable(targets: Mapping[str, TargetSpec], config: TargetSceneConfig, jitter_m: float) -> None:
