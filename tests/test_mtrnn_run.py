@@ -61,6 +61,19 @@ def test_mtrnn_learns_and_its_closed_loop_error_is_bounded(quick):
     assert mtrnn["generation_joint_rmse"]["image_tactile_joint"] < GENERATION_BOUND
 
 
+def test_the_selected_loss_is_the_kept_checkpoints(quick):
+    """`selected_loss` is each input set's loss at the iteration its kept weights come from, not the last one's."""
+    log = RunLog.read(quick)
+    try:
+        mtrnn = log.get_stage(MODELS, 1, "mtrnn")
+        losses = log.load_telemetry(MODELS, 1, "mtrnn")["loss"]
+    finally:
+        log.close()
+    for m, name in enumerate(mtrnn["input_sets"]):
+        assert mtrnn["selected_loss"][name] == losses[mtrnn["selected_iteration"][name] - 1, m]
+        assert mtrnn["final_loss"][name] == losses[-1, m]
+
+
 def test_a_generated_trial_touches_the_target(quick):
     """The learned policy, alone in the loop, presses the pad on the target (tactile above the 0.1 N rule)."""
     log = RunLog.read(quick)
