@@ -95,3 +95,16 @@ def test_readers_refuse_a_run_of_the_other_kind_and_a_damaged_payload(run, tmp_p
         result = run(command, ROOT)
         assert result.returncode == 2 and result.stderr.count("\n") == 1 and words in result.stderr, (command, result.stderr)
     assert not (paper3 / "plots").exists() and not (tmp_path / "c" / "plots").exists()
+
+
+def test_the_figures_take_the_runs_own_untrained_targets(tmp_path):
+    """Figs. 10/11 and the video use the first and last untrained targets the run logged, whatever their names."""
+    from bootstrap.report.mtrnn_plots import _figure_objects
+
+    folder = _run(tmp_path / "a", 0, {"untrained_zeta": [(True, True, True)], "untrained_alpha": [(True, True, True)] * 2,
+                                      "untrained_mid": [(True, True, True)], "cube": [(True, True, True)]})
+    with RunLog.read(folder) as log:
+        assert _figure_objects(log) == ["untrained_zeta", "untrained_mid"]
+    one = _run(tmp_path / "b", 0, {"untrained_only": [(True, True, True)]})
+    with RunLog.read(one) as log:
+        assert _figure_objects(log) == ["untrained_only"]
