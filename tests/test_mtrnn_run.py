@@ -49,26 +49,22 @@ def test_cae_reconstructs_better_than_the_mean_image(quick):
     assert cae["reconstruction_error"] < cae["mean_image_error"]
 
 
+def _mtrnn_stage(run: Path) -> tuple[dict, np.ndarray]:
+    """The MTRNN stage's payload and its loss per iteration and kept model (iterations, 3)."""
+    with RunLog.read(run) as log:
+        return log.get_stage(MODELS, 1, "mtrnn"), log.load_telemetry(MODELS, 1, "mtrnn")["loss"]
+
+
 def test_mtrnn_learns_and_its_closed_loop_error_is_bounded(quick):
     """Each MTRNN's loss falls by more than half, and the full model's closed-loop joint error is below the bound."""
-    log = RunLog.read(quick)
-    try:
-        mtrnn = log.get_stage(MODELS, 1, "mtrnn")
-        losses = log.load_telemetry(MODELS, 1, "mtrnn")["loss"]
-    finally:
-        log.close()
+    mtrnn, losses = _mtrnn_stage(quick)
     assert np.all(losses[-1] < 0.5 * losses[0])
     assert mtrnn["generation_joint_rmse"]["image_tactile_joint"] < GENERATION_BOUND
 
 
 def test_the_selected_loss_is_the_kept_checkpoints(quick):
     """`selected_loss` is each input set's loss at the iteration its kept weights come from, not the last one's."""
-    log = RunLog.read(quick)
-    try:
-        mtrnn = log.get_stage(MODELS, 1, "mtrnn")
-        losses = log.load_telemetry(MODELS, 1, "mtrnn")["loss"]
-    finally:
-        log.close()
+    mtrnn, losses = _mtrnn_stage(quick)
     for m, name in enumerate(mtrnn["input_sets"]):
         assert mtrnn["selected_loss"][name] == losses[mtrnn["selected_iteration"][name] - 1, m]
         assert mtrnn["final_loss"][name] == losses[-1, m]
