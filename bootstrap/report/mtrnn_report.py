@@ -97,11 +97,10 @@ def mtrnn_run(run_dir, targets, seed: int, preset: str, as_json: bool) -> str:
 
     chosen = check_inputs(targets, seed, preset)  # bad input answers before the progress display starts
     started = time.perf_counter()
-    with open_run(run_dir, targets, seed, chosen) as log, mtrnn_progress(enabled=not as_json) as progress:
-        MtrnnRun(log, targets, chosen, progress).run()
-    wall = time.perf_counter() - started
-    log = RunLog.read(run_dir)
-    try:
+    with open_run(run_dir, targets, seed, chosen) as log:  # the tables read the same log, not a second opening
+        with mtrnn_progress(enabled=not as_json) as progress:
+            MtrnnRun(log, targets, chosen, progress).run()
+        wall = time.perf_counter() - started
         if not as_json:
             return mtrnn_tables(log, "markdown")
         rows_v, _ = table_v_rows(log)
@@ -110,5 +109,3 @@ def mtrnn_run(run_dir, targets, seed: int, preset: str, as_json: bool) -> str:
             "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
             "table_iv": table_iv_rows(log), "table_v": rows_v,
         })
-    finally:
-        log.close()
