@@ -150,7 +150,7 @@ def _read_run(run_dir: Path, paper3: bool):
         log.close()
         if paper3:
             raise BadInput(f"--run {run_dir}: a learning-cycle run ({sensor} sensor), not a paper-3 run; read it with `bootstrap table`, `plot` or `evaluate`")
-        raise BadInput(f"--run {run_dir}: a paper-3 (mtrnn) run, not a learning-cycle run; read it with `bootstrap mtrnn table` or `mtrnn plot`")
+        raise BadInput(f"--run {run_dir}: a paper-3 (mtrnn) run, not a learning-cycle run; read it with `bootstrap mtrnn table`, `mtrnn plot` or `mtrnn evaluate`")
     return log
 
 
@@ -630,6 +630,38 @@ def mtrnn_plot_command(
             paths = plot_mtrnn_run(log, target, video)
         for path in paths:
             print(path)
+    finally:
+        log.close()
+
+@mtrnn_app.command("evaluate")
+def mtrnn_evaluate_command(
+    run: str = typer.Option(..., "--run", help="Run directory to read (not modified); its models must be trained."),
+    targets: Optional[Path] = typer.Option(None, "--targets", help="The 3D target directory the run was made with (default: the shipped objects/targets/)."),
+    jitter_mm: Optional[float] = typer.Option(
+        None, "--jitter-mm", metavar="MM",
+        help="Placements within +-MM in x and y, 0-30 (default: the run's own, 5 for the presets: a fresh sample of its experiments).",
+    ),
+    trials: Optional[int] = typer.Option(
+        None, "--trials", help="Trials per target, 1-100 (default: the run's experiment 2 trials on training targets, experiment 1's on untrained ones).",
+    ),
+    methods: Optional[str] = typer.Option(
+        None, "--methods", help="Comma-separated methods (default: all): image_tactile_joint, image_joint, tactile_joint, teacher, replay.",
+    ),
+    fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json (json: every side and placement)."),
+) -> None:
+    """Wipe every target, training and untrained, with each kept model and baseline at fresh placements: how far the policy carries beyond where it was taught."""
+    _need_torch()
+    from bootstrap.learned.keys import EXP2_METHODS
+    from bootstrap.report.mtrnn_report import mtrnn_evaluate
+    from bootstrap.targets import DEFAULT_TARGETS_DIR, load_targets
+
+    _format(fmt)
+    chosen = EXP2_METHODS if methods is None else tuple(m.strip() for m in methods.split(","))
+    run_dir = _run_dir(run)
+    specs = load_targets(targets if targets is not None else DEFAULT_TARGETS_DIR)
+    log = _read_run(run_dir, paper3=True)
+    try:
+        print(mtrnn_evaluate(log, specs, jitter_mm, trials, chosen, fmt))
     finally:
         log.close()
 

@@ -72,3 +72,40 @@ def test_a_folder_that_is_not_a_run_answers_before_the_progress_display(run, tmp
     assert result.returncode == 2
     assert result.stderr.strip().splitlines() == [result.stderr.strip()] and "is not empty" in result.stderr
     assert sorted(p.name for p in folder.iterdir()) == ["x.txt"]
+
+
+def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp_path):
+    """`mtrnn evaluate`: a jitter, trial count, method or format outside what is allowed, other targets, a run
+    whose models are not trained yet and a learning-cycle run each exit 2 with one line; nothing is written."""
+    pytest.importorskip("torch")
+    from bootstrap.learned.run import PRESETS, run_config
+    from bootstrap.runlog import RunConfig, RunLog
+    from bootstrap.targets import load_targets
+
+    untrained = tmp_path / "untrained"
+    with RunLog.open(untrained, run_config(load_targets(), 0, PRESETS["quick"])):
+        pass
+    other = tmp_path / "other"
+    with RunLog.open(other, RunConfig(0, "other targets", "mtrnn", {"preset": {"name": "quick"}}, "test")):
+        pass
+    cycle = tmp_path / "cycle"
+    with RunLog.open(cycle, RunConfig(0, "catalog", "camera", {}, "test")):
+        pass
+    before = {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*")}
+    evaluate = ["mtrnn", "evaluate", "--run", str(untrained)]
+    cases = [
+        ([*evaluate, "--jitter-mm", "31"], "--jitter-mm 31: must be 0-30 mm"),
+        ([*evaluate, "--jitter-mm", "-1"], "--jitter-mm -1: must be 0-30 mm"),
+        ([*evaluate, "--jitter-mm", "nan"], "--jitter-mm nan: must be 0-30 mm"),
+        ([*evaluate, "--trials", "0"], "--trials 0: must be 1-100 per target"),
+        ([*evaluate, "--methods", "teacher,dmp"], "--methods teacher,dmp: each must be one of image_tactile_joint, image_joint"),
+        ([*evaluate, "--format", "yaml"], "--format yaml"),
+        (evaluate, f"--run {untrained}: its models are not trained yet; finish it first"),
+        (["mtrnn", "evaluate", "--run", str(other)], "--targets: these are not the targets run"),
+        (["mtrnn", "evaluate", "--run", str(cycle)], "a learning-cycle run (camera sensor), not a paper-3 run"),
+        (["mtrnn", "evaluate", "--run", ""], "--run '': must name a run folder"),
+    ]
+    for command, words in cases:
+        result = run(command, ROOT)
+        assert result.returncode == 2 and result.stderr.count("\n") == 1 and words in result.stderr, (command, result.stderr)
+    assert {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*")} == before

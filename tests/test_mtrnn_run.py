@@ -120,6 +120,27 @@ def test_plot_writes_the_figures(quick, run, tmp_path):
     assert all((tmp_path / name).stat().st_size > 1000 for name in names)
 
 
+def test_evaluate_meets_fresh_placements_of_every_target_and_leaves_the_run_alone(quick, run):
+    """`mtrnn evaluate`: the teacher wipes every side of every target at placements up to +-12 mm; the placements
+    are one seeded stream scaled by the jitter (6 mm gives half of 12 mm's); the run folder is not modified."""
+    from bootstrap.learned.run import evaluate_run
+
+    before = {p: p.stat().st_mtime_ns for p in quick.rglob("*")}
+    result = run(["mtrnn", "evaluate", "--run", str(quick), "--methods", "teacher", "--trials", "1", "--jitter-mm", "12",
+                  "--format", "json"], ROOT)
+    assert result.returncode == 0, result.stderr
+    wide = json.loads(result.stdout)
+    assert [row["method"] for row in wide["rows"]] == ["teacher"]
+    assert wide["rows"][0]["training"] == 100.0 and wide["rows"][0]["untrained"] == 100.0
+    offsets = np.array([xy for placements in wide["placements"].values() for xy in placements])
+    assert offsets.shape == (8, 2) and np.abs(offsets).max() <= 0.012 and np.abs(offsets).max() > 0.005
+    with RunLog.read(quick) as log:
+        narrow = evaluate_run(log, TARGETS, 0.006, 1, ("teacher",))
+    assert wide["redrawn"] == narrow["redrawn"] == 0
+    assert np.allclose(np.array([xy for p in narrow["placements"].values() for xy in p]), offsets / 2)
+    assert {p: p.stat().st_mtime_ns for p in quick.rglob("*")} == before
+
+
 def test_killed_in_training_and_in_an_experiment_then_resumed_equals_uninterrupted(quick, tmp_path):
     """SIGKILL while the MTRNNs train and during experiment 2, then resume: the same tables and stage keys."""
     reference = quick

@@ -148,6 +148,28 @@ def _side_rates(trials: dict[tuple[str, str], list[dict[str, Any]]], targets: li
     return row
 
 
+def evaluation_rows(result: dict[str, Any]) -> tuple[list[dict[str, Any]], tuple[str, ...]]:
+    """Rows per method of `bootstrap.learned.run.evaluate_run`'s result, and the columns.
+
+    ``training`` and ``untrained`` are the mean success (%) over the sides of those targets
+    (each side's rate over its trials, as Table V's ``mean``), then one column per target:
+    the mean over its own sides.
+    """
+    groups = result["targets"]
+    ordered = [*groups["training"], *groups["untrained"]]
+    rows = []
+    for method, by_target in result["success"].items():
+        row: dict[str, Any] = {"method": method}
+        for group in ("training", "untrained"):
+            rates = [r for t in groups[group] for r in by_target.get(t, {}).values() if r is not None]
+            row[group] = sum(rates) / len(rates) if rates else None
+        for target in ordered:
+            rates = [r for r in by_target.get(target, {}).values() if r is not None]
+            row[target] = sum(rates) / len(rates) if rates else None
+        rows.append(row)
+    return rows, ("method", "training", "untrained", *ordered)
+
+
 def stage_times(log: RunLog) -> dict[str, float]:
     """Wall time (s) the logged stages took, summed per kind (demonstration, cae, mtrnn, exp1, exp2)."""
     times: dict[str, float] = {}

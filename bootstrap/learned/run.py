@@ -26,7 +26,7 @@ from __future__ import annotations
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 import torch
@@ -319,10 +319,12 @@ class MtrnnRun:
             self._models = (cae, mtrnn, Scalers.from_dict(mtrnn_payload["scalers"]))
         return self._models
 
-    def _trial(self, target: str, k: int, experiment: str, method: str):
+    def _trial(self, target: str, k: int, experiment: str, method: str, offset: tuple[float, float] | None = None):
+        """One trial of ``method``; the placement is drawn from the key unless ``offset`` (m) is given."""
         deterministic(TORCH_THREADS)
         cae, mtrnn, scalers = self.models()
-        offset = placement_jitter(self._rng(target, k, f"{experiment}_placement"), self.preset.jitter_m)
+        if offset is None:
+            offset = placement_jitter(self._rng(target, k, f"{experiment}_placement"), self.preset.jitter_m)
         rng = self._rng(target, k, f"{experiment}_{method}")
         extra: dict[str, Any] = {}
         records: dict[str, np.ndarray] = {}
@@ -364,6 +366,145 @@ class MtrnnRun:
         folder = Path(self.log.run_dir) / WEIGHTS_DIR
         folder.mkdir(exist_ok=True)
         return folder / name
+
+
+EVALUATION: str = "evaluation"
+"""The experiment name of `evaluate_run`'s keys (never logged; disjoint from the run's own)."""
+
+MAX_EVALUATION_JITTER_M: float = 0.030
+"""The widest placement `evaluate_run` draws (m): the arm's checked workspace (docs/decisions.md, "Where the arm stands")."""
+
+
+@dataclass
+class Evaluation:
+    """A checked evaluation of a finished run (`prepare_evaluation`), its placements drawn; `run` wipes."""
+
+    run: MtrnnRun
+    jitter_m: float
+    trials: dict[str, int]
+    methods: tuple[str, ...]
+    placements: dict[tuple[str, int], tuple[float, float]]
+    redrawn: int
+
+    def __call__(self, progress: Callable[..., None] | None = None) -> dict[str, Any]:
+        """Every method on every placement; the result `evaluate_run` describes."""
+        run, log, targets = self.run, self.run.log, self.run.targets
+        run.progress = progress
+        keys = list(self.placements)
+        wiped: dict[str, dict[str, dict[str, list[bool]]]] = {m: {} for m in self.methods}
+        total = len(keys) * len(self.methods)
+        for index, ((target, k), method) in enumerate((key, m) for key in keys for m in self.methods):
+            run._report(stage=f"{EVALUATION}_{method}", object=target, trial=k, done=index, total=total)
+            payload, _ = run._trial(target, k, EVALUATION, method, self.placements[target, k])
+            sides = wiped[method].setdefault(target, {})
+            for side, value in payload["success"].items():
+                sides.setdefault(side, [])
+                if value is not None:
+                    sides[side].append(bool(value))
+        run._report(stage="done", object="", trial=0, done=total, total=total)
+        return {
+            "run": str(log.run_dir), "seed": log.config.seed,
+            "jitter_m": self.jitter_m, "run_jitter_m": run.preset.jitter_m, "trials": self.trials, "redrawn": self.redrawn,
+            "targets": {"training": training_ids(targets), "untrained": untrained_ids(targets)},
+            "placements": {t: [list(self.placements[key]) for key in keys if key[0] == t] for t in dict(keys)},
+            "success": {
+                method: {
+                    target: {side: (100.0 * float(np.mean(v)) if v else None) for side, v in sides.items()}
+                    for target, sides in by_target.items()
+                }
+                for method, by_target in wiped.items()
+            },
+        }
+
+
+def prepare_evaluation(
+    log: RunLog,
+    targets: Mapping[str, Any],
+    jitter_m: float | None = None,
+    trials: int | None = None,
+    methods: Sequence[str] = EXP2_METHODS,
+) -> Evaluation:
+    """Every check of `evaluate_run`'s inputs (BadInput) and its placements, before any trial."""
+    if targets_hash(targets) != log.config.catalog_hash:
+        raise BadInput(f"--targets: these are not the targets run {log.run_dir} was made with; give the --targets DIR it ran on")
+    with log.decoding():
+        chosen = Preset(**log.config.parameters["preset"])
+    jitter = chosen.jitter_m if jitter_m is None else float(jitter_m)
+    if not (np.isfinite(jitter) and 0.0 <= jitter <= MAX_EVALUATION_JITTER_M + 1e-12):
+        raise BadInput(f"--jitter-mm {jitter * 1000:g}: must be 0-{MAX_EVALUATION_JITTER_M * 1000:g} mm (half the placements' range in x and y)")
+    if trials is not None and not 1 <= trials <= 100:
+        raise BadInput(f"--trials {trials}: must be 1-100 per target")
+    methods = tuple(dict.fromkeys(methods))
+    unknown = [m for m in methods if m not in EXP2_METHODS]
+    if unknown or not methods:
+        raise BadInput(f"--methods {','.join(methods)}: each must be one of {', '.join(EXP2_METHODS)}")
+    if not log.has_stage(MODELS, 1, "mtrnn"):
+        raise BadInput(f"--run {log.run_dir}: its models are not trained yet; finish it first (bootstrap mtrnn run --run {log.run_dir})")
+    run = MtrnnRun(log, targets, chosen)
+    with log.decoding():
+        run.models()  # hash-checked weights; a damaged payload answers before any trial
+    counts = {"training": trials or chosen.exp2_trials, "untrained": trials or chosen.exp1_trials}
+    keys = [(t, k) for t in training_ids(targets) for k in range(1, counts["training"] + 1)]
+    keys += [(t, k) for t in untrained_ids(targets) for k in range(1, counts["untrained"] + 1)]
+    placements: dict[tuple[str, int], tuple[float, float]] = {}
+    redrawn = 0
+    for target, k in keys:
+        rng = run._rng(target, k, f"{EVALUATION}_placement")
+        for _ in range(DEMONSTRATION_DRAWS):
+            offset = placement_jitter(rng, jitter)
+            with TargetScene(targets[target], run.scene, np.random.default_rng(0), offset) as scene:
+                try:
+                    plan_joints(scene, TeachingStyle(offset_xy_m=offset))
+                except ControlError:
+                    redrawn += 1
+                    continue
+            placements[target, k] = offset
+            break
+        else:
+            raise BadInput(
+                f"--jitter-mm {jitter * 1000:g}: the arm cannot reach {target} at any of {DEMONSTRATION_DRAWS} "
+                f"placements drawn within +-{jitter * 1000:g} mm; give a smaller one"
+            )
+    return Evaluation(run, jitter, counts, methods, placements, redrawn)
+
+
+def evaluate_run(
+    log: RunLog,
+    targets: Mapping[str, Any],
+    jitter_m: float | None = None,
+    trials: int | None = None,
+    methods: Sequence[str] = EXP2_METHODS,
+    progress: Callable[..., None] | None = None,
+) -> dict[str, Any]:
+    """A finished run's kept models and its baselines on fresh placements of every target; the log is not written.
+
+    Every method of ``methods`` (`EXP2_METHODS`: the three input sets, the teacher, the
+    replay) wipes every target, training and untrained alike, ``trials`` times (default:
+    the preset's experiment 2 trials on training targets and experiment 1's on untrained
+    ones), each at a placement within +-``jitter_m`` (default: the run's own) in world x
+    and y.  Placement k of a target is drawn from the key (target, k,
+    "evaluation_placement"), a stream of uniform draws scaled by ``jitter_m``, so two
+    jitters meet the same directions; a placement the teacher's nominal plan cannot reach
+    is drawn again (counted in ``redrawn``), so every method meets the same placements.
+    The trials' scenes are seeded from (target, k, "evaluation_<method>").  The figures
+    are a pure function of the run and the arguments.
+
+    Returns
+    -------
+    dict
+        ``run``, ``seed``, ``jitter_m``, ``run_jitter_m``, ``trials`` ({"training": n,
+        "untrained": n}), ``redrawn``, ``targets`` ({"training": [ids], "untrained": [ids]}),
+        ``placements`` ({target: [[x, y] m, ...]}) and ``success``:
+        {method: {target: {side: % of trials wiped, None for a side the target lacks}}}.
+
+    Raises
+    ------
+    BadInput
+        (`prepare_evaluation`) Other targets than the run's, a jitter outside
+        0-`MAX_EVALUATION_JITTER_M`, trials outside 1-100, an unknown method, a run without
+        trained models, or a target the arm cannot reach in `DEMONSTRATION_DRAWS` draws.
+    """
+    return prepare_evaluation(log, targets, jitter_m, trials, methods)(progress)
 
 
 def generation_errors(model: MTRNN, data: np.ndarray, settle_steps: int = 0) -> np.ndarray:

@@ -9,7 +9,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from bootstrap.errors import BadInput
-from bootstrap.learned.results import TABLE_IV_COLUMNS, table_iv_rows, table_v_rows
+from bootstrap.learned.results import TABLE_IV_COLUMNS, evaluation_rows, table_iv_rows, table_v_rows
 from bootstrap.report.table import format_table
 from bootstrap.runlog import RunLog
 
@@ -80,6 +80,40 @@ def mtrnn_tables(logs: RunLog | Sequence[RunLog], fmt: str, table: str = "all") 
     if fmt in _COMMENT:
         return "\n\n".join(f"{_COMMENT[fmt]}{_TITLES[name]}\n{text}" for name, text in parts.items())
     return "\n\n".join(f"{_TITLES[name]}\n\n{text}" for name, text in parts.items())
+
+
+def evaluation_text(result: dict[str, Any], fmt: str) -> str:
+    """`bootstrap.learned.run.evaluate_run`'s result as a table per method (% of sides wiped), in one of `bootstrap.report.table.FORMATS`.
+
+    Markdown and csv/latex start with a line that says what was measured (csv and latex as a
+    comment); json is the whole result with the rows under ``rows``.
+    """
+    import json
+
+    rows, columns = evaluation_rows(result)
+    if fmt == "json":
+        return json.dumps({**result, "rows": json.loads(format_table(rows, columns, "json"))})
+    trials = result["trials"]
+    title = (
+        f"Run {result['run']} (seed {result['seed']}): fresh placements within +-{result['jitter_m'] * 1000:g} mm "
+        f"(its demonstrations and experiments: +-{result['run_jitter_m'] * 1000:g} mm); trials per target: "
+        f"{trials['training']} training, {trials['untrained']} untrained; % of sides wiped; placements redrawn "
+        f"because the teacher could not reach them: {result['redrawn']}"
+    )
+    text = format_table(rows, columns, fmt)
+    if fmt in _COMMENT:
+        return f"{_COMMENT[fmt]}{title}\n{text}"
+    return f"{title}\n\n{text}"
+
+
+def mtrnn_evaluate(log: RunLog, targets, jitter_mm: float | None, trials: int | None, methods: Sequence[str], fmt: str) -> str:
+    """Evaluate a finished run (its log open read-only) on fresh placements (`bootstrap.learned.run.evaluate_run`) with a progress display; the text to print."""
+    from bootstrap.learned.run import prepare_evaluation
+
+    evaluation = prepare_evaluation(log, targets, None if jitter_mm is None else jitter_mm / 1000.0, trials, methods)
+    with mtrnn_progress(enabled=fmt != "json") as progress:  # bad input answered above, before the display
+        result = evaluation(progress)
+    return evaluation_text(result, fmt)
 
 
 def mtrnn_run(run_dir, targets, seed: int, preset: str, as_json: bool) -> str:
