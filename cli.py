@@ -635,8 +635,11 @@ def mtrnn_plot_command(
 
 @mtrnn_app.command("evaluate")
 def mtrnn_evaluate_command(
-    run: str = typer.Option(..., "--run", help="Run directory to read (not modified); its models must be trained."),
-    targets: Optional[Path] = typer.Option(None, "--targets", help="The 3D target directory the run was made with (default: the shipped objects/targets/)."),
+    run: list[str] = typer.Option(
+        ..., "--run", metavar="DIR",
+        help="Run directory to read (not modified; its models trained); give --run several times to pool runs that differ only in their seed.",
+    ),
+    targets: Optional[Path] = typer.Option(None, "--targets", help="The 3D target directory the runs were made with (default: the shipped objects/targets/)."),
     jitter_mm: Optional[float] = typer.Option(
         None, "--jitter-mm", metavar="MM",
         help="Placements within +-MM in x and y, 0-30 (default: the run's own, 5 for the presets: a fresh sample of its experiments).",
@@ -655,15 +658,21 @@ def mtrnn_evaluate_command(
     from bootstrap.report.mtrnn_report import mtrnn_evaluate
     from bootstrap.targets import DEFAULT_TARGETS_DIR, load_targets
 
+    from bootstrap.learned.results import check_poolable
+
     _format(fmt)
     chosen = EXP2_METHODS if methods is None else tuple(m.strip() for m in methods.split(","))
-    run_dir = _run_dir(run)
+    folders = [_run_dir(text) for text in run]
     specs = load_targets(targets if targets is not None else DEFAULT_TARGETS_DIR)
-    log = _read_run(run_dir, paper3=True)
+    logs = []
     try:
-        print(mtrnn_evaluate(log, specs, jitter_mm, trials, chosen, fmt))
+        for folder in folders:
+            logs.append(_read_run(folder, paper3=True))
+        check_poolable(logs, [str(folder) for folder in folders])
+        print(mtrnn_evaluate(logs, specs, jitter_mm, trials, chosen, fmt))
     finally:
-        log.close()
+        for log in logs:
+            log.close()
 
 # ------------------------------------------------------------ end of mtrnn
 

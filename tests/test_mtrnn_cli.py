@@ -104,6 +104,7 @@ def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp
         (["mtrnn", "evaluate", "--run", str(other)], "--targets: these are not the targets run"),
         (["mtrnn", "evaluate", "--run", str(cycle)], "a learning-cycle run (camera sensor), not a paper-3 run"),
         (["mtrnn", "evaluate", "--run", ""], "--run '': must name a run folder"),
+        ([*evaluate, "--run", str(untrained)], f"--run {untrained}: seed 0 again"),
     ]
     for command, words in cases:
         result = run(command, ROOT)

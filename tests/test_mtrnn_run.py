@@ -129,9 +129,10 @@ def test_evaluate_meets_fresh_placements_of_every_target_and_leaves_the_run_alon
     result = run(["mtrnn", "evaluate", "--run", str(quick), "--methods", "teacher", "--trials", "1", "--jitter-mm", "12",
                   "--format", "json"], ROOT)
     assert result.returncode == 0, result.stderr
-    wide = json.loads(result.stdout)
-    assert [row["method"] for row in wide["rows"]] == ["teacher"]
-    assert wide["rows"][0]["training"] == 100.0 and wide["rows"][0]["untrained"] == 100.0
+    output = json.loads(result.stdout)
+    [wide] = output["runs"]
+    assert [row["method"] for row in output["rows"]] == ["teacher"]
+    assert output["rows"][0]["training"] == 100.0 and output["rows"][0]["untrained"] == 100.0
     offsets = np.array([xy for placements in wide["placements"].values() for xy in placements])
     assert offsets.shape == (8, 2) and np.abs(offsets).max() <= 0.012 and np.abs(offsets).max() > 0.005
     with RunLog.read(quick) as log:

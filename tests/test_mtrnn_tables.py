@@ -108,3 +108,39 @@ def test_the_figures_take_the_runs_own_untrained_targets(tmp_path):
     one = _run(tmp_path / "b", 0, {"untrained_only": [(True, True, True)]})
     with RunLog.read(one) as log:
         assert _figure_objects(log) == ["untrained_only"]
+
+
+def _evaluation(seed: int, full: dict[str, tuple[float, float, float | None]]) -> dict:
+    """An `evaluate_run` result of the full model and the teacher (100 % everywhere) with the given per-side rates."""
+    sides = lambda rates: dict(zip(("left", "upper", "right"), rates))  # noqa: E731
+    return {
+        "run": f"runs/m{seed}", "seed": seed, "jitter_m": 0.015, "run_jitter_m": 0.005, "redrawn": seed,
+        "trials": {"training": 6, "untrained": 3},
+        "targets": {"training": ["cube"], "untrained": ["untrained_2"]},
+        "success": {
+            "image_tactile_joint": {t: sides(r) for t, r in full.items()},
+            "teacher": {t: sides((100.0, 100.0, 100.0 if t == "cube" else None)) for t in full},
+        },
+    }
+
+
+def test_evaluation_rows_pool_runs_as_the_mean_of_their_rates_and_give_the_runs_sd():
+    """`mtrnn evaluate`'s rows: a group's rate is over its targets' sides (a side the target lacks left out);
+    several runs give the mean of the runs' rates and the sd (ddof 1) of the runs' group means."""
+    from bootstrap.learned.results import evaluation_rows
+    from bootstrap.report.mtrnn_report import evaluation_text
+
+    first = _evaluation(0, {"cube": (100.0, 50.0, 0.0), "untrained_2": (100.0, 0.0, None)})
+    second = _evaluation(1, {"cube": (100.0, 100.0, 100.0), "untrained_2": (0.0, 0.0, None)})
+    rows, columns = evaluation_rows(first)
+    assert columns == ("method", "training", "untrained", "cube", "untrained_2")
+    assert rows[0] == {"method": "image_tactile_joint", "training": 50.0, "untrained": 50.0, "cube": 50.0, "untrained_2": 50.0}
+    rows, columns = evaluation_rows([first, second])
+    assert columns[-3:] == ("runs", "training sd", "untrained sd")
+    full, teacher = rows
+    assert (full["training"], full["untrained"], full["runs"]) == (75.0, 25.0, 2)
+    assert np.isclose(full["training sd"], np.std([50.0, 100.0], ddof=1)) and np.isclose(full["untrained sd"], np.std([50.0, 0.0], ddof=1))
+    assert teacher["training"] == teacher["untrained"] == 100.0 and teacher["training sd"] == 0.0
+    text = evaluation_text([first, second], "csv")
+    assert text.startswith("# Runs runs/m0 (seed 0), runs/m1 (seed 1): fresh placements within +-15 mm") and "redrawn" in text.splitlines()[0]
+    assert json.loads(evaluation_text([first], "json"))["runs"] == [first]

@@ -148,26 +148,42 @@ def _side_rates(trials: dict[tuple[str, str], list[dict[str, Any]]], targets: li
     return row
 
 
-def evaluation_rows(result: dict[str, Any]) -> tuple[list[dict[str, Any]], tuple[str, ...]]:
-    """Rows per method of `bootstrap.learned.run.evaluate_run`'s result, and the columns.
+def evaluation_rows(results: dict[str, Any] | Sequence[dict[str, Any]]) -> tuple[list[dict[str, Any]], tuple[str, ...]]:
+    """Rows per method of one or more `bootstrap.learned.run.evaluate_run` results, and the columns.
 
     ``training`` and ``untrained`` are the mean success (%) over the sides of those targets
     (each side's rate over its trials, as Table V's ``mean``), then one column per target:
-    the mean over its own sides.
+    the mean over its own sides.  Several runs of one study (same targets, preset and
+    trials) pool their trials: every rate is the mean of the runs' rates, and the columns
+    end with ``runs`` and the sd (ddof 1) of the runs' ``training`` and ``untrained``.
     """
-    groups = result["targets"]
+    runs = [results] if isinstance(results, dict) else list(results)
+    groups = runs[0]["targets"]
     ordered = [*groups["training"], *groups["untrained"]]
+
+    def means(by_target: dict[str, dict[str, float | None]], targets: list[str]) -> float | None:
+        rates = [r for t in targets for r in by_target.get(t, {}).values() if r is not None]
+        return sum(rates) / len(rates) if rates else None
+
     rows = []
-    for method, by_target in result["success"].items():
+    for method in runs[0]["success"]:
+        per_run = [
+            {"training": means(r["success"][method], groups["training"]), "untrained": means(r["success"][method], groups["untrained"]),
+             **{t: means(r["success"][method], [t]) for t in ordered}}
+            for r in runs
+        ]
         row: dict[str, Any] = {"method": method}
-        for group in ("training", "untrained"):
-            rates = [r for t in groups[group] for r in by_target.get(t, {}).values() if r is not None]
-            row[group] = sum(rates) / len(rates) if rates else None
-        for target in ordered:
-            rates = [r for r in by_target.get(target, {}).values() if r is not None]
-            row[target] = sum(rates) / len(rates) if rates else None
+        for column in ("training", "untrained", *ordered):
+            values = [one[column] for one in per_run]
+            row[column] = None if None in values else sum(values) / len(values)
+        if len(runs) > 1:
+            row["runs"] = len(runs)
+            for group in ("training", "untrained"):
+                values = [one[group] for one in per_run]
+                row[f"{group} sd"] = None if None in values else float(np.std(values, ddof=1))
         rows.append(row)
-    return rows, ("method", "training", "untrained", *ordered)
+    columns = ("method", "training", "untrained", *ordered)
+    return rows, (*columns, "runs", "training sd", "untrained sd") if len(runs) > 1 else columns
 
 
 def stage_times(log: RunLog) -> dict[str, float]:

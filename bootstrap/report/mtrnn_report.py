@@ -82,23 +82,26 @@ def mtrnn_tables(logs: RunLog | Sequence[RunLog], fmt: str, table: str = "all") 
     return "\n\n".join(f"{_TITLES[name]}\n\n{text}" for name, text in parts.items())
 
 
-def evaluation_text(result: dict[str, Any], fmt: str) -> str:
-    """`bootstrap.learned.run.evaluate_run`'s result as a table per method (% of sides wiped), in one of `bootstrap.report.table.FORMATS`.
+def evaluation_text(results: Sequence[dict[str, Any]], fmt: str) -> str:
+    """`bootstrap.learned.run.evaluate_run` results (one per run, pooled) as a table per method (% of sides wiped).
 
-    Markdown and csv/latex start with a line that says what was measured (csv and latex as a
-    comment); json is the whole result with the rows under ``rows``.
+    In one of `bootstrap.report.table.FORMATS`: markdown, csv and latex start with a line
+    saying what was measured (a comment in csv and latex); json is ``{"runs": [result,
+    ...], "rows": [...]}``, every side and placement of every run.
     """
     import json
 
-    rows, columns = evaluation_rows(result)
+    rows, columns = evaluation_rows(results)
     if fmt == "json":
-        return json.dumps({**result, "rows": json.loads(format_table(rows, columns, "json"))})
-    trials = result["trials"]
+        return json.dumps({"runs": list(results), "rows": json.loads(format_table(rows, columns, "json"))})
+    first = results[0]
+    names = ", ".join(f"{r['run']} (seed {r['seed']})" for r in results)
+    trials = first["trials"]
     title = (
-        f"Run {result['run']} (seed {result['seed']}): fresh placements within +-{result['jitter_m'] * 1000:g} mm "
-        f"(its demonstrations and experiments: +-{result['run_jitter_m'] * 1000:g} mm); trials per target: "
+        f"{'Run' if len(results) == 1 else 'Runs'} {names}: fresh placements within +-{first['jitter_m'] * 1000:g} mm "
+        f"(demonstrations and experiments: +-{first['run_jitter_m'] * 1000:g} mm); trials per target and run: "
         f"{trials['training']} training, {trials['untrained']} untrained; % of sides wiped; placements redrawn "
-        f"because the teacher could not reach them: {result['redrawn']}"
+        f"because the teacher could not reach them: {sum(r['redrawn'] for r in results)}"
     )
     text = format_table(rows, columns, fmt)
     if fmt in _COMMENT:
@@ -106,14 +109,21 @@ def evaluation_text(result: dict[str, Any], fmt: str) -> str:
     return f"{title}\n\n{text}"
 
 
-def mtrnn_evaluate(log: RunLog, targets, jitter_mm: float | None, trials: int | None, methods: Sequence[str], fmt: str) -> str:
-    """Evaluate a finished run (its log open read-only) on fresh placements (`bootstrap.learned.run.evaluate_run`) with a progress display; the text to print."""
+def mtrnn_evaluate(
+    logs: Sequence[RunLog], targets, jitter_mm: float | None, trials: int | None, methods: Sequence[str], fmt: str
+) -> str:
+    """Evaluate finished runs (their logs open read-only) on fresh placements (`bootstrap.learned.run.evaluate_run`); the text to print.
+
+    Every run's inputs and placements are checked before the first trial; one progress
+    display follows the trials (not with json).
+    """
     from bootstrap.learned.run import prepare_evaluation
 
-    evaluation = prepare_evaluation(log, targets, None if jitter_mm is None else jitter_mm / 1000.0, trials, methods)
+    jitter_m = None if jitter_mm is None else jitter_mm / 1000.0
+    evaluations = [prepare_evaluation(log, targets, jitter_m, trials, methods) for log in logs]
     with mtrnn_progress(enabled=fmt != "json") as progress:  # bad input answered above, before the display
-        result = evaluation(progress)
-    return evaluation_text(result, fmt)
+        results = [evaluation(progress) for evaluation in evaluations]
+    return evaluation_text(results, fmt)
 
 
 def mtrnn_run(run_dir, targets, seed: int, preset: str, as_json: bool) -> str:
