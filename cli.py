@@ -23,9 +23,10 @@ import sqlite3
 import sys
 import threading
 import traceback
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Callable, Iterator, Optional
 
 import typer
 
@@ -556,6 +557,23 @@ TORCH_INSTALL = "pip install torch==2.13.0 && pip install -e '.[learned]'"
 TARGETS_HELP = "Directory of 3D target TOML files (default: the shipped objects/targets/)."
 
 
+@contextmanager
+def _pooled_runs(texts: list[str]) -> Iterator[list]:
+    """The paper-3 runs of repeated ``--run`` options, opened read-only and checked to be one study (`check_poolable`)."""
+    from bootstrap.learned.results import check_poolable
+
+    folders = [_run_dir(text) for text in texts]
+    logs = []
+    try:
+        for folder in folders:
+            logs.append(_read_run(folder, paper3=True))
+        check_poolable(logs, [str(folder) for folder in folders])
+        yield logs
+    finally:
+        for log in logs:
+            log.close()
+
+
 def _need_torch() -> None:
     import importlib.util
 
@@ -594,22 +612,12 @@ def mtrnn_table_command(
     ),
 ) -> None:
     """Print Table IV (experiment 1) and Table V (experiment 2): success rates per side, beside the paper's."""
-    from bootstrap.learned.results import check_poolable
     from bootstrap.report.mtrnn_report import check_table, mtrnn_tables
 
     _format(fmt)
     check_table(table)
-    folders = [_run_dir(text) for text in run]
-    logs = []
-    try:
-        for folder in folders:
-            logs.append(_read_run(folder, paper3=True))
-        check_poolable(logs, [str(folder) for folder in folders])
-        with logs[0].decoding():
-            print(mtrnn_tables(logs, fmt, table))
-    finally:
-        for log in logs:
-            log.close()
+    with _pooled_runs(run) as logs, logs[0].decoding():
+        print(mtrnn_tables(logs, fmt, table))
 
 
 @mtrnn_app.command("plot")
@@ -658,21 +666,11 @@ def mtrnn_evaluate_command(
     from bootstrap.report.mtrnn_report import mtrnn_evaluate
     from bootstrap.targets import DEFAULT_TARGETS_DIR, load_targets
 
-    from bootstrap.learned.results import check_poolable
-
     _format(fmt)
     chosen = EXP2_METHODS if methods is None else tuple(m.strip() for m in methods.split(","))
-    folders = [_run_dir(text) for text in run]
     specs = load_targets(targets if targets is not None else DEFAULT_TARGETS_DIR)
-    logs = []
-    try:
-        for folder in folders:
-            logs.append(_read_run(folder, paper3=True))
-        check_poolable(logs, [str(folder) for folder in folders])
+    with _pooled_runs(run) as logs:
         print(mtrnn_evaluate(logs, specs, jitter_mm, trials, chosen, fmt))
-    finally:
-        for log in logs:
-            log.close()
 
 # ------------------------------------------------------------ end of mtrnn
 
