@@ -18,6 +18,7 @@ times one CAE iteration (batch 32) on one torch thread against two. Medians over
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import statistics
 import sys
@@ -115,15 +116,24 @@ def batched_against_one_at_a_time(repeats: int) -> None:
     print(f"  2 torch threads  {per_threads[2] * 1000:7.0f} ms   ({per_threads[2] / per_threads[1]:.2f}x the one thread)")
 
 
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text}: must be a positive integer")
+    return value
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--preset", default="paper", choices=sorted(PRESETS))
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--repeats", type=int, default=15)
+    parser.add_argument("--repeats", type=_positive, default=15, help="iterations timed per case (a warm-up comes first)")
     parser.add_argument("--no-run", action="store_true", help="only part 2")
     args = parser.parse_args()
+    print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} (the thread timings mean something only on an idle machine)")
     if not args.no_run:
         whole_run(args.preset, args.seed)
+    print(f"load average {os.getloadavg()[0]:.2f} before the iterations")
     batched_against_one_at_a_time(args.repeats)
 
 

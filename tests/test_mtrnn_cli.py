@@ -91,17 +91,25 @@ def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp
     cycle = tmp_path / "cycle"
     with RunLog.open(cycle, RunConfig(0, "catalog", "camera", {}, "test")):
         pass
+    damaged = tmp_path / "damaged"
+    config = run_config(load_targets(), 0, PRESETS["quick"])
+    config.parameters["preset"]["jitter_m"] = None
+    with RunLog.open(damaged, config):
+        pass
     before = {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*")}
     evaluate = ["mtrnn", "evaluate", "--run", str(untrained)]
     cases = [
         ([*evaluate, "--jitter-mm", "31"], "--jitter-mm 31: must be 0-30 mm"),
+        ([*evaluate, "--jitter-mm", "30.00001"], "--jitter-mm 30.00001: must be 0-30 mm"),
         ([*evaluate, "--jitter-mm", "-1"], "--jitter-mm -1: must be 0-30 mm"),
         ([*evaluate, "--jitter-mm", "nan"], "--jitter-mm nan: must be 0-30 mm"),
         ([*evaluate, "--trials", "0"], "--trials 0: must be 1-100 per target"),
         ([*evaluate, "--methods", "teacher,dmp"], "--methods teacher,dmp: each must be one of image_tactile_joint, image_joint"),
+        ([*evaluate, "--methods", "teacher,"], "--methods teacher,: each must be one of"),
         ([*evaluate, "--format", "yaml"], "--format yaml"),
         (evaluate, f"--run {untrained}: its models are not trained yet; finish it first"),
-        (["mtrnn", "evaluate", "--run", str(other)], "--targets: these are not the targets run"),
+        (["mtrnn", "evaluate", "--run", str(other)], f"--targets {ROOT / 'objects' / 'targets'}: not the targets run {other} was made with"),
+        (["mtrnn", "evaluate", "--run", str(damaged)], "not a usable run log (a stage payload has the wrong shape: TypeError"),
         (["mtrnn", "evaluate", "--run", str(cycle)], "a learning-cycle run (camera sensor), not a paper-3 run"),
         (["mtrnn", "evaluate", "--run", ""], "--run '': must name a run folder"),
         ([*evaluate, "--run", str(untrained)], f"--run {untrained}: seed 0 again"),

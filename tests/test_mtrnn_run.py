@@ -142,6 +142,25 @@ def test_evaluate_meets_fresh_placements_of_every_target_and_leaves_the_run_alon
     assert {p: p.stat().st_mtime_ns for p in quick.rglob("*")} == before
 
 
+def test_evaluate_answers_a_damaged_run_before_any_trial_and_writes_nothing(quick, run, tmp_path):
+    """`mtrnn evaluate` on a copy of the run without its weights folder, and on one with a damaged demonstration
+    (read by the replay), exits 2 with one line and no progress display; the weights folder is not made again."""
+    import shutil
+
+    no_weights = tmp_path / "no_weights"
+    shutil.copytree(quick, no_weights)
+    shutil.rmtree(no_weights / "weights")
+    result = run(["mtrnn", "evaluate", "--run", str(no_weights), "--methods", "teacher"], ROOT)
+    assert result.returncode == 2 and result.stderr.count("\n") == 1 and "cannot read the weights" in result.stderr
+    assert not (no_weights / "weights").exists()
+    damaged = tmp_path / "damaged"
+    shutil.copytree(quick, damaged)
+    [telemetry] = [p for p in (damaged / "telemetry").iterdir() if p.name.startswith("big_cube_1_demonstration")]
+    telemetry.write_bytes(telemetry.read_bytes()[:100])
+    result = run(["mtrnn", "evaluate", "--run", str(damaged), "--methods", "replay"], ROOT)
+    assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
+
+
 def test_killed_in_training_and_in_an_experiment_then_resumed_equals_uninterrupted(quick, tmp_path):
     """SIGKILL while the MTRNNs train and during experiment 2, then resume: the same tables and stage keys."""
     reference = quick

@@ -13,7 +13,7 @@ the standard deviation of the runs' own means (ddof 1).
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 
@@ -68,7 +68,7 @@ def _trials(logs: RunLog | Sequence[RunLog], experiment: str) -> dict[tuple[str,
     return out
 
 
-def _rates(trials: list[dict[str, Any]]) -> dict[str, float | None]:
+def side_rates(trials: list[dict[str, Any]]) -> dict[str, float | None]:
     """Percentage of trials whose side succeeded (None for a side the target lacks)."""
     rates: dict[str, float | None] = {}
     for side in SIDES:
@@ -82,7 +82,7 @@ def table_iv_rows(logs: RunLog | Sequence[RunLog]) -> list[dict[str, Any]]:
     rows = []
     trials = _trials(logs, "exp1")
     for (target, method), payloads in trials.items():
-        rows.append({"object": target, "method": method, "trials": len(payloads), **_rates(payloads)})
+        rows.append({"object": target, "method": method, "trials": len(payloads), **side_rates(payloads)})
     rows.sort(key=lambda row: (row["object"], _method_order(row["method"])))
     if rows and {row["object"] for row in rows} <= set(PAPER_TABLE_IV):
         for target, (left, upper, right) in PAPER_TABLE_IV.items():
@@ -110,7 +110,7 @@ def table_v_rows(logs: RunLog | Sequence[RunLog]) -> tuple[list[dict[str, Any]],
     for run_trials in per_run:
         for key, payloads in run_trials.items():
             trials.setdefault(key, []).extend(payloads)
-    targets = sorted({target for target, _ in trials}, key=lambda t: (PAPER_TARGETS.index(t) if t in PAPER_TARGETS else 99, t))
+    targets = sorted({target for target, _ in trials}, key=_target_order)
     methods = sorted({method for _, method in trials}, key=_method_order)
     rows = []
     for method in methods:
@@ -138,14 +138,22 @@ def table_v_rows(logs: RunLog | Sequence[RunLog]) -> tuple[list[dict[str, Any]],
 def _side_rates(trials: dict[tuple[str, str], list[dict[str, Any]]], targets: list[str], method: str) -> dict[str, Any]:
     """``<target> L|U|R`` (%) of one method and their ``mean`` over the sides the targets have."""
     row: dict[str, Any] = {}
-    values = []
     for target in targets:
-        for side, rate in _rates(trials.get((target, method), [])).items():
+        for side, rate in side_rates(trials.get((target, method), [])).items():
             row[f"{target} {side[0].upper()}"] = rate
-            if rate is not None:
-                values.append(rate)
-    row["mean"] = sum(values) / len(values) if values else None
+    row["mean"] = mean_rate(row.values())
     return row
+
+
+def mean_rate(rates: Iterable[float | None]) -> float | None:
+    """The mean of the rates that exist (a side a target lacks is None); None when none does."""
+    values = [rate for rate in rates if rate is not None]
+    return sum(values) / len(values) if values else None
+
+
+def _target_order(target: str) -> tuple[int, str]:
+    """The paper's training objects in its order, then the others by name."""
+    return (PAPER_TARGETS.index(target) if target in PAPER_TARGETS else len(PAPER_TARGETS), target)
 
 
 def evaluation_rows(results: dict[str, Any] | Sequence[dict[str, Any]]) -> tuple[list[dict[str, Any]], tuple[str, ...]]:
@@ -158,15 +166,14 @@ def evaluation_rows(results: dict[str, Any] | Sequence[dict[str, Any]]) -> tuple
     end with ``runs`` and the sd (ddof 1) of the runs' ``training`` and ``untrained``.
     """
     runs = [results] if isinstance(results, dict) else list(results)
-    groups = runs[0]["targets"]
+    groups = {group: sorted(ids, key=_target_order) for group, ids in runs[0]["targets"].items()}
     ordered = [*groups["training"], *groups["untrained"]]
 
     def means(by_target: dict[str, dict[str, float | None]], targets: list[str]) -> float | None:
-        rates = [r for t in targets for r in by_target.get(t, {}).values() if r is not None]
-        return sum(rates) / len(rates) if rates else None
+        return mean_rate(rate for t in targets for rate in by_target.get(t, {}).values())
 
     rows = []
-    for method in runs[0]["success"]:
+    for method in sorted(runs[0]["success"], key=_method_order):
         per_run = [
             {"training": means(r["success"][method], groups["training"]), "untrained": means(r["success"][method], groups["untrained"]),
              **{t: means(r["success"][method], [t]) for t in ordered}}

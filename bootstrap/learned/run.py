@@ -53,6 +53,7 @@ from bootstrap.learned.teacher import (
 from bootstrap.learned.training import (
     CheckpointSelection, deterministic, load_weights, pick_restarts, save_weights, train_cae_drawn, train_mtrnn,
 )
+from bootstrap.learned.results import side_rates
 from bootstrap.learned.wipe_rule import side_coverage, side_success
 from bootstrap.runlog import RunConfig, RunLog
 from bootstrap.seeding import check_seed
@@ -222,7 +223,7 @@ class MtrnnRun:
         seed = self.log.stage_seed(MODELS, 1, "cae")
         total = self.preset.cae_iterations
         model, losses, quality = train_cae_drawn(frames, total, seed, lambda **f: self._report(object=MODELS, trial=0, **f))
-        path = self._weights_path("cae.npz")
+        path = self._weights_path("cae.npz", create=True)
         sha = save_weights(path, model)
         features = encode(model, frames).reshape(*images.shape[:2], -1)
         payload = {
@@ -252,7 +253,7 @@ class MtrnnRun:
         selection.restore_best(trained)
         kept = pick_restarts(selection.best_scores(len(masks)), losses[-1], len(names))
         model = trained.subset(kept)
-        path = self._weights_path("mtrnn.npz")
+        path = self._weights_path("mtrnn.npz", create=True)
         sha = save_weights(path, model)
         with torch.no_grad():
             batch = torch.from_numpy(data.astype(np.float32)).unsqueeze(0).expand(len(names), -1, -1, -1).contiguous()
@@ -362,9 +363,11 @@ class MtrnnRun:
             "contact_share": float(pressed.mean()),
         }
 
-    def _weights_path(self, name: str) -> Path:
+    def _weights_path(self, name: str, create: bool = False) -> Path:
+        """The weight file ``name`` in the run's weights folder (made first when ``create``: a reader never writes)."""
         folder = Path(self.log.run_dir) / WEIGHTS_DIR
-        folder.mkdir(exist_ok=True)
+        if create:
+            folder.mkdir(exist_ok=True)
         return folder / name
 
 
@@ -372,12 +375,30 @@ EVALUATION: str = "evaluation"
 """The experiment name of `evaluate_run`'s keys (never logged; disjoint from the run's own)."""
 
 MAX_EVALUATION_JITTER_M: float = 0.030
-"""The widest placement `evaluate_run` draws (m): the arm's checked workspace (docs/decisions.md, "Where the arm stands")."""
+"""The widest placement `evaluate_run` draws (m): ours, six times the demonstrations' +-5 mm.
+
+At +-30 mm the teacher could not reach 6 of the 24 first draws of seed 6 (they were drawn again)."""
 
 
 @dataclass
 class Evaluation:
-    """A checked evaluation of a finished run (`prepare_evaluation`), its placements drawn; `run` wipes."""
+    """An evaluation checked and planned by `prepare_evaluation`; calling it runs the trials.
+
+    Attributes
+    ----------
+    run : MtrnnRun
+        The run read (its log open read-only), with the run's own preset.
+    jitter_m : float
+        Half-range of the placements in world x and y (m).
+    trials : dict
+        Trials per target: ``{"training": n, "untrained": n}``.
+    methods : tuple of str
+        The methods, each of `EXP2_METHODS`, in the order given.
+    placements : dict
+        (target, k) -> placement offset (x, y) in m, k = 1..trials, every method's.
+    redrawn : int
+        Placements drawn again because the teacher's nominal plan could not reach them.
+    """
 
     run: MtrnnRun
     jitter_m: float
@@ -391,29 +412,20 @@ class Evaluation:
         run, log, targets = self.run, self.run.log, self.run.targets
         run.progress = progress
         keys = list(self.placements)
-        wiped: dict[str, dict[str, dict[str, list[bool]]]] = {m: {} for m in self.methods}
+        trials: dict[str, dict[str, list[dict[str, Any]]]] = {m: {} for m in self.methods}
         total = len(keys) * len(self.methods)
         for index, ((target, k), method) in enumerate((key, m) for key in keys for m in self.methods):
             run._report(stage=f"{EVALUATION}_{method}", object=target, trial=k, done=index, total=total)
             payload, _ = run._trial(target, k, EVALUATION, method, self.placements[target, k])
-            sides = wiped[method].setdefault(target, {})
-            for side, value in payload["success"].items():
-                sides.setdefault(side, [])
-                if value is not None:
-                    sides[side].append(bool(value))
+            trials[method].setdefault(target, []).append(payload)
         run._report(stage="done", object="", trial=0, done=total, total=total)
+        run._models = run._demos = None  # pooled runs do not hold every run's models and frames at once
         return {
             "run": str(log.run_dir), "seed": log.config.seed,
             "jitter_m": self.jitter_m, "run_jitter_m": run.preset.jitter_m, "trials": self.trials, "redrawn": self.redrawn,
             "targets": {"training": training_ids(targets), "untrained": untrained_ids(targets)},
             "placements": {t: [list(self.placements[key]) for key in keys if key[0] == t] for t in dict(keys)},
-            "success": {
-                method: {
-                    target: {side: (100.0 * float(np.mean(v)) if v else None) for side, v in sides.items()}
-                    for target, sides in by_target.items()
-                }
-                for method, by_target in wiped.items()
-            },
+            "success": {method: {target: side_rates(payloads) for target, payloads in by_target.items()} for method, by_target in trials.items()},
         }
 
 
@@ -426,24 +438,29 @@ def prepare_evaluation(
 ) -> Evaluation:
     """Every check of `evaluate_run`'s inputs (BadInput) and its placements, before any trial."""
     if targets_hash(targets) != log.config.catalog_hash:
-        raise BadInput(f"--targets: these are not the targets run {log.run_dir} was made with; give the --targets DIR it ran on")
-    with log.decoding():
+        folder = Path(next(iter(targets.values())).source).parent if targets else "(none)"
+        raise BadInput(f"--targets {folder}: not the targets run {log.run_dir} was made with; give the --targets DIR it ran on")
+    with log.decoding():  # a damaged config is a damaged log
         chosen = Preset(**log.config.parameters["preset"])
-    jitter = chosen.jitter_m if jitter_m is None else float(jitter_m)
+        run_jitter_m, exp1_trials, exp2_trials = float(chosen.jitter_m), int(chosen.exp1_trials), int(chosen.exp2_trials)
+    jitter = run_jitter_m if jitter_m is None else float(jitter_m)
     if not (np.isfinite(jitter) and 0.0 <= jitter <= MAX_EVALUATION_JITTER_M + 1e-12):
-        raise BadInput(f"--jitter-mm {jitter * 1000:g}: must be 0-{MAX_EVALUATION_JITTER_M * 1000:g} mm (half the placements' range in x and y)")
+        raise BadInput(f"--jitter-mm {jitter * 1000:.10g}: must be 0-{MAX_EVALUATION_JITTER_M * 1000:g} mm (half the placements' range in x and y)")
     if trials is not None and not 1 <= trials <= 100:
         raise BadInput(f"--trials {trials}: must be 1-100 per target")
-    methods = tuple(dict.fromkeys(methods))
-    unknown = [m for m in methods if m not in EXP2_METHODS]
-    if unknown or not methods:
-        raise BadInput(f"--methods {','.join(methods)}: each must be one of {', '.join(EXP2_METHODS)}")
+    given = list(methods)
+    methods = tuple(dict.fromkeys(given))
+    if not methods or any(m not in EXP2_METHODS for m in methods):
+        raise BadInput(f"--methods {','.join(given)}: each must be one of {', '.join(EXP2_METHODS)}")
     if not log.has_stage(MODELS, 1, "mtrnn"):
         raise BadInput(f"--run {log.run_dir}: its models are not trained yet; finish it first (bootstrap mtrnn run --run {log.run_dir})")
     run = MtrnnRun(log, targets, chosen)
-    with log.decoding():
-        run.models()  # hash-checked weights; a damaged payload answers before any trial
-    counts = {"training": trials or chosen.exp2_trials, "untrained": trials or chosen.exp1_trials}
+    with log.decoding():  # weights (hash-checked) and what the replay reads: a damaged run answers before any trial
+        run.models()
+        if "replay" in methods:
+            run._demo_arrays()
+            log.load_telemetry(MODELS, 1, "cae")
+    counts = {"training": trials or exp2_trials, "untrained": trials or exp1_trials}
     keys = [(t, k) for t in training_ids(targets) for k in range(1, counts["training"] + 1)]
     keys += [(t, k) for t in untrained_ids(targets) for k in range(1, counts["untrained"] + 1)]
     placements: dict[tuple[str, int], tuple[float, float]] = {}
@@ -476,7 +493,9 @@ def evaluate_run(
     methods: Sequence[str] = EXP2_METHODS,
     progress: Callable[..., None] | None = None,
 ) -> dict[str, Any]:
-    """A finished run's kept models and its baselines on fresh placements of every target; the log is not written.
+    """A run's kept models and its baselines on fresh placements of every target; the run is not written.
+
+    The run's models must be trained; its experiments need not have run.
 
     Every method of ``methods`` (`EXP2_METHODS`: the three input sets, the teacher, the
     replay) wipes every target, training and untrained alike, ``trials`` times (default:
@@ -484,10 +503,10 @@ def evaluate_run(
     ones), each at a placement within +-``jitter_m`` (default: the run's own) in world x
     and y.  Placement k of a target is drawn from the key (target, k,
     "evaluation_placement"), a stream of uniform draws scaled by ``jitter_m``, so two
-    jitters meet the same directions; a placement the teacher's nominal plan cannot reach
-    is drawn again (counted in ``redrawn``), so every method meets the same placements.
-    The trials' scenes are seeded from (target, k, "evaluation_<method>").  The figures
-    are a pure function of the run and the arguments.
+    jitters meet the same directions where neither was redrawn.  A placement the teacher's
+    nominal plan cannot reach is drawn again from the stream (counted in ``redrawn``); every
+    method meets the same placements.  The trials' scenes are seeded from (target, k,
+    "evaluation_<method>").  The figures are a pure function of the run and the arguments.
 
     Returns
     -------
