@@ -105,7 +105,7 @@ def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp
         ([*evaluate, "--jitter-mm", "nan"], "--jitter-mm nan: must be 0-30 mm"),
         ([*evaluate, "--trials", "0"], "--trials 0: must be 1-100 per target"),
         ([*evaluate, "--methods", "teacher,dmp"], "--methods teacher,dmp: each must be one of image_tactile_joint, image_joint"),
-        ([*evaluate, "--methods", "teacher,"], "--methods teacher,: each must be one of"),
+        ([*evaluate, "--methods", "teacher,teacher,dmp"], "--methods teacher,teacher,dmp: each must be one of"),
         ([*evaluate, "--format", "yaml"], "--format yaml"),
         (evaluate, f"--run {untrained}: its models are not trained yet; finish it first"),
         (["mtrnn", "evaluate", "--run", str(other)], f"--targets {ROOT / 'objects' / 'targets'}: not the targets run {other} was made with"),
