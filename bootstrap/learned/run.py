@@ -46,6 +46,7 @@ from bootstrap.learned.teacher import (
     TeachingStyle,
     check_reachable,
     home_pose,
+    nominal_plan_error,
     placement_jitter,
     plan_joints,
     sample_style,
@@ -147,6 +148,7 @@ class MtrnnRun:
     def __post_init__(self) -> None:
         self._models: tuple[CAE, MTRNN, Scalers] | None = None
         self._demos: dict[str, Any] | None = None
+        self._first: np.ndarray | None = None
 
     # ---------------------------------------------------------------- driver
     def plan(self) -> list[tuple[str, int, str]]:
@@ -215,6 +217,12 @@ class MtrnnRun:
                 "images": np.array([e.images for e in episodes]),
             }
         return self._demos
+
+    def _first_features(self) -> np.ndarray:
+        """The CAE features of every demonstration's first frame (demonstrations, 15), read from the log once."""
+        if self._first is None:
+            self._first = self.log.load_telemetry(MODELS, 1, "cae")["features"][:, 0]
+        return self._first
 
     def _train_cae(self):
         deterministic(TORCH_THREADS)
@@ -337,8 +345,7 @@ class MtrnnRun:
                 commander: Any = ReplayCommander(waypoints)
             elif method == "replay":
                 demos = self._demo_arrays()
-                first = self.log.load_telemetry(MODELS, 1, "cae")["features"][:, 0]
-                commander = NearestReplay(cae, first, demos["commands"], demos["names"])
+                commander = NearestReplay(cae, self._first_features(), demos["commands"], demos["names"])
             else:
                 index = list(self.log.get_stage(MODELS, 1, "mtrnn")["input_sets"]).index(method)
                 commander = MTRNNPolicy(cae, mtrnn.subset([index]), scalers, self.preset.settle_steps)
@@ -419,7 +426,7 @@ class Evaluation:
             payload, _ = run._trial(target, k, EVALUATION, method, self.placements[target, k])
             trials[method].setdefault(target, []).append(payload)
         run._report(stage="done", object="", trial=0, done=total, total=total)
-        run._models = run._demos = None  # pooled runs do not hold every run's models and frames at once
+        run._models = run._demos = run._first = None  # pooled runs do not hold every run's models and frames at once
         return {
             "run": str(log.run_dir), "seed": log.config.seed,
             "jitter_m": self.jitter_m, "run_jitter_m": run.preset.jitter_m, "trials": self.trials, "redrawn": self.redrawn,
@@ -459,7 +466,7 @@ def prepare_evaluation(
         run.models()
         if "replay" in methods:
             run._demo_arrays()
-            log.load_telemetry(MODELS, 1, "cae")
+            run._first_features()
     counts = {"training": trials or exp2_trials, "untrained": trials or exp1_trials}
     keys = [(t, k) for t in training_ids(targets) for k in range(1, counts["training"] + 1)]
     keys += [(t, k) for t in untrained_ids(targets) for k in range(1, counts["untrained"] + 1)]
@@ -469,18 +476,14 @@ def prepare_evaluation(
         rng = run._rng(target, k, f"{EVALUATION}_placement")
         for _ in range(DEMONSTRATION_DRAWS):
             offset = placement_jitter(rng, jitter)
-            with TargetScene(targets[target], run.scene, np.random.default_rng(0), offset) as scene:
-                try:
-                    plan_joints(scene, TeachingStyle(offset_xy_m=offset))
-                except ControlError:
-                    redrawn += 1
-                    continue
-            placements[target, k] = offset
-            break
+            if nominal_plan_error(targets[target], run.scene, offset) is None:
+                placements[target, k] = offset
+                break
+            redrawn += 1
         else:
             raise BadInput(
-                f"--jitter-mm {jitter * 1000:g}: the arm cannot reach {target} at any of {DEMONSTRATION_DRAWS} "
-                f"placements drawn within +-{jitter * 1000:g} mm; give a smaller one"
+                f"--jitter-mm {jitter * 1000:.10g}: the arm cannot reach {target} at any of {DEMONSTRATION_DRAWS} "
+                f"placements drawn within +-{jitter * 1000:.10g} mm; give a smaller one"
             )
     return Evaluation(run, jitter, counts, methods, placements, redrawn)
 

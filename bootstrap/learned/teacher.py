@@ -20,7 +20,7 @@ interpolates at the control rate.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from typing import Mapping
 
 import numpy as np
@@ -278,18 +278,25 @@ def check_reachable(targets: Mapping[str, TargetSpec], config: TargetSceneConfig
     BadInput
         Naming the target's file, its size and what the arm failed to reach.
     """
-    style = TeachingStyle()
     corners = [(sx * jitter_m, sy * jitter_m) for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)]
     for spec in targets.values():
         for offset in corners:
-            with TargetScene(spec, config, np.random.default_rng(0), offset) as scene:
-                try:
-                    plan_joints(scene, replace(style, offset_xy_m=offset))
-                except ControlError as error:
-                    size = f"{spec.bottom_width_mm:g}/{'-' if spec.upper_width_mm is None else f'{spec.upper_width_mm:g}'}/{spec.height_mm:g} mm"
-                    raise BadInput(
-                        f"{spec.source}: the arm cannot wipe this {spec.profile} ({size}, placed "
-                        f"{offset[0] * 1000:+.0f}/{offset[1] * 1000:+.0f} mm): {error}; the shipped targets "
-                        f"(objects/targets) are all reachable"
-                    ) from None
+            error = nominal_plan_error(spec, config, offset)
+            if error is not None:
+                size = f"{spec.bottom_width_mm:g}/{'-' if spec.upper_width_mm is None else f'{spec.upper_width_mm:g}'}/{spec.height_mm:g} mm"
+                raise BadInput(
+                    f"{spec.source}: the arm cannot wipe this {spec.profile} ({size}, placed "
+                    f"{offset[0] * 1000:+.0f}/{offset[1] * 1000:+.0f} mm): {error}; the shipped targets "
+                    f"(objects/targets) are all reachable"
+                )
+
+
+def nominal_plan_error(spec: TargetSpec, config: TargetSceneConfig, offset_xy_m: tuple[float, float]) -> ControlError | None:
+    """Why the teacher's nominal plan (5 mm press, nominal speeds) fails for ``spec`` placed at ``offset_xy_m`` (m); None if the arm can follow it."""
+    with TargetScene(spec, config, np.random.default_rng(0), offset_xy_m) as scene:
+        try:
+            plan_joints(scene, TeachingStyle(offset_xy_m=offset_xy_m))
+        except ControlError as error:
+            return error
+    return None
 

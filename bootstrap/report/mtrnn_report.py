@@ -112,7 +112,7 @@ def evaluation_text(results: Sequence[dict[str, Any]], fmt: str) -> str:
 def mtrnn_evaluate(
     logs: Sequence[RunLog], targets, jitter_mm: float | None, trials: int | None, methods: Sequence[str], fmt: str
 ) -> str:
-    """Evaluate finished runs (their logs open read-only) on fresh placements (`bootstrap.learned.run.evaluate_run`); the text to print.
+    """Evaluate runs with trained models (their logs open read-only) on fresh placements (`bootstrap.learned.run.evaluate_run`); the text to print.
 
     Every run's inputs and placements are checked before the first trial; one progress
     display follows the trials (not with json).
