@@ -118,3 +118,28 @@ def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp
         result = run(command, ROOT)
         assert result.returncode == 2 and result.stderr.count("\n") == 1 and words in result.stderr, (command, result.stderr)
     assert {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*")} == before
+
+
+def test_other_targets_than_the_runs_are_refused_naming_the_runs_own(run, tmp_path):
+    """`mtrnn run` (resuming) and `mtrnn evaluate` on a run made with a user's --targets, given other targets
+    (the shipped ones by default), exit 2 with one line naming the targets in the run's log; nothing is written."""
+    pytest.importorskip("torch")
+    from bootstrap.learned.run import PRESETS, run_config
+    from bootstrap.runlog import RunLog
+    from bootstrap.targets import load_targets
+
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    for name in ("big_cube", "untrained_2"):
+        (mine / f"{name}.toml").write_text((ROOT / "objects" / "targets" / f"{name}.toml").read_text())
+    (mine / "crate.toml").write_text((ROOT / "objects" / "targets" / "small_cube.toml").read_text().replace('"small cube"', '"crate"'))
+    made = tmp_path / "made"
+    with RunLog.open(made, run_config(load_targets(mine), 0, PRESETS["quick"])) as log:
+        log.record_stage("crate", 1, "demonstration", {"style": {}}, None)
+    before = {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*")}
+    expected = f"--targets {ROOT / 'objects' / 'targets'}: not the targets run {made} was made with (targets in its log: crate); give the --targets DIR it ran on"
+    for command in (["mtrnn", "run", "--run", str(made), "--preset", "quick"], ["mtrnn", "evaluate", "--run", str(made)]):
+        result = run(command, ROOT)
+        assert result.returncode == 2, result.stderr
+        assert result.stderr.strip().splitlines() == [f"bootstrap: {expected}"], result.stderr
+    assert {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*")} == before

@@ -57,6 +57,7 @@ from bootstrap.learned.training import (
 from bootstrap.learned.results import side_rates
 from bootstrap.learned.wipe_rule import side_coverage, side_success
 from bootstrap.runlog import RunConfig, RunLog
+from bootstrap.runlog.database import database_path
 from bootstrap.seeding import check_seed
 from bootstrap.sim.target_scene import TargetScene, TargetSceneConfig
 from bootstrap.targets import targets_hash
@@ -444,9 +445,7 @@ def prepare_evaluation(
     methods: Sequence[str] = EXP2_METHODS,
 ) -> Evaluation:
     """Every check of `evaluate_run`'s inputs (BadInput) and its placements, before any trial."""
-    if targets_hash(targets) != log.config.catalog_hash:
-        folder = Path(next(iter(targets.values())).source).parent if targets else "(none)"
-        raise BadInput(f"--targets {folder}: not the targets run {log.run_dir} was made with; give the --targets DIR it ran on")
+    check_run_targets(log, targets)
     with log.decoding():  # a damaged config is a damaged log
         chosen = Preset(**log.config.parameters["preset"])
         run_jitter_m, exp1_trials, exp2_trials = float(chosen.jitter_m), int(chosen.exp1_trials), int(chosen.exp2_trials)
@@ -576,6 +575,21 @@ def run_mtrnn(
 def open_run(run_dir: Path, targets: Mapping[str, Any], seed: int, chosen: Preset) -> RunLog:
     """The run's log, created or resumed (`RunLog.open`: BadInput for a folder that is not this run's).
 
-    ``chosen`` is the preset `check_inputs` returned for these inputs.
+    ``chosen`` is the preset `check_inputs` returned for these inputs.  A run resumed with
+    other targets is refused by `check_run_targets`, which names the run's own.
     """
+    if database_path(Path(run_dir)).is_file():
+        with RunLog.read(run_dir) as existing:
+            if existing.config.sensor == RUN_KIND:
+                check_run_targets(existing, targets)
     return RunLog.open(run_dir, run_config(targets, seed, chosen))
+
+
+def check_run_targets(log: RunLog, targets: Mapping[str, Any]) -> None:
+    """BadInput unless ``targets`` are the ones the run was made with (their hash), naming the run's own."""
+    if targets_hash(targets) == log.config.catalog_hash:
+        return
+    folder = Path(next(iter(targets.values())).source).parent if targets else "(none)"
+    met = sorted({record.object for record in log.stages()} - {MODELS})
+    named = f" (targets in its log: {', '.join(met)})" if met else ""
+    raise BadInput(f"--targets {folder}: not the targets run {log.run_dir} was made with{named}; give the --targets DIR it ran on")
