@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from bootstrap.learned.results import table_iv_rows, table_v_rows
 from bootstrap.runlog import RunConfig, RunLog
@@ -108,6 +109,21 @@ def test_the_figures_take_the_runs_own_untrained_targets(tmp_path):
     one = _run(tmp_path / "b", 0, {"untrained_only": [(True, True, True)]})
     with RunLog.read(one) as log:
         assert _figure_objects(log) == ["untrained_only"]
+
+
+def test_the_video_of_a_run_without_untrained_targets_says_so(tmp_path):
+    """`--video` shows experiment 1's first learned trial: a run whose experiment 2 ran without any experiment 1
+    trial has no untrained target, which the refusal names; a run without either is not finished yet."""
+    from bootstrap.errors import BadInput
+    from bootstrap.report.mtrnn_plots import _figure_objects, _video_frames
+
+    trained_only = _run(tmp_path / "a", 0, {"cube": [(True, True, True)]})
+    with RunLog.read(trained_only) as log, pytest.raises(BadInput, match="has no untrained target; the video is experiment 1"):
+        _video_frames(log, _figure_objects(log))
+    with RunLog.open(tmp_path / "b", RunConfig(0, "targets", "mtrnn", SETTINGS, "test")):
+        pass
+    with RunLog.read(tmp_path / "b") as log, pytest.raises(BadInput, match="no frames of experiment 1's first learned trial yet"):
+        _video_frames(log, _figure_objects(log))
 
 
 def _evaluation(seed: int, full: dict[str, tuple[float, float, float | None]]) -> dict:

@@ -138,6 +138,9 @@ def _video_frames(log: RunLog, figure_objects: list[str]) -> np.ndarray:
     """Experiment 1's first learned trial on the first figure object, as the camera saw it (N, H, W, 3) uint8."""
     arrays = log.load_telemetry(figure_objects[0], 1, EXP1_LEARNED) if figure_objects else {}
     if not arrays or "trial_images" not in arrays:
+        if not figure_objects and any(r.stage.startswith("exp2_") for r in log.stages()):
+            # experiment 2 runs after experiment 1, so a run with its trials and none of experiment 1's has no untrained target
+            raise BadInput(f"--video: run {log.run_dir} has no untrained target; the video is experiment 1's first learned trial")
         raise BadInput(f"--video: run {log.run_dir} has no frames of experiment 1's first learned trial yet")
     return arrays["trial_images"]
 
