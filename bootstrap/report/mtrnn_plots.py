@@ -27,7 +27,7 @@ from sklearn.decomposition import PCA  # noqa: E402
 
 from bootstrap.errors import BadInput, BootstrapError  # noqa: E402
 from bootstrap.files import atomic_path, make_output_dir  # noqa: E402
-from bootstrap.learned.keys import CS_STEP, EXP1_LEARNED, FORCE_THRESHOLD_N, MODELS  # noqa: E402
+from bootstrap.learned.keys import CS_STEP, EXP1_LEARNED, FORCE_THRESHOLD_N, FULL_MODEL, MODELS  # noqa: E402
 from bootstrap.learned.normalise import Ranges  # noqa: E402
 from bootstrap.report.figures import save_figure  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
@@ -138,8 +138,8 @@ def _video_frames(log: RunLog, figure_objects: list[str]) -> np.ndarray:
     """Experiment 1's first learned trial on the first figure object, as the camera saw it (N, H, W, 3) uint8."""
     arrays = log.load_telemetry(figure_objects[0], 1, EXP1_LEARNED) if figure_objects else {}
     if not arrays or "trial_images" not in arrays:
-        if not figure_objects and any(r.stage.startswith("exp2_") for r in log.stages()):
-            # experiment 2 runs after experiment 1, so a run with its trials and none of experiment 1's has no untrained target
+        if not figure_objects and log.stages(stage=f"exp2_{FULL_MODEL}"):
+            # experiment 2 runs after experiment 1: its trials without any of experiment 1's mean no untrained target
             raise BadInput(f"--video: run {log.run_dir} has no untrained target; the video is experiment 1's first learned trial")
         raise BadInput(f"--video: run {log.run_dir} has no frames of experiment 1's first learned trial yet")
     return arrays["trial_images"]
