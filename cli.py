@@ -608,10 +608,10 @@ def mtrnn_table_command(
     ),
     fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
     table: str = typer.Option(
-        "all", "--table", help="iv, v or all (both; in csv and latex each follows a comment line naming it).",
+        "all", "--table", help="iv, v, diff (the paired differences: the full model minus each method, per run and over the runs with a 95 % t-interval) or all (in csv and latex each follows a comment line naming it).",
     ),
 ) -> None:
-    """Print Table IV (experiment 1) and Table V (experiment 2): success rates per side, beside the paper's."""
+    """Print Table IV (experiment 1) and Table V (experiment 2): success rates per side, beside the paper's; then the paired differences."""
     from bootstrap.report.mtrnn_report import check_table, mtrnn_tables
 
     _format(fmt)

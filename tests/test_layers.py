@@ -16,7 +16,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 LAYERS: tuple[frozenset[str], ...] = (
-    frozenset({"errors", "seeding", "geometry", "files", "records", "shapes", "surfaces", "catalog", "targets", "__init__"}),
+    frozenset({"errors", "seeding", "geometry", "files", "records", "shapes", "surfaces", "catalog", "targets", "intervals", "__init__"}),
     frozenset({"primitives", "perception", "haptic", "models", "dirt", "runlog"}),
     frozenset({"sim"}),
     frozenset({"skills"}),

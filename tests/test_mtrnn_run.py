@@ -16,7 +16,7 @@ import pytest
 
 pytest.importorskip("torch")
 
-from bootstrap.learned.results import TABLE_IV_COLUMNS, table_iv_rows, table_v_rows  # noqa: E402
+from bootstrap.learned.results import TABLE_IV_COLUMNS, table_difference_rows, table_iv_rows, table_v_rows  # noqa: E402
 from bootstrap.learned.keys import MODELS  # noqa: E402
 from bootstrap.learned.run import run_mtrnn  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
@@ -108,7 +108,7 @@ def test_tables_have_every_trial(quick, run):
         result = run(["mtrnn", "table", "--run", str(quick), "--format", fmt], ROOT)
         assert result.returncode == 0, result.stderr
     parsed = json.loads(run(["mtrnn", "table", "--run", str(quick), "--format", "json"], ROOT).stdout)
-    assert set(parsed) == {"table_iv", "table_v"}
+    assert set(parsed) == {"table_iv", "table_v", "differences"}
 
 
 def test_plot_writes_the_figures(quick, run, tmp_path):
@@ -190,6 +190,7 @@ def test_killed_in_training_and_in_an_experiment_then_resumed_equals_uninterrupt
     try:
         assert resumed["table_iv"] == json.loads(json.dumps(table_iv_rows(log)))
         assert resumed["table_v"] == json.loads(json.dumps(table_v_rows(log)[0]))
+        assert resumed["differences"] == json.loads(json.dumps(table_difference_rows(log)))
         for obj, k, stage in stage_keys(reference):
             if stage in ("cae", "mtrnn"):
                 a = RunLog.read(run)

@@ -46,6 +46,48 @@ def test_pooled_rates_are_over_every_runs_trials_and_the_sd_over_the_runs_means(
     assert [(r["trials"], r["left"], r["upper"], r["right"]) for r in iv if r["method"] != "paper"] == [(2, 100.0, 50.0, 100.0)]
 
 
+def _trials(folder: Path, seed: int, experiment: str, wiped: dict[str, list[float]]) -> Path:
+    """A run log whose methods each wiped, on one target of ``experiment``, the given share of its three sides per trial."""
+    with RunLog.open(folder, RunConfig(seed, "targets", "mtrnn", SETTINGS, "test")) as log:
+        for method, shares in wiped.items():
+            for k, share in enumerate(shares, start=1):
+                n = round(3 * share)
+                success = dict(zip(("left", "upper", "right"), [True] * n + [False] * (3 - n)))
+                log.record_stage("target", k, f"{experiment}_{method}", {"success": success})
+    return folder
+
+
+def test_paired_differences_are_per_run_then_a_t_interval_over_the_runs(run, tmp_path):
+    """Each run's difference is the full model's mean over the sides minus the other method's on its own trials;
+    over the runs: their mean, sd (ddof 1) and 95 % Student's t interval; one run has no spread."""
+    from scipy import stats
+
+    from bootstrap.learned.results import table_difference_rows
+
+    shares = {0: ([1, 2 / 3], [1 / 3, 1 / 3]), 1: ([1, 1], [1, 2 / 3]), 2: ([0, 1 / 3], [1 / 3, 0])}
+    folders = [
+        _trials(tmp_path / f"r{seed}", seed, "exp1", {"image_tactile_joint": full, "replay": replay})
+        for seed, (full, replay) in shares.items()
+    ]
+    per_run = [100 * (np.mean(full) - np.mean(replay)) for full, replay in shares.values()]
+    logs = [RunLog.read(folder) for folder in folders]
+    try:
+        (row,) = table_difference_rows(logs)
+        (single,) = table_difference_rows(logs[0])
+    finally:
+        for log in logs:
+            log.close()
+    half = stats.t.ppf(0.975, 2) * np.std(per_run, ddof=1) / np.sqrt(3)
+    assert (row["experiment"], row["minus"], row["runs"]) == ("1 (untrained)", "replay", 3)
+    assert np.isclose(row["difference"], np.mean(per_run)) and np.isclose(row["sd"], np.std(per_run, ddof=1))
+    assert np.isclose(row["ci low"], np.mean(per_run) - half) and np.isclose(row["ci high"], np.mean(per_run) + half)
+    assert np.isclose(single["difference"], per_run[0]) and single["runs"] == 1
+    assert single["sd"] is None and single["ci low"] is None and single["ci high"] is None
+    result = run(["mtrnn", "table", *[a for f in folders for a in ("--run", str(f))], "--table", "diff", "--format", "json"], ROOT)
+    assert result.returncode == 0, result.stderr
+    assert [(r["minus"], r["runs"]) for r in json.loads(result.stdout)] == [("replay", 3)]
+
+
 def test_mtrnn_table_pools_runs_and_refuses_a_repeated_seed_or_other_settings(run, tmp_path):
     """`mtrnn table --run A --run B` prints the pooled tables; the same seed twice or other settings exit 2 with one line."""
     a = _run(tmp_path / "a", 0, {"cube": [(True, True, True)]})
@@ -69,9 +111,9 @@ def test_one_table_prints_bare_and_both_carry_comment_titles(run, tmp_path):
     lines = result.stdout.strip().splitlines()
     assert lines[0].startswith("method,trials,cube L") and len(lines) == 2
     result = run(["mtrnn", "table", "--run", str(a), "--format", "latex"], ROOT)
-    assert [line[:10] for line in result.stdout.splitlines() if line.startswith("%")] == ["% Table IV", "% Table V "]
+    assert [line[:10] for line in result.stdout.splitlines() if line.startswith("%")] == ["% Table IV", "% Table V ", "% Paired d"]
     result = run(["mtrnn", "table", "--run", str(a), "--table", "vi"], ROOT)
-    assert result.returncode == 2 and result.stderr.strip() == "bootstrap: --table vi: must be one of iv, v, all"
+    assert result.returncode == 2 and result.stderr.strip() == "bootstrap: --table vi: must be one of iv, v, diff, all"
 
 
 def test_readers_refuse_a_run_of_the_other_kind_and_a_damaged_payload(run, tmp_path):
@@ -159,4 +201,20 @@ def test_evaluation_rows_pool_runs_as_the_mean_of_their_rates_and_give_the_runs_
     assert teacher["training"] == teacher["untrained"] == 100.0 and teacher["training sd"] == 0.0
     text = evaluation_text([first, second], "csv")
     assert text.startswith("# Runs runs/m0 (seed 0), runs/m1 (seed 1): fresh placements within +-15 mm") and "redrawn" in text.splitlines()[0]
+    assert "\n# Paired differences (the image_tactile_joint model minus each method" in text
     assert json.loads(evaluation_text([first], "json"))["runs"] == [first]
+
+
+def test_evaluation_differences_pair_the_methods_within_each_run():
+    """`mtrnn evaluate`'s paired differences: per group of targets, each run's full-model rate minus the other method's."""
+    from bootstrap.learned.results import evaluation_difference_rows
+    from bootstrap.report.mtrnn_report import evaluation_text
+
+    first = _evaluation(0, {"cube": (100.0, 50.0, 0.0), "untrained_2": (100.0, 0.0, None)})
+    second = _evaluation(1, {"cube": (100.0, 100.0, 100.0), "untrained_2": (0.0, 0.0, None)})
+    training, untrained = evaluation_difference_rows([first, second])
+    assert (training["experiment"], training["minus"], training["runs"]) == ("training", "teacher", 2)
+    assert training["difference"] == -25.0 and np.isclose(training["sd"], np.std([-50.0, 0.0], ddof=1))
+    assert untrained["difference"] == -75.0 and untrained["ci low"] < -75.0 < untrained["ci high"]
+    parsed = json.loads(evaluation_text([first], "json"))["differences"]
+    assert [(r["experiment"], r["difference"], r["sd"]) for r in parsed] == [("training", -50.0, None), ("untrained", -50.0, None)]

@@ -9,6 +9,12 @@ the mean over the 12 sides.
 Several runs of one study (the same targets and preset, different seeds) pool their
 trials: each rate is over every run's trials, and Table V adds ``runs`` and ``mean sd``,
 the standard deviation of the runs' own means (ddof 1).
+
+The paired differences read the issue's two comparisons (does the learned policy beat the
+replay on untrained targets; does touch add to image) where the methods met the same
+placements: within each run, the full model's mean over the sides minus another method's,
+then over the runs (the seeds: each its own demonstrations and training) their mean, sd
+and 95 % t-interval.
 """
 
 from __future__ import annotations
@@ -18,7 +24,8 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from bootstrap.errors import BadInput
-from bootstrap.learned.keys import EXP2_METHODS, stage_kind
+from bootstrap.intervals import mean_interval
+from bootstrap.learned.keys import EXP2_METHODS, FULL_MODEL, stage_kind
 from bootstrap.runlog import RunLog
 from bootstrap.targets import SIDES
 
@@ -112,12 +119,13 @@ def table_v_rows(logs: RunLog | Sequence[RunLog]) -> tuple[list[dict[str, Any]],
             trials.setdefault(key, []).extend(payloads)
     targets = sorted({target for target, _ in trials}, key=_target_order)
     methods = sorted({method for _, method in trials}, key=_method_order)
+    run_means = _run_means(per_run, targets, methods)
     rows = []
     for method in methods:
         row: dict[str, Any] = {"method": method, "trials": min(len(trials.get((t, method), [])) for t in targets)}
         row.update(_side_rates(trials, targets, method))
         if len(runs) > 1:
-            means = [_side_rates(run_trials, targets, method)["mean"] for run_trials in per_run]
+            means = [one[method] for one in run_means]
             row["runs"] = len(runs)
             row["mean sd"] = float(np.std(means, ddof=1)) if None not in means else None
         rows.append(row)
@@ -133,6 +141,57 @@ def table_v_rows(logs: RunLog | Sequence[RunLog]) -> tuple[list[dict[str, Any]],
             rows.append(row)
     columns = table_v_columns(targets)
     return rows, (*columns, "runs", "mean sd") if len(runs) > 1 else columns
+
+
+def _run_means(
+    per_run: Sequence[dict[tuple[str, str], list[dict[str, Any]]]], targets: list[str], methods: Sequence[str]
+) -> list[dict[str, float | None]]:
+    """Per run, each method's mean over the targets' sides (Table V's ``mean`` of that run alone)."""
+    return [{method: _side_rates(run_trials, targets, method)["mean"] for method in methods} for run_trials in per_run]
+
+
+DIFFERENCE_COLUMNS: tuple[str, ...] = ("experiment", "minus", "runs", "difference", "sd", "ci low", "ci high")
+"""The paired differences' table: the full model minus ``minus`` (percentage points of the sides' success)."""
+
+
+def difference_rows(per_run: Sequence[dict[str, float | None]], experiment: str) -> list[dict[str, Any]]:
+    """The full model minus each other method, paired within runs, over the runs (`DIFFERENCE_COLUMNS`).
+
+    ``per_run`` holds per run each method's mean success (%) over the same sides and
+    placements; each run's difference and the figures over the runs are rounded to 1e-9
+    points, so that equal rates reached by other sums give exactly 0.  ``difference`` is the mean over the runs that have both methods, ``sd``
+    (ddof 1) and ``ci low`` / ``ci high`` (95 %, Student's t) are None with one run.  No
+    rows without the full model.
+    """
+    methods = sorted({method for run in per_run for method in run}, key=_method_order)
+    if FULL_MODEL not in methods:
+        return []
+    rows = []
+    for method in methods:
+        if method == FULL_MODEL:
+            continue
+        differences = [
+            round(run[FULL_MODEL] - run[method], 9) for run in per_run
+            if run.get(FULL_MODEL) is not None and run.get(method) is not None
+        ]
+        mean, sd, low, high = mean_interval(differences)
+        rows.append({
+            "experiment": experiment, "minus": method, "runs": len(differences),
+            **{key: None if np.isnan(value) else round(value, 9) for key, value in
+               (("difference", mean), ("sd", sd), ("ci low", low), ("ci high", high))},
+        })
+    return rows
+
+
+def table_difference_rows(logs: RunLog | Sequence[RunLog]) -> list[dict[str, Any]]:
+    """Paired differences of experiment 1 (untrained targets) and experiment 2 (training targets): `difference_rows`."""
+    rows = []
+    for experiment, label in (("exp1", "1 (untrained)"), ("exp2", "2 (training)")):
+        per_run = [_trials(log, experiment) for log in _logs(logs)]
+        targets = sorted({target for run in per_run for target, _ in run}, key=_target_order)
+        methods = sorted({method for run in per_run for _, method in run}, key=_method_order)
+        rows += difference_rows(_run_means(per_run, targets, methods), label)
+    return rows
 
 
 def _side_rates(trials: dict[tuple[str, str], list[dict[str, Any]]], targets: list[str], method: str) -> dict[str, Any]:
@@ -165,20 +224,10 @@ def evaluation_rows(results: dict[str, Any] | Sequence[dict[str, Any]]) -> tuple
     trials) pool their trials: every rate is the mean of the runs' rates, and the columns
     end with ``runs`` and the sd (ddof 1) of the runs' ``training`` and ``untrained``.
     """
-    runs = [results] if isinstance(results, dict) else list(results)
-    groups = {group: sorted(ids, key=_target_order) for group, ids in runs[0]["targets"].items()}
-    ordered = [*groups["training"], *groups["untrained"]]
-
-    def means(by_target: dict[str, dict[str, float | None]], targets: list[str]) -> float | None:
-        return mean_rate(rate for t in targets for rate in by_target.get(t, {}).values())
-
+    runs = _results(results)
+    ordered, per_method = _evaluation_means(runs)
     rows = []
-    for method in sorted(runs[0]["success"], key=_method_order):
-        per_run = [
-            {"training": means(r["success"][method], groups["training"]), "untrained": means(r["success"][method], groups["untrained"]),
-             **{t: means(r["success"][method], [t]) for t in ordered}}
-            for r in runs
-        ]
+    for method, per_run in per_method.items():
         row: dict[str, Any] = {"method": method}
         for column in ("training", "untrained", *ordered):
             values = [one[column] for one in per_run]
@@ -191,6 +240,47 @@ def evaluation_rows(results: dict[str, Any] | Sequence[dict[str, Any]]) -> tuple
         rows.append(row)
     columns = ("method", "training", "untrained", *ordered)
     return rows, (*columns, "runs", "training sd", "untrained sd") if len(runs) > 1 else columns
+
+
+def evaluation_difference_rows(results: dict[str, Any] | Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The paired differences (`difference_rows`) of an evaluation, on its training and its untrained targets.
+
+    Every method of a run met the same placements, so each run's difference is paired.
+    """
+    _, per_method = _evaluation_means(_results(results))
+    rows = []
+    for group in ("training", "untrained"):
+        n_runs = len(next(iter(per_method.values()), []))
+        per_run = [{method: means[k][group] for method, means in per_method.items()} for k in range(n_runs)]
+        rows += difference_rows(per_run, group)
+    return rows
+
+
+def _results(results: dict[str, Any] | Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    return [results] if isinstance(results, dict) else list(results)
+
+
+def _evaluation_means(runs: list[dict[str, Any]]) -> tuple[list[str], dict[str, list[dict[str, float | None]]]]:
+    """The targets (training, then untrained, each in Table V's order) and, per method, each run's means (%).
+
+    A run's means are ``training``, ``untrained`` and one per target, each over the sides
+    of those targets.
+    """
+    groups = {group: sorted(ids, key=_target_order) for group, ids in runs[0]["targets"].items()}
+    ordered = [*groups["training"], *groups["untrained"]]
+
+    def means(by_target: dict[str, dict[str, float | None]], targets: list[str]) -> float | None:
+        return mean_rate(rate for t in targets for rate in by_target.get(t, {}).values())
+
+    per_method = {
+        method: [
+            {"training": means(r["success"][method], groups["training"]), "untrained": means(r["success"][method], groups["untrained"]),
+             **{t: means(r["success"][method], [t]) for t in ordered}}
+            for r in runs
+        ]
+        for method in sorted(runs[0]["success"], key=_method_order)
+    }
+    return ordered, per_method
 
 
 def stage_times(log: RunLog) -> dict[str, float]:

@@ -9,7 +9,10 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from bootstrap.errors import BadInput
-from bootstrap.learned.results import TABLE_IV_COLUMNS, evaluation_rows, table_iv_rows, table_v_rows
+from bootstrap.learned.results import (
+    DIFFERENCE_COLUMNS, TABLE_IV_COLUMNS, evaluation_difference_rows, evaluation_rows, table_difference_rows, table_iv_rows,
+    table_v_rows,
+)
 from bootstrap.report.table import format_table
 from bootstrap.runlog import RunLog
 
@@ -43,13 +46,20 @@ def mtrnn_progress(enabled: bool = True) -> Iterator[Callable[..., None] | None]
         yield report
 
 
-TABLES: tuple[str, ...] = ("iv", "v", "all")
-"""What ``mtrnn table --table`` prints: Table IV, Table V or both."""
+TABLES: tuple[str, ...] = ("iv", "v", "diff", "all")
+"""What ``mtrnn table --table`` prints: Table IV, Table V, the paired differences or all three."""
+
+DIFFERENCES_TITLE = (
+    "Paired differences (the image_tactile_joint model minus each method, points of % sides wiped: per run on the "
+    "same placements, then over the runs their mean, sd and 95 % t-interval)"
+)
 
 _TITLES = {
     "iv": "Table IV (experiment 1, untrained objects, % of trials wiped per side)",
     "v": "Table V (experiment 2, training objects, % of trials wiped per side)",
+    "diff": DIFFERENCES_TITLE,
 }
+_JSON_KEYS = {"iv": "table_iv", "v": "table_v", "diff": "differences"}
 _COMMENT = {"csv": "# ", "latex": "% "}
 """How csv and latex mark a table's title line (a comment: pandas' ``comment="#"``, LaTeX's ``%``)."""
 
@@ -62,10 +72,11 @@ def check_table(table: str) -> str:
 
 
 def mtrnn_tables(logs: RunLog | Sequence[RunLog], fmt: str, table: str = "all") -> str:
-    """Table IV and/or V (``table``: `TABLES`) of a run, or of several runs' trials pooled, in one of `bootstrap.report.table.FORMATS`.
+    """Table IV, Table V and/or the paired differences (``table``: `TABLES`) of a run, or of several runs' trials pooled.
 
-    One table prints bare (a csv file's worth); both print each under its title (markdown),
-    its title as a comment line (csv, latex), or as ``{"table_iv": ..., "table_v": ...}`` (json).
+    In one of `bootstrap.report.table.FORMATS`.  One table prints bare (a csv file's worth);
+    several print each under its title (markdown), its title as a comment line (csv,
+    latex), or as ``{"table_iv": ..., "table_v": ..., "differences": ...}`` (json).
     """
     parts = {}
     if table in ("iv", "all"):
@@ -73,27 +84,34 @@ def mtrnn_tables(logs: RunLog | Sequence[RunLog], fmt: str, table: str = "all") 
     if table in ("v", "all"):
         rows_v, columns_v = table_v_rows(logs)
         parts["v"] = format_table(rows_v, columns_v, fmt)
+    if table in ("diff", "all"):
+        parts["diff"] = format_table(table_difference_rows(logs), DIFFERENCE_COLUMNS, fmt)
     if len(parts) == 1:
         return next(iter(parts.values()))
     if fmt == "json":
-        return f'{{"table_iv": {parts["iv"]}, "table_v": {parts["v"]}}}'
+        return "{" + ", ".join(f'"{_JSON_KEYS[name]}": {text}' for name, text in parts.items()) + "}"
     if fmt in _COMMENT:
         return "\n\n".join(f"{_COMMENT[fmt]}{_TITLES[name]}\n{text}" for name, text in parts.items())
     return "\n\n".join(f"{_TITLES[name]}\n\n{text}" for name, text in parts.items())
 
 
 def evaluation_text(results: Sequence[dict[str, Any]], fmt: str) -> str:
-    """`bootstrap.learned.run.evaluate_run` results (one per run, pooled) as a table per method (% of sides wiped).
+    """`bootstrap.learned.run.evaluate_run` results (one per run, pooled) as a table per method (% of sides wiped), then the paired differences.
 
     In one of `bootstrap.report.table.FORMATS`: markdown, csv and latex start with a line
-    saying what was measured (a comment in csv and latex); json is ``{"runs": [result,
-    ...], "rows": [...]}``, every side and placement of every run.
+    saying what was measured (a comment in csv and latex), and the differences follow
+    under their own title line; json is ``{"runs": [result, ...], "rows": [...],
+    "differences": [...]}``, every side and placement of every run.
     """
     import json
 
     rows, columns = evaluation_rows(results)
+    differences = evaluation_difference_rows(results)
     if fmt == "json":
-        return json.dumps({"runs": list(results), "rows": json.loads(format_table(rows, columns, "json"))})
+        return json.dumps({
+            "runs": list(results), "rows": json.loads(format_table(rows, columns, "json")),
+            "differences": json.loads(format_table(differences, DIFFERENCE_COLUMNS, "json")),
+        })
     first = results[0]
     names = ", ".join(f"{r['run']} (seed {r['seed']})" for r in results)
     trials = first["trials"]
@@ -103,10 +121,12 @@ def evaluation_text(results: Sequence[dict[str, Any]], fmt: str) -> str:
         f"{trials['training']} training, {trials['untrained']} untrained; % of sides wiped; placements redrawn "
         f"because the teacher could not reach them: {sum(r['redrawn'] for r in results)}"
     )
-    text = format_table(rows, columns, fmt)
+    parts = [(title, format_table(rows, columns, fmt))]
+    if differences:
+        parts.append((DIFFERENCES_TITLE, format_table(differences, DIFFERENCE_COLUMNS, fmt)))
     if fmt in _COMMENT:
-        return f"{_COMMENT[fmt]}{title}\n{text}"
-    return f"{title}\n\n{text}"
+        return "\n\n".join(f"{_COMMENT[fmt]}{name}\n{text}" for name, text in parts)
+    return "\n\n".join(f"{name}\n\n{text}" for name, text in parts)
 
 
 def mtrnn_evaluate(
@@ -130,7 +150,7 @@ def mtrnn_run(run_dir, targets, seed: int, preset: str, as_json: bool) -> str:
     """Run (or resume) an mtrnn run (`bootstrap.learned.run.run_mtrnn`) with a progress display; the text to print.
 
     JSON: ``run``, ``wall_s`` (this call), ``stage_wall_s`` (every logged stage, summed per
-    kind), ``peak_rss_mib`` (this process), ``table_iv``, ``table_v``.
+    kind), ``peak_rss_mib`` (this process), ``table_iv``, ``table_v``, ``differences``.
     """
     import json
     import resource
@@ -151,5 +171,5 @@ def mtrnn_run(run_dir, targets, seed: int, preset: str, as_json: bool) -> str:
         return json.dumps({
             "run": str(run_dir), "wall_s": wall, "stage_wall_s": stage_times(log),
             "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-            "table_iv": table_iv_rows(log), "table_v": rows_v,
+            "table_iv": table_iv_rows(log), "table_v": rows_v, "differences": table_difference_rows(log),
         })

@@ -23,10 +23,10 @@ from typing import Any, Sequence
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from bootstrap.cycle.records import SOFT_SOFTNESS_M
 from bootstrap.errors import BadInput
+from bootstrap.intervals import CONFIDENCE, mean_interval
 from bootstrap.report.frames import run_frame
 from bootstrap.runlog import DATABASE_NAME
 from bootstrap.sweep.manifest import read_manifest
@@ -36,8 +36,6 @@ METRICS: tuple[str, ...] = ("a", "a_hat", "d", "d_hat", "d_truth")
 
 HARD_SOFTNESS_M = 0.01
 """Objects with s below this are "hard" in the CV comparison (the cubes, the ball, the can)."""
-
-CONFIDENCE = 0.95
 
 
 def sweep_frame(sweep_dir: Path | str, per_period: bool = False) -> pd.DataFrame:
@@ -73,16 +71,7 @@ def check_by(by: Sequence[str], sweep_dir: Path | str) -> list[str]:
 
 def _interval(values: pd.Series) -> tuple[float, float, float, float]:
     """Mean, sd and the t-interval of the mean of the non-null values (NaN where too few)."""
-    data = values.dropna().astype(float).to_numpy()
-    n = len(data)
-    if n == 0:
-        return (math.nan,) * 4
-    mean = float(data.mean())
-    if n == 1:
-        return mean, math.nan, math.nan, math.nan
-    sd = float(data.std(ddof=1))
-    half = float(stats.t.ppf(0.5 + CONFIDENCE / 2, n - 1)) * sd / math.sqrt(n)
-    return mean, sd, mean - half, mean + half
+    return mean_interval(values.dropna().astype(float).to_numpy(), CONFIDENCE)
 
 
 def _groups(frame: pd.DataFrame, keys: list[str]):
