@@ -104,7 +104,8 @@ def test_mtrnn_table_pools_runs_and_refuses_a_repeated_seed_or_other_settings(ru
 
 
 def test_one_table_prints_bare_and_both_carry_comment_titles(run, tmp_path):
-    """`--table v --format csv` is one CSV (header first); `--format latex` marks each table's title as a % comment."""
+    """`--table v --format csv` is one CSV (header first); `--format latex` marks each table's title as a % comment;
+    in markdown an empty table says why, in csv it stays a header."""
     a = _run(tmp_path / "a", 0, {"cube": [(True, True, True)], "untrained_1": [(True, False, True)]})
     result = run(["mtrnn", "table", "--run", str(a), "--table", "v", "--format", "csv"], ROOT)
     assert result.returncode == 0, result.stderr
@@ -112,6 +113,11 @@ def test_one_table_prints_bare_and_both_carry_comment_titles(run, tmp_path):
     assert lines[0].startswith("method,trials,cube L") and len(lines) == 2
     result = run(["mtrnn", "table", "--run", str(a), "--format", "latex"], ROOT)
     assert [line[:10] for line in result.stdout.splitlines() if line.startswith("%")] == ["% Table IV", "% Table V ", "% Paired d"]
+    only_exp2 = _run(tmp_path / "b", 1, {"cube": [(True, True, True)]})
+    result = run(["mtrnn", "table", "--run", str(only_exp2)], ROOT)
+    assert "per side)\n\n(no trials of experiment 1 (no untrained target, or not run yet))\n\nTable V" in result.stdout
+    result = run(["mtrnn", "table", "--run", str(only_exp2), "--table", "iv", "--format", "csv"], ROOT)
+    assert result.stdout.strip() == "object,method,trials,left,upper,right"
     result = run(["mtrnn", "table", "--run", str(a), "--table", "vi"], ROOT)
     assert result.returncode == 2 and result.stderr.strip() == "bootstrap: --table vi: must be one of iv, v, diff, all"
 

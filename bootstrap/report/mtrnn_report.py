@@ -80,12 +80,14 @@ def mtrnn_tables(logs: RunLog | Sequence[RunLog], fmt: str, table: str = "all") 
     """
     parts = {}
     if table in ("iv", "all"):
-        parts["iv"] = format_table(table_iv_rows(logs), TABLE_IV_COLUMNS, fmt)
+        parts["iv"] = _table_or_note(table_iv_rows(logs), TABLE_IV_COLUMNS, fmt, "no trials of experiment 1 (no untrained target, or not run yet)")
     if table in ("v", "all"):
         rows_v, columns_v = table_v_rows(logs)
-        parts["v"] = format_table(rows_v, columns_v, fmt)
+        parts["v"] = _table_or_note(rows_v, columns_v, fmt, "no trials of experiment 2 (not run yet)")
     if table in ("diff", "all"):
-        parts["diff"] = format_table(table_difference_rows(logs), DIFFERENCE_COLUMNS, fmt)
+        parts["diff"] = _table_or_note(
+            table_difference_rows(logs), DIFFERENCE_COLUMNS, fmt, "none: no experiment with the image_tactile_joint model and another method",
+        )
     if len(parts) == 1:
         return next(iter(parts.values()))
     if fmt == "json":
@@ -93,6 +95,13 @@ def mtrnn_tables(logs: RunLog | Sequence[RunLog], fmt: str, table: str = "all") 
     if fmt in _COMMENT:
         return "\n\n".join(f"{_COMMENT[fmt]}{_TITLES[name]}\n{text}" for name, text in parts.items())
     return "\n\n".join(f"{_TITLES[name]}\n\n{text}" for name, text in parts.items())
+
+
+def _table_or_note(rows: Sequence[dict[str, Any]], columns: Sequence[str], fmt: str, note: str) -> str:
+    """The rows as a table; in markdown, a table without rows is the note in brackets (csv, latex and json keep their empty table)."""
+    if not rows and fmt == "markdown":
+        return f"({note})"
+    return format_table(rows, columns, fmt)
 
 
 def evaluation_text(results: Sequence[dict[str, Any]], fmt: str) -> str:
