@@ -78,7 +78,7 @@ def test_paired_differences_are_per_run_then_a_t_interval_over_the_runs(run, tmp
         for log in logs:
             log.close()
     half = stats.t.ppf(0.975, 2) * np.std(per_run, ddof=1) / np.sqrt(3)
-    assert (row["experiment"], row["minus"], row["runs"]) == ("1 (untrained)", "replay", 3)
+    assert (row["targets"], row["minus"], row["runs"]) == ("untrained (experiment 1)", "replay", 3)
     assert np.isclose(row["difference"], np.mean(per_run)) and np.isclose(row["sd"], np.std(per_run, ddof=1))
     assert np.isclose(row["ci low"], np.mean(per_run) - half) and np.isclose(row["ci high"], np.mean(per_run) + half)
     assert np.isclose(single["difference"], per_run[0]) and single["runs"] == 1
@@ -219,8 +219,8 @@ def test_evaluation_differences_pair_the_methods_within_each_run():
     first = _evaluation(0, {"cube": (100.0, 50.0, 0.0), "untrained_2": (100.0, 0.0, None)})
     second = _evaluation(1, {"cube": (100.0, 100.0, 100.0), "untrained_2": (0.0, 0.0, None)})
     training, untrained = evaluation_difference_rows([first, second])
-    assert (training["experiment"], training["minus"], training["runs"]) == ("training", "teacher", 2)
+    assert (training["targets"], training["minus"], training["runs"]) == ("training", "teacher", 2)
     assert training["difference"] == -25.0 and np.isclose(training["sd"], np.std([-50.0, 0.0], ddof=1))
     assert untrained["difference"] == -75.0 and untrained["ci low"] < -75.0 < untrained["ci high"]
     parsed = json.loads(evaluation_text([first], "json"))["differences"]
-    assert [(r["experiment"], r["difference"], r["sd"]) for r in parsed] == [("training", -50.0, None), ("untrained", -50.0, None)]
+    assert [(r["targets"], r["difference"], r["sd"]) for r in parsed] == [("training", -50.0, None), ("untrained", -50.0, None)]

@@ -150,18 +150,19 @@ def _run_means(
     return [{method: _side_rates(run_trials, targets, method)["mean"] for method in methods} for run_trials in per_run]
 
 
-DIFFERENCE_COLUMNS: tuple[str, ...] = ("experiment", "minus", "runs", "difference", "sd", "ci low", "ci high")
+DIFFERENCE_COLUMNS: tuple[str, ...] = ("targets", "minus", "runs", "difference", "sd", "ci low", "ci high")
 """The paired differences' table: the full model minus ``minus`` (percentage points of the sides' success)."""
 
 
-def difference_rows(per_run: Sequence[dict[str, float | None]], experiment: str) -> list[dict[str, Any]]:
+def difference_rows(per_run: Sequence[dict[str, float | None]], targets: str) -> list[dict[str, Any]]:
     """The full model minus each other method, paired within runs, over the runs (`DIFFERENCE_COLUMNS`).
 
     ``per_run`` holds per run each method's mean success (%) over the same sides and
-    placements; each run's difference and the figures over the runs are rounded to 1e-9
-    points, so that equal rates reached by other sums give exactly 0.  ``difference`` is the mean over the runs that have both methods, ``sd``
-    (ddof 1) and ``ci low`` / ``ci high`` (95 %, Student's t) are None with one run.  No
-    rows without the full model.
+    placements (of the ``targets`` the rows name).  ``difference`` is the mean over the
+    runs that have both methods; ``sd`` (ddof 1) and ``ci low`` / ``ci high`` (95 %,
+    Student's t) are None with one run.  Each run's difference and the figures over the
+    runs are rounded to 1e-9 points, so that equal rates reached by other sums give
+    exactly 0.  No rows without the full model.
     """
     methods = sorted({method for run in per_run for method in run}, key=_method_order)
     if FULL_MODEL not in methods:
@@ -176,7 +177,7 @@ def difference_rows(per_run: Sequence[dict[str, float | None]], experiment: str)
         ]
         mean, sd, low, high = mean_interval(differences)
         rows.append({
-            "experiment": experiment, "minus": method, "runs": len(differences),
+            "targets": targets, "minus": method, "runs": len(differences),
             **{key: None if np.isnan(value) else round(value, 9) for key, value in
                (("difference", mean), ("sd", sd), ("ci low", low), ("ci high", high))},
         })
@@ -186,7 +187,7 @@ def difference_rows(per_run: Sequence[dict[str, float | None]], experiment: str)
 def table_difference_rows(logs: RunLog | Sequence[RunLog]) -> list[dict[str, Any]]:
     """Paired differences of experiment 1 (untrained targets) and experiment 2 (training targets): `difference_rows`."""
     rows = []
-    for experiment, label in (("exp1", "1 (untrained)"), ("exp2", "2 (training)")):
+    for experiment, label in (("exp1", "untrained (experiment 1)"), ("exp2", "training (experiment 2)")):
         per_run = [_trials(log, experiment) for log in _logs(logs)]
         targets = sorted({target for run in per_run for target, _ in run}, key=_target_order)
         methods = sorted({method for run in per_run for _, method in run}, key=_method_order)
@@ -247,11 +248,11 @@ def evaluation_difference_rows(results: dict[str, Any] | Sequence[dict[str, Any]
 
     Every method of a run met the same placements, so each run's difference is paired.
     """
-    _, per_method = _evaluation_means(_results(results))
+    runs = _results(results)
+    _, per_method = _evaluation_means(runs)
     rows = []
     for group in ("training", "untrained"):
-        n_runs = len(next(iter(per_method.values()), []))
-        per_run = [{method: means[k][group] for method, means in per_method.items()} for k in range(n_runs)]
+        per_run = [{method: means[k][group] for method, means in per_method.items()} for k in range(len(runs))]
         rows += difference_rows(per_run, group)
     return rows
 
