@@ -648,6 +648,10 @@ def mtrnn_evaluate_command(
         help="Run directory to read (not modified; its models trained); give --run several times to pool runs that differ only in their seed.",
     ),
     targets: Optional[Path] = typer.Option(None, "--targets", help="The 3D target directory the runs were made with (default: the shipped objects/targets/)."),
+    untrained: Optional[Path] = typer.Option(
+        None, "--untrained", metavar="DIR",
+        help="Targets of your own (*.toml, any role) to meet in place of the runs' untrained targets: objects no part of the run has seen.",
+    ),
     jitter_mm: Optional[float] = typer.Option(
         None, "--jitter-mm", metavar="MM",
         help="Placements within +-MM in x and y, 0-30 (default: the run's own, 5 for the presets: a fresh sample of its experiments).",
@@ -664,13 +668,14 @@ def mtrnn_evaluate_command(
     _need_torch()
     from bootstrap.learned.keys import EXP2_METHODS
     from bootstrap.report.mtrnn_report import mtrnn_evaluate
-    from bootstrap.targets import DEFAULT_TARGETS_DIR, load_targets
+    from bootstrap.targets import DEFAULT_TARGETS_DIR, load_targets, read_targets
 
     _format(fmt)
     chosen = EXP2_METHODS if methods is None else tuple(m.strip() for m in methods.split(","))
     specs = load_targets(targets if targets is not None else DEFAULT_TARGETS_DIR)
+    new = None if untrained is None else read_targets(untrained, "--untrained")
     with _pooled_runs(run) as logs:
-        print(mtrnn_evaluate(logs, specs, jitter_mm, trials, chosen, fmt))
+        print(mtrnn_evaluate(logs, specs, jitter_mm, trials, chosen, fmt, new))
 
 # ------------------------------------------------------------ end of mtrnn
 

@@ -209,6 +209,17 @@ def load_target(path: str | Path) -> TargetSpec:
     return load_entry(path, "target", _spec_from_table)
 
 
+def read_targets(directory: str | Path, option: str) -> dict[str, TargetSpec]:
+    """Every ``*.toml`` of a target directory given as ``option``, keyed and sorted by id, whatever their roles.
+
+    Raises
+    ------
+    BadInput
+        The directory is missing, holds no ``*.toml``, or a file is invalid.
+    """
+    return {spec.id: spec for spec in map(load_target, catalog_files(directory, option, "target"))}
+
+
 def load_targets(directory: str | Path = DEFAULT_TARGETS_DIR) -> dict[str, TargetSpec]:
     """Load every ``*.toml`` of a target directory (``--targets``), keyed and sorted by id.
 
@@ -218,7 +229,7 @@ def load_targets(directory: str | Path = DEFAULT_TARGETS_DIR) -> dict[str, Targe
         The directory is missing, holds no ``*.toml``, a file is invalid, or it has no
         training target.
     """
-    targets = {spec.id: spec for spec in map(load_target, catalog_files(directory, "--targets", "target"))}
+    targets = read_targets(directory, "--targets")
     if not any(spec.role == "training" for spec in targets.values()):
         raise BadInput(f"--targets {_display(Path(directory))}: no target has role = \"training\"; the policy needs demonstrations")
     return targets

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -75,8 +76,9 @@ def test_a_folder_that_is_not_a_run_answers_before_the_progress_display(run, tmp
 
 
 def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp_path):
-    """`mtrnn evaluate`: a jitter, trial count, method or format outside what is allowed, other targets, a run
-    whose models are not trained yet and a learning-cycle run each exit 2 with one line; nothing is written."""
+    """`mtrnn evaluate`: a jitter, trial count, method or format outside what is allowed, other targets, an
+    --untrained folder that is missing, names a training target or holds a target out of reach, a run whose
+    models are not trained yet and a learning-cycle run each exit 2 with one line; nothing is written."""
     pytest.importorskip("torch")
     from bootstrap.learned.run import PRESETS, run_config
     from bootstrap.runlog import RunConfig, RunLog
@@ -96,6 +98,13 @@ def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp
     config.parameters["preset"]["jitter_m"] = None
     with RunLog.open(damaged, config):
         pass
+    clash, unreachable = tmp_path / "clash", tmp_path / "unreachable"
+    clash.mkdir(), unreachable.mkdir()
+    (clash / "big_cube.toml").write_text((ROOT / "objects" / "targets" / "big_cube.toml").read_text())
+    dome = (ROOT / "objects" / "targets" / "untrained_4.toml").read_text()
+    for key, value in (("bottom_width_mm", 100), ("upper_width_mm", 60), ("height_mm", 160)):
+        dome = re.sub(rf"^{key} = .*$", f"{key} = {value}", dome, flags=re.M)
+    (unreachable / "high_dome.toml").write_text(dome)
     before = {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*")}
     evaluate = ["mtrnn", "evaluate", "--run", str(untrained)]
     cases = [
@@ -108,6 +117,9 @@ def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp
         ([*evaluate, "--methods", "teacher,teacher,dmp"], "--methods teacher,teacher,dmp: each must be one of"),
         ([*evaluate, "--format", "yaml"], "--format yaml"),
         (evaluate, f"--run {untrained}: its models are not trained yet; finish it first"),
+        ([*evaluate, "--untrained", str(tmp_path / "none")], f"--untrained {tmp_path / 'none'}: no such directory"),
+        ([*evaluate, "--untrained", str(clash)], "big_cube.toml: big_cube is a training target of the run"),
+        ([*evaluate, "--untrained", str(unreachable)], "high_dome.toml: the arm cannot wipe this dome (100/60/160 mm, placed +0/+0 mm)"),
         (["mtrnn", "evaluate", "--run", str(other)], f"--targets {ROOT / 'objects' / 'targets'}: not the targets run {other} was made with"),
         (["mtrnn", "evaluate", "--run", str(damaged)], "not a usable run log (a stage payload has the wrong shape: TypeError"),
         (["mtrnn", "evaluate", "--run", str(cycle)], "a learning-cycle run (camera sensor), not a paper-3 run"),

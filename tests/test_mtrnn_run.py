@@ -27,6 +27,7 @@ pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGETS = load_targets()
+TRAINING = [key for key, spec in TARGETS.items() if spec.role == "training"]
 GENERATION_BOUND = 0.35
 """Closed-loop joint RMS error (scaled units, range 1.8) the quick preset's full model stays below."""
 
@@ -140,6 +141,36 @@ def test_evaluate_meets_fresh_placements_of_every_target_and_leaves_the_run_alon
     assert wide["redrawn"] == narrow["redrawn"] == 0
     assert np.allclose(np.array([xy for p in narrow["placements"].values() for xy in p]), offsets / 2)
     assert {p: p.stat().st_mtime_ns for p in quick.rglob("*")} == before
+
+
+def test_evaluate_meets_targets_of_the_users_own_in_place_of_the_runs_untrained_ones(quick, run, tmp_path):
+    """`mtrnn evaluate --untrained DIR`: the new targets (any role in their files) replace the run's untrained
+    ones; the teacher wipes every side of them, the learned policy runs on them, and the run is not modified."""
+    import re
+
+    novel = tmp_path / "novel"
+    novel.mkdir()
+    for name, source, sizes in (
+        ("low_ridge", "untrained_2", {"bottom_width_mm": 230, "height_mm": 110}),
+        ("squat_dome", "big_bowl", {"bottom_width_mm": 250, "upper_width_mm": 130, "height_mm": 96}),
+    ):
+        text = (ROOT / "objects" / "targets" / f"{source}.toml").read_text()
+        for key, value in sizes.items():
+            text = re.sub(rf"^{key} = .*$", f"{key} = {value}", text, flags=re.M)
+        (novel / f"{name}.toml").write_text(text)
+    before = {p: p.stat().st_mtime_ns for p in quick.rglob("*")}
+    result = run(["mtrnn", "evaluate", "--run", str(quick), "--untrained", str(novel), "--methods", "teacher,image_tactile_joint",
+                  "--trials", "1", "--format", "json"], ROOT)
+    assert result.returncode == 0, result.stderr
+    output = json.loads(result.stdout)
+    [one] = output["runs"]
+    assert one["targets"]["untrained"] == ["low_ridge", "squat_dome"] and one["untrained_from"] == str(novel)
+    assert set(one["success"]["image_tactile_joint"]) == {*TRAINING, "low_ridge", "squat_dome"}
+    teacher = {row["method"]: row for row in output["rows"]}["teacher"]
+    assert teacher["low_ridge"] == teacher["squat_dome"] == 100.0
+    assert {p: p.stat().st_mtime_ns for p in quick.rglob("*")} == before
+    text = run(["mtrnn", "evaluate", "--run", str(quick), "--untrained", str(novel), "--methods", "teacher", "--trials", "1"], ROOT).stdout
+    assert f"untrained targets from {novel}, in place of the run's" in text.splitlines()[0]
 
 
 def test_evaluate_answers_a_damaged_run_before_any_trial_and_writes_nothing(quick, run, tmp_path):

@@ -24,7 +24,7 @@ Every trial of one (target, k) shares its placement jitter, drawn from the key
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
@@ -60,7 +60,7 @@ from bootstrap.runlog import RunConfig, RunLog
 from bootstrap.runlog.database import database_path
 from bootstrap.seeding import check_seed
 from bootstrap.sim.target_scene import TargetScene, TargetSceneConfig
-from bootstrap.targets import targets_hash
+from bootstrap.targets import TargetSpec, targets_hash
 
 WEIGHTS_DIR = "weights"
 TORCH_THREADS = 1
@@ -406,6 +406,8 @@ class Evaluation:
         (target, k) -> placement offset (x, y) in m, k = 1..trials, every method's.
     redrawn : int
         Placements drawn again because the teacher's nominal plan could not reach them.
+    untrained_from : str or None
+        The directory of the untrained targets met in place of the run's own (``--untrained``), None for the run's.
     """
 
     run: MtrnnRun
@@ -414,6 +416,7 @@ class Evaluation:
     methods: tuple[str, ...]
     placements: dict[tuple[str, int], tuple[float, float]]
     redrawn: int
+    untrained_from: str | None = None
 
     def __call__(self, progress: Callable[..., None] | None = None) -> dict[str, Any]:
         """Every method on every placement; the result `evaluate_run` describes."""
@@ -431,7 +434,7 @@ class Evaluation:
         return {
             "run": str(log.run_dir), "seed": log.config.seed,
             "jitter_m": self.jitter_m, "run_jitter_m": run.preset.jitter_m, "trials": self.trials, "redrawn": self.redrawn,
-            "targets": {"training": training_ids(targets), "untrained": untrained_ids(targets)},
+            "targets": {"training": training_ids(targets), "untrained": untrained_ids(targets)}, "untrained_from": self.untrained_from,
             "placements": {t: [list(self.placements[key]) for key in keys if key[0] == t] for t in dict(keys)},
             "success": {method: {target: side_rates(payloads) for target, payloads in by_target.items()} for method, by_target in trials.items()},
         }
@@ -443,9 +446,13 @@ def prepare_evaluation(
     jitter_m: float | None = None,
     trials: int | None = None,
     methods: Sequence[str] = EXP2_METHODS,
+    untrained: Mapping[str, TargetSpec] | None = None,
 ) -> Evaluation:
     """Every check of `evaluate_run`'s inputs (BadInput) and its placements, before any trial."""
     check_run_targets(log, targets)
+    untrained_from = None
+    if untrained is not None:
+        targets, untrained_from = with_untrained(targets, untrained), str(Path(next(iter(untrained.values())).source).parent)
     with log.decoding():  # a damaged config is a damaged log
         chosen = Preset(**log.config.parameters["preset"])
         run_jitter_m, exp1_trials, exp2_trials = float(chosen.jitter_m), int(chosen.exp1_trials), int(chosen.exp2_trials)
@@ -484,7 +491,24 @@ def prepare_evaluation(
                 f"--jitter-mm {jitter * 1000:.10g}: the arm cannot reach {target} at any of {DEMONSTRATION_DRAWS} "
                 f"placements drawn within +-{jitter * 1000:.10g} mm; give a smaller one"
             )
-    return Evaluation(run, jitter, counts, methods, placements, redrawn)
+    return Evaluation(run, jitter, counts, methods, placements, redrawn, untrained_from)
+
+
+def with_untrained(targets: Mapping[str, TargetSpec], untrained: Mapping[str, TargetSpec]) -> dict[str, TargetSpec]:
+    """A run's training targets with ``untrained`` (every one taken as ``role = "untrained"``) in place of its own untrained ones.
+
+    Raises
+    ------
+    BadInput
+        An id that is also one of the run's training targets, or a target the arm cannot
+        wipe (`bootstrap.learned.teacher.check_reachable` at the nominal placement).
+    """
+    training = {key: spec for key, spec in targets.items() if spec.role == "training"}
+    for key, spec in untrained.items():
+        if key in training:
+            raise BadInput(f"--untrained {spec.source}: {key} is a training target of the run ({training[key].source}); give it another file name")
+    check_reachable(untrained, TargetSceneConfig(), 0.0)
+    return {**training, **{key: replace(spec, role="untrained") for key, spec in untrained.items()}}
 
 
 def evaluate_run(
@@ -494,6 +518,7 @@ def evaluate_run(
     trials: int | None = None,
     methods: Sequence[str] = EXP2_METHODS,
     progress: Callable[..., None] | None = None,
+    untrained: Mapping[str, TargetSpec] | None = None,
 ) -> dict[str, Any]:
     """A run's kept models and its baselines on fresh placements of every target; the run is not written.
 
@@ -510,22 +535,28 @@ def evaluate_run(
     method meets the same placements.  The trials' scenes are seeded from (target, k,
     "evaluation_<method>").  The figures are a pure function of the run and the arguments.
 
+    ``untrained`` (targets of the user's own, ``--untrained DIR``) replaces the run's
+    untrained targets: the policy meets objects that were in no part of the run.  Their
+    placements and scenes are seeded from their ids as above.
+
     Returns
     -------
     dict
         ``run``, ``seed``, ``jitter_m``, ``run_jitter_m``, ``trials`` ({"training": n,
         "untrained": n}), ``redrawn``, ``targets`` ({"training": [ids], "untrained": [ids]}),
+        ``untrained_from`` (the ``untrained`` directory, None without),
         ``placements`` ({target: [[x, y] m, ...]}) and ``success``:
         {method: {target: {side: % of trials wiped, None for a side the target lacks}}}.
 
     Raises
     ------
     BadInput
-        (`prepare_evaluation`) Other targets than the run's, a jitter outside
+        (`prepare_evaluation`) Other targets than the run's, an ``untrained`` target
+        named as a training one or out of the arm's reach, a jitter outside
         0-`MAX_EVALUATION_JITTER_M`, trials outside 1-100, an unknown method, a run without
         trained models, or a target the arm cannot reach in `DEMONSTRATION_DRAWS` draws.
     """
-    return prepare_evaluation(log, targets, jitter_m, trials, methods)(progress)
+    return prepare_evaluation(log, targets, jitter_m, trials, methods, untrained)(progress)
 
 
 def generation_errors(model: MTRNN, data: np.ndarray, settle_steps: int = 0) -> np.ndarray:

@@ -278,7 +278,8 @@ def check_reachable(targets: Mapping[str, TargetSpec], config: TargetSceneConfig
     BadInput
         Naming the target's file, its size and what the arm failed to reach.
     """
-    corners = [(sx * jitter_m, sy * jitter_m) for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)]
+    # + 0.0: no "-0" placement in the message; without a jitter the four corners are one
+    corners = list(dict.fromkeys((sx * jitter_m + 0.0, sy * jitter_m + 0.0) for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)))
     for spec in targets.values():
         for offset in corners:
             error = nominal_plan_error(spec, config, offset)

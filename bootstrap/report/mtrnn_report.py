@@ -130,6 +130,8 @@ def evaluation_text(results: Sequence[dict[str, Any]], fmt: str) -> str:
         f"{trials['training']} training, {trials['untrained']} untrained; % of sides wiped; placements redrawn "
         f"because the teacher could not reach them: {sum(r['redrawn'] for r in results)}"
     )
+    if first.get("untrained_from"):
+        title += f"; untrained targets from {first['untrained_from']}, in place of the run's"
     parts = [(title, format_table(rows, columns, fmt))]
     if differences:
         parts.append((DIFFERENCES_TITLE, format_table(differences, DIFFERENCE_COLUMNS, fmt)))
@@ -139,9 +141,12 @@ def evaluation_text(results: Sequence[dict[str, Any]], fmt: str) -> str:
 
 
 def mtrnn_evaluate(
-    logs: Sequence[RunLog], targets, jitter_mm: float | None, trials: int | None, methods: Sequence[str], fmt: str
+    logs: Sequence[RunLog], targets, jitter_mm: float | None, trials: int | None, methods: Sequence[str], fmt: str,
+    untrained=None,
 ) -> str:
     """Evaluate runs with trained models (their logs open read-only) on fresh placements (`bootstrap.learned.run.evaluate_run`); the text to print.
+
+    ``untrained`` (targets of the user's own) replaces the runs' untrained targets.
 
     Every run's inputs and placements are checked before the first trial; one progress
     display follows the trials (not with json).
@@ -149,7 +154,7 @@ def mtrnn_evaluate(
     from bootstrap.learned.run import prepare_evaluation
 
     jitter_m = None if jitter_mm is None else jitter_mm / 1000.0
-    evaluations = [prepare_evaluation(log, targets, jitter_m, trials, methods) for log in logs]
+    evaluations = [prepare_evaluation(log, targets, jitter_m, trials, methods, untrained) for log in logs]
     with mtrnn_progress(enabled=fmt != "json") as progress:  # bad input answered above, before the display
         results = [evaluation(progress) for evaluation in evaluations]
     return evaluation_text(results, fmt)
