@@ -662,6 +662,10 @@ def mtrnn_evaluate_command(
     methods: Optional[str] = typer.Option(
         None, "--methods", help="Comma-separated methods (default: all): image_tactile_joint, image_joint, tactile_joint, teacher, replay.",
     ),
+    only: Optional[str] = typer.Option(
+        None, "--only", metavar="SET",
+        help="Meet one set of targets alone: training or untrained (default: both; the placements are the same either way).",
+    ),
     fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json (json: every side and placement)."),
 ) -> None:
     """Wipe every target, training and untrained, with each kept model and baseline at fresh placements: how far the policy carries beyond where it was taught."""
@@ -675,7 +679,7 @@ def mtrnn_evaluate_command(
     specs = load_targets(targets if targets is not None else DEFAULT_TARGETS_DIR)
     new = None if untrained is None else read_targets(untrained, "--untrained")
     with _pooled_runs(run) as logs:
-        print(mtrnn_evaluate(logs, specs, jitter_mm, trials, chosen, fmt, new))
+        print(mtrnn_evaluate(logs, specs, jitter_mm, trials, chosen, fmt, new, only))
 
 # ------------------------------------------------------------ end of mtrnn
 

@@ -7,7 +7,8 @@ frustum's top 45-95 % of its bottom, a dome's foot 40-65 % (both at least the pa
 60 mm); the depth 160-200 mm; friction 0.4, as the shipped targets.  A size the arm cannot
 wipe at the corners of the runs' placement jitter (the check `mtrnn run` makes) is drawn
 again for that profile, and the redraws are counted.  Then every run's kept models and
-both baselines meet them, as ``bootstrap mtrnn evaluate --run R --untrained DIR`` does,
+both baselines meet them, as ``bootstrap mtrnn evaluate --run R --untrained DIR`` does
+(the training targets as well, unless ``--skip-training``),
 and the script prints the targets, the evaluation (per method and target, the paired
 differences), and per profile the share of the random targets' sides each method wiped,
 pooled over the runs.
@@ -16,7 +17,7 @@ The draw depends on ``--seed`` alone, never on the runs: pick it before looking 
 result, and report every target it gives.
 
     python bench/mtrnn_random.py --run runs/m2 [--run runs/m3 ...] [--count 12] [--seed 1] [--trials 3]
-                                 [--jitter-mm MM] [--targets DIR]
+                                 [--jitter-mm MM] [--targets DIR] [--skip-training]
 """
 
 from __future__ import annotations
@@ -86,6 +87,7 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=3, help="trials per target (training and random)")
     parser.add_argument("--jitter-mm", type=float, default=None, help="placements (default: the runs' own)")
     parser.add_argument("--targets", type=Path, default=DEFAULT_TARGETS_DIR, help="the target directory the runs were made with")
+    parser.add_argument("--skip-training", action="store_true", help="meet the random targets alone, without the training targets' trials")
     args = parser.parse_args()
 
     targets = load_targets(args.targets)
@@ -102,7 +104,9 @@ def main() -> None:
             for key, spec in novel.items():
                 upper = "-" if spec.upper_width_mm is None else f"{spec.upper_width_mm:.0f}"
                 print(f"  {key}: {spec.profile} {spec.bottom_width_mm:.0f}/{upper}/{spec.height_mm:.0f} mm, depth {spec.depth_mm:.0f} mm")
-            evaluations = [prepare_evaluation(log, targets, jitter_m, args.trials, EXP2_METHODS, novel) for log in logs]
+            evaluations = [prepare_evaluation(
+                log, targets, jitter_m, args.trials, EXP2_METHODS, novel, "untrained" if args.skip_training else None,
+            ) for log in logs]
             results = []
             for index, evaluation in enumerate(evaluations, start=1):
                 results.append(evaluation())

@@ -76,7 +76,7 @@ def test_a_folder_that_is_not_a_run_answers_before_the_progress_display(run, tmp
 
 
 def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp_path):
-    """`mtrnn evaluate`: a jitter, trial count, method or format outside what is allowed, other targets, an
+    """`mtrnn evaluate`: a jitter, trial count, method, set of targets or format outside what is allowed, other targets, an
     --untrained folder that is missing, names a training target or holds a target out of reach, a run whose
     models are not trained yet and a learning-cycle run each exit 2 with one line; nothing is written."""
     pytest.importorskip("torch")
@@ -116,6 +116,7 @@ def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp
         ([*evaluate, "--methods", "teacher,dmp"], "--methods teacher,dmp: each must be one of image_tactile_joint, image_joint"),
         ([*evaluate, "--methods", "teacher,teacher,dmp"], "--methods teacher,teacher,dmp: each must be one of"),
         ([*evaluate, "--format", "yaml"], "--format yaml"),
+        ([*evaluate, "--only", "novel"], "--only novel: must be one of training, untrained (default: both)"),
         (evaluate, f"--run {untrained}: its models are not trained yet; finish it first"),
         ([*evaluate, "--untrained", str(tmp_path / "none")], f"--untrained {tmp_path / 'none'}: no such directory"),
         ([*evaluate, "--untrained", str(clash)], "big_cube.toml: big_cube is a training target of the run"),

@@ -28,6 +28,7 @@ pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parent.parent
 TARGETS = load_targets()
 TRAINING = [key for key, spec in TARGETS.items() if spec.role == "training"]
+UNTRAINED = [key for key, spec in TARGETS.items() if spec.role == "untrained"]
 GENERATION_BOUND = 0.35
 """Closed-loop joint RMS error (scaled units, range 1.8) the quick preset's full model stays below."""
 
@@ -123,7 +124,8 @@ def test_plot_writes_the_figures(quick, run, tmp_path):
 
 def test_evaluate_meets_fresh_placements_of_every_target_and_leaves_the_run_alone(quick, run):
     """`mtrnn evaluate`: the teacher wipes every side of every target at placements up to +-12 mm; the placements
-    are one seeded stream scaled by the jitter (6 mm gives half of 12 mm's); the run folder is not modified."""
+    are one seeded stream scaled by the jitter (6 mm gives half of 12 mm's), the same with the untrained targets
+    alone (``only``); the run folder is not modified."""
     from bootstrap.learned.run import evaluate_run
 
     before = {p: p.stat().st_mtime_ns for p in quick.rglob("*")}
@@ -138,8 +140,12 @@ def test_evaluate_meets_fresh_placements_of_every_target_and_leaves_the_run_alon
     assert offsets.shape == (8, 2) and np.abs(offsets).max() <= 0.012 and np.abs(offsets).max() > 0.005
     with RunLog.read(quick) as log:
         narrow = evaluate_run(log, TARGETS, 0.006, 1, ("teacher",))
+        untrained = evaluate_run(log, TARGETS, 0.006, 1, ("teacher",), only="untrained")
     assert wide["redrawn"] == narrow["redrawn"] == 0
     assert np.allclose(np.array([xy for p in narrow["placements"].values() for xy in p]), offsets / 2)
+    assert untrained["targets"] == {"training": [], "untrained": UNTRAINED} and untrained["trials"]["training"] == 0
+    assert set(untrained["success"]["teacher"]) == set(untrained["placements"]) == set(UNTRAINED)
+    assert all(untrained["placements"][t] == narrow["placements"][t] for t in UNTRAINED)
     assert {p: p.stat().st_mtime_ns for p in quick.rglob("*")} == before
 
 

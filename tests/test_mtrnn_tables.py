@@ -224,3 +224,19 @@ def test_evaluation_differences_pair_the_methods_within_each_run():
     assert untrained["difference"] == -75.0 and untrained["ci low"] < -75.0 < untrained["ci high"]
     parsed = json.loads(evaluation_text([first], "json"))["differences"]
     assert [(r["targets"], r["difference"], r["sd"]) for r in parsed] == [("training", -50.0, None), ("untrained", -50.0, None)]
+
+
+def test_an_evaluation_of_one_set_of_targets_has_neither_columns_nor_differences_of_the_other():
+    """`mtrnn evaluate --only untrained`: no training column, sd or differences; the title says the set was left out."""
+    from bootstrap.learned.results import evaluation_difference_rows, evaluation_rows
+    from bootstrap.report.mtrnn_report import evaluation_text
+
+    runs = [_evaluation(seed, {"untrained_2": (100.0, 50.0 * seed, None)}) for seed in (0, 1)]
+    for one in runs:
+        one["trials"], one["targets"]["training"] = {"training": 0, "untrained": 3}, []
+    rows, columns = evaluation_rows(runs)
+    assert columns == ("method", "untrained", "untrained_2", "runs", "untrained sd")
+    assert rows[0]["untrained"] == 62.5 and "training" not in rows[0]
+    [untrained] = evaluation_difference_rows(runs)
+    assert (untrained["targets"], untrained["minus"], untrained["difference"]) == ("untrained", "teacher", -37.5)
+    assert "trials per target and run: training targets left out, 3 untrained;" in evaluation_text(runs, "markdown").splitlines()[0]

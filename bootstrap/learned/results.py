@@ -220,27 +220,29 @@ def evaluation_rows(results: dict[str, Any] | Sequence[dict[str, Any]]) -> tuple
     """Rows per method of one or more `bootstrap.learned.run.evaluate_run` results, and the columns.
 
     ``training`` and ``untrained`` are the mean success (%) over the sides of those targets
-    (each side's rate over its trials, as Table V's ``mean``), then one column per target:
+    (each side's rate over its trials, as Table V's ``mean``; a set the evaluation did not
+    meet, or without targets, has no column), then one column per target:
     the mean over its own sides.  Several runs of one study (same targets, preset and
     trials) pool their trials: every rate is the mean of the runs' rates, and the columns
     end with ``runs`` and the sd (ddof 1) of the runs' ``training`` and ``untrained``.
     """
     runs = _results(results)
     ordered, per_method = _evaluation_means(runs)
+    groups = _met_groups(runs)
     rows = []
     for method, per_run in per_method.items():
         row: dict[str, Any] = {"method": method}
-        for column in ("training", "untrained", *ordered):
+        for column in (*groups, *ordered):
             values = [one[column] for one in per_run]
             row[column] = None if None in values else sum(values) / len(values)
         if len(runs) > 1:
             row["runs"] = len(runs)
-            for group in ("training", "untrained"):
+            for group in groups:
                 values = [one[group] for one in per_run]
                 row[f"{group} sd"] = None if None in values else float(np.std(values, ddof=1))
         rows.append(row)
-    columns = ("method", "training", "untrained", *ordered)
-    return rows, (*columns, "runs", "training sd", "untrained sd") if len(runs) > 1 else columns
+    columns = ("method", *groups, *ordered)
+    return rows, (*columns, "runs", *(f"{group} sd" for group in groups)) if len(runs) > 1 else columns
 
 
 def evaluation_difference_rows(results: dict[str, Any] | Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -251,7 +253,7 @@ def evaluation_difference_rows(results: dict[str, Any] | Sequence[dict[str, Any]
     runs = _results(results)
     _, per_method = _evaluation_means(runs)
     rows = []
-    for group in ("training", "untrained"):
+    for group in _met_groups(runs):
         per_run = [{method: means[k][group] for method, means in per_method.items()} for k in range(len(runs))]
         rows += difference_rows(per_run, group)
     return rows
@@ -259,6 +261,11 @@ def evaluation_difference_rows(results: dict[str, Any] | Sequence[dict[str, Any]
 
 def _results(results: dict[str, Any] | Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return [results] if isinstance(results, dict) else list(results)
+
+
+def _met_groups(runs: list[dict[str, Any]]) -> tuple[str, ...]:
+    """The target sets the evaluation met, of ``training`` and ``untrained`` (a set left out has no targets)."""
+    return tuple(group for group in ("training", "untrained") if runs[0]["targets"][group])
 
 
 def _evaluation_means(runs: list[dict[str, Any]]) -> tuple[list[str], dict[str, list[dict[str, float | None]]]]:

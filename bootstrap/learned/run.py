@@ -382,6 +382,9 @@ class MtrnnRun:
 EVALUATION: str = "evaluation"
 """The experiment name of `evaluate_run`'s keys (never logged; disjoint from the run's own)."""
 
+TARGET_SETS: tuple[str, ...] = ("training", "untrained")
+"""The two sets of targets `evaluate_run` meets (``only`` keeps one)."""
+
 MAX_EVALUATION_JITTER_M: float = 0.030
 """The widest placement `evaluate_run` draws (m): ours, six times the demonstrations' +-5 mm.
 
@@ -399,7 +402,7 @@ class Evaluation:
     jitter_m : float
         Half-range of the placements in world x and y (m).
     trials : dict
-        Trials per target: ``{"training": n, "untrained": n}``.
+        Trials per target: ``{"training": n, "untrained": n}``, 0 for a set left out (``only``).
     methods : tuple of str
         The methods, each of `EXP2_METHODS`, in the order given.
     placements : dict
@@ -434,7 +437,9 @@ class Evaluation:
         return {
             "run": str(log.run_dir), "seed": log.config.seed,
             "jitter_m": self.jitter_m, "run_jitter_m": run.preset.jitter_m, "trials": self.trials, "redrawn": self.redrawn,
-            "targets": {"training": training_ids(targets), "untrained": untrained_ids(targets)}, "untrained_from": self.untrained_from,
+            "targets": {group: ids if self.trials[group] else [] for group, ids in
+                        (("training", training_ids(targets)), ("untrained", untrained_ids(targets)))},
+            "untrained_from": self.untrained_from,
             "placements": {t: [list(self.placements[key]) for key in keys if key[0] == t] for t in dict(keys)},
             "success": {method: {target: side_rates(payloads) for target, payloads in by_target.items()} for method, by_target in trials.items()},
         }
@@ -447,8 +452,11 @@ def prepare_evaluation(
     trials: int | None = None,
     methods: Sequence[str] = EXP2_METHODS,
     untrained: Mapping[str, TargetSpec] | None = None,
+    only: str | None = None,
 ) -> Evaluation:
     """Every check of `evaluate_run`'s inputs (BadInput) and its placements, before any trial."""
+    if only is not None and only not in TARGET_SETS:
+        raise BadInput(f"--only {only}: must be one of {', '.join(TARGET_SETS)} (default: both)")
     check_run_targets(log, targets)
     untrained_from = None
     if untrained is not None:
@@ -474,6 +482,8 @@ def prepare_evaluation(
             run._demo_arrays()
             run._first_features()
     counts = {"training": trials or exp2_trials, "untrained": trials or exp1_trials}
+    if only is not None:
+        counts = {group: n if group == only else 0 for group, n in counts.items()}
     keys = [(t, k) for t in training_ids(targets) for k in range(1, counts["training"] + 1)]
     keys += [(t, k) for t in untrained_ids(targets) for k in range(1, counts["untrained"] + 1)]
     placements: dict[tuple[str, int], tuple[float, float]] = {}
@@ -519,6 +529,7 @@ def evaluate_run(
     methods: Sequence[str] = EXP2_METHODS,
     progress: Callable[..., None] | None = None,
     untrained: Mapping[str, TargetSpec] | None = None,
+    only: str | None = None,
 ) -> dict[str, Any]:
     """A run's kept models and its baselines on fresh placements of every target; the run is not written.
 
@@ -543,7 +554,8 @@ def evaluate_run(
     -------
     dict
         ``run``, ``seed``, ``jitter_m``, ``run_jitter_m``, ``trials`` ({"training": n,
-        "untrained": n}), ``redrawn``, ``targets`` ({"training": [ids], "untrained": [ids]}),
+        "untrained": n}), ``redrawn``, ``targets`` ({"training": [ids], "untrained": [ids]},
+        the ids met),
         ``untrained_from`` (the ``untrained`` directory, None without),
         ``placements`` ({target: [[x, y] m, ...]}) and ``success``:
         {method: {target: {side: % of trials wiped, None for a side the target lacks}}}.
@@ -552,11 +564,12 @@ def evaluate_run(
     ------
     BadInput
         (`prepare_evaluation`) Other targets than the run's, an ``untrained`` target
-        named as a training one or out of the arm's reach, a jitter outside
+        named as a training one or out of the arm's reach, an ``only`` other than
+        `TARGET_SETS`, a jitter outside
         0-`MAX_EVALUATION_JITTER_M`, trials outside 1-100, an unknown method, a run without
         trained models, or a target the arm cannot reach in `DEMONSTRATION_DRAWS` draws.
     """
-    return prepare_evaluation(log, targets, jitter_m, trials, methods, untrained)(progress)
+    return prepare_evaluation(log, targets, jitter_m, trials, methods, untrained, only)(progress)
 
 
 def generation_errors(model: MTRNN, data: np.ndarray, settle_steps: int = 0) -> np.ndarray:

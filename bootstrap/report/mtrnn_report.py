@@ -123,11 +123,11 @@ def evaluation_text(results: Sequence[dict[str, Any]], fmt: str) -> str:
         })
     first = results[0]
     names = ", ".join(f"{r['run']} (seed {r['seed']})" for r in results)
-    trials = first["trials"]
+    trials = ", ".join(f"{n} {group}" if n else f"{group} targets left out" for group, n in first["trials"].items())
     title = (
         f"{'Run' if len(results) == 1 else 'Runs'} {names}: fresh placements within +-{first['jitter_m'] * 1000:g} mm "
         f"(demonstrations and experiments: +-{first['run_jitter_m'] * 1000:g} mm); trials per target and run: "
-        f"{trials['training']} training, {trials['untrained']} untrained; % of sides wiped; placements redrawn "
+        f"{trials}; % of sides wiped; placements redrawn "
         f"because the teacher could not reach them: {sum(r['redrawn'] for r in results)}"
     )
     if first.get("untrained_from"):
@@ -142,11 +142,12 @@ def evaluation_text(results: Sequence[dict[str, Any]], fmt: str) -> str:
 
 def mtrnn_evaluate(
     logs: Sequence[RunLog], targets, jitter_mm: float | None, trials: int | None, methods: Sequence[str], fmt: str,
-    untrained=None,
+    untrained=None, only: str | None = None,
 ) -> str:
     """Evaluate runs with trained models (their logs open read-only) on fresh placements (`bootstrap.learned.run.evaluate_run`); the text to print.
 
-    ``untrained`` (targets of the user's own) replaces the runs' untrained targets.
+    ``untrained`` (targets of the user's own) replaces the runs' untrained targets;
+    ``only`` (``"training"`` or ``"untrained"``) meets that set of targets alone.
 
     Every run's inputs and placements are checked before the first trial; one progress
     display follows the trials (not with json).
@@ -154,7 +155,7 @@ def mtrnn_evaluate(
     from bootstrap.learned.run import prepare_evaluation
 
     jitter_m = None if jitter_mm is None else jitter_mm / 1000.0
-    evaluations = [prepare_evaluation(log, targets, jitter_m, trials, methods, untrained) for log in logs]
+    evaluations = [prepare_evaluation(log, targets, jitter_m, trials, methods, untrained, only) for log in logs]
     with mtrnn_progress(enabled=fmt != "json") as progress:  # bad input answered above, before the display
         results = [evaluation(progress) for evaluation in evaluations]
     return evaluation_text(results, fmt)
