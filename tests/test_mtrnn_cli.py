@@ -76,9 +76,10 @@ def test_a_folder_that_is_not_a_run_answers_before_the_progress_display(run, tmp
 
 
 def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp_path):
-    """`mtrnn evaluate`: a jitter, trial count, method, set of targets or format outside what is allowed, other targets, an
-    --untrained folder that is missing, names a training target or holds a target out of reach, a run whose
-    models are not trained yet and a learning-cycle run each exit 2 with one line; nothing is written."""
+    """`mtrnn evaluate`: a jitter, trial count, method, set of targets or format outside what is allowed, other
+    targets, an --untrained folder that is missing, names a training target or holds a target out of reach,
+    --only a set the run lacks, a run whose models are not trained yet and a learning-cycle run each exit 2 with
+    one line; nothing is written."""
     pytest.importorskip("torch")
     from bootstrap.learned.run import PRESETS, run_config
     from bootstrap.runlog import RunConfig, RunLog
@@ -98,9 +99,13 @@ def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp
     config.parameters["preset"]["jitter_m"] = None
     with RunLog.open(damaged, config):
         pass
-    clash, unreachable = tmp_path / "clash", tmp_path / "unreachable"
-    clash.mkdir(), unreachable.mkdir()
+    clash, unreachable, cubes = tmp_path / "clash", tmp_path / "unreachable", tmp_path / "cubes"
+    clash.mkdir(), unreachable.mkdir(), cubes.mkdir()
     (clash / "big_cube.toml").write_text((ROOT / "objects" / "targets" / "big_cube.toml").read_text())
+    (cubes / "big_cube.toml").write_text((ROOT / "objects" / "targets" / "big_cube.toml").read_text())
+    trained_alone = tmp_path / "trained_alone"
+    with RunLog.open(trained_alone, run_config(load_targets(cubes), 0, PRESETS["quick"])):
+        pass
     dome = (ROOT / "objects" / "targets" / "untrained_4.toml").read_text()
     for key, value in (("bottom_width_mm", 100), ("upper_width_mm", 60), ("height_mm", 160)):
         dome = re.sub(rf"^{key} = .*$", f"{key} = {value}", dome, flags=re.M)
@@ -117,6 +122,8 @@ def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp
         ([*evaluate, "--methods", "teacher,teacher,dmp"], "--methods teacher,teacher,dmp: each must be one of"),
         ([*evaluate, "--format", "yaml"], "--format yaml"),
         ([*evaluate, "--only", "novel"], "--only novel: must be one of training, untrained (default: both)"),
+        (["mtrnn", "evaluate", "--run", str(trained_alone), "--targets", str(cubes), "--only", "untrained"],
+         "--only untrained: the run has no untrained targets"),
         (evaluate, f"--run {untrained}: its models are not trained yet; finish it first"),
         ([*evaluate, "--untrained", str(tmp_path / "none")], f"--untrained {tmp_path / 'none'}: no such directory"),
         ([*evaluate, "--untrained", str(clash)], "big_cube.toml: big_cube is a training target of the run"),

@@ -461,6 +461,8 @@ def prepare_evaluation(
     untrained_from = None
     if untrained is not None:
         targets, untrained_from = with_untrained(targets, untrained), str(Path(next(iter(untrained.values())).source).parent)
+    if only is not None and not (training_ids if only == "training" else untrained_ids)(targets):
+        raise BadInput(f"--only {only}: the run has no {only} targets")
     with log.decoding():  # a damaged config is a damaged log
         chosen = Preset(**log.config.parameters["preset"])
         run_jitter_m, exp1_trials, exp2_trials = float(chosen.jitter_m), int(chosen.exp1_trials), int(chosen.exp2_trials)
@@ -565,7 +567,7 @@ def evaluate_run(
     BadInput
         (`prepare_evaluation`) Other targets than the run's, an ``untrained`` target
         named as a training one or out of the arm's reach, an ``only`` other than
-        `TARGET_SETS`, a jitter outside
+        `TARGET_SETS` or naming a set without targets, a jitter outside
         0-`MAX_EVALUATION_JITTER_M`, trials outside 1-100, an unknown method, a run without
         trained models, or a target the arm cannot reach in `DEMONSTRATION_DRAWS` draws.
     """
