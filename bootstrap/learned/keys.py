@@ -29,6 +29,9 @@ EXP2_METHODS: tuple[str, ...] = (*INPUT_SETS, *BASELINES)
 EXP1_LEARNED: str = f"exp1_{FULL_MODEL}"
 """The stage of experiment 1's learned trials."""
 
+TARGET_SETS: tuple[str, ...] = ("training", "untrained")
+"""The two sets of targets, by role: experiment 2's and experiment 1's (`mtrnn evaluate --only` keeps one)."""
+
 CS_STEP: int = 20
 """The step whose slow context a learned trial logs (``cs_step20``; the paper's Fig. 8 reads step 20)."""
 

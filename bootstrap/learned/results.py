@@ -25,7 +25,7 @@ import numpy as np
 
 from bootstrap.errors import BadInput
 from bootstrap.intervals import mean_interval
-from bootstrap.learned.keys import EXP2_METHODS, FULL_MODEL, stage_kind
+from bootstrap.learned.keys import EXP2_METHODS, FULL_MODEL, TARGET_SETS, stage_kind
 from bootstrap.runlog import RunLog
 from bootstrap.targets import SIDES
 
@@ -265,7 +265,7 @@ def _results(results: dict[str, Any] | Sequence[dict[str, Any]]) -> list[dict[st
 
 def _met_groups(runs: list[dict[str, Any]]) -> tuple[str, ...]:
     """The target sets the evaluation met, of ``training`` and ``untrained`` (a set left out has no targets)."""
-    return tuple(group for group in ("training", "untrained") if runs[0]["targets"][group])
+    return tuple(group for group in TARGET_SETS if runs[0]["targets"][group])
 
 
 def _evaluation_means(runs: list[dict[str, Any]]) -> tuple[list[str], dict[str, list[dict[str, float | None]]]]:

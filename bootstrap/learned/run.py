@@ -36,7 +36,7 @@ from bootstrap.errors import BadInput, ControlError
 from bootstrap.learned.cae import CAE, encode
 from bootstrap.learned.episode import Episode, ReplayCommander, run_episode
 from bootstrap.learned.keys import (
-    CS_STEP, EXP1_METHODS, EXP2_METHODS, FORCE_THRESHOLD_N, INPUT_SETS, MODELS, RUN_KIND,
+    CS_STEP, EXP1_METHODS, EXP2_METHODS, FORCE_THRESHOLD_N, INPUT_SETS, MODELS, RUN_KIND, TARGET_SETS,
 )
 from bootstrap.learned.mtrnn import MODALITY_SLICES, MTRNN, generation_alpha, io_mask
 from bootstrap.learned.normalise import feature_ranges, joint_ranges, tactile_ranges
@@ -134,6 +134,11 @@ def training_ids(targets: Mapping[str, Any]) -> list[str]:
 def untrained_ids(targets: Mapping[str, Any]) -> list[str]:
     """Ids of the targets with ``role = "untrained"`` (experiment 1's), in the mapping's order."""
     return [t for t, spec in targets.items() if spec.role == "untrained"]
+
+
+def target_sets(targets: Mapping[str, Any]) -> dict[str, list[str]]:
+    """The ids of each of `TARGET_SETS`: ``{"training": training_ids, "untrained": untrained_ids}``."""
+    return {"training": training_ids(targets), "untrained": untrained_ids(targets)}
 
 
 @dataclass
@@ -382,9 +387,6 @@ class MtrnnRun:
 EVALUATION: str = "evaluation"
 """The experiment name of `evaluate_run`'s keys (never logged; disjoint from the run's own)."""
 
-TARGET_SETS: tuple[str, ...] = ("training", "untrained")
-"""The two sets of targets `evaluate_run` meets (``only`` keeps one)."""
-
 MAX_EVALUATION_JITTER_M: float = 0.030
 """The widest placement `evaluate_run` draws (m): ours, six times the demonstrations' +-5 mm.
 
@@ -437,8 +439,7 @@ class Evaluation:
         return {
             "run": str(log.run_dir), "seed": log.config.seed,
             "jitter_m": self.jitter_m, "run_jitter_m": run.preset.jitter_m, "trials": self.trials, "redrawn": self.redrawn,
-            "targets": {group: ids if self.trials[group] else [] for group, ids in
-                        (("training", training_ids(targets)), ("untrained", untrained_ids(targets)))},
+            "targets": {group: ids if self.trials[group] else [] for group, ids in target_sets(targets).items()},
             "untrained_from": self.untrained_from,
             "placements": {t: [list(self.placements[key]) for key in keys if key[0] == t] for t in dict(keys)},
             "success": {method: {target: side_rates(payloads) for target, payloads in by_target.items()} for method, by_target in trials.items()},
@@ -461,7 +462,7 @@ def prepare_evaluation(
     untrained_from = None
     if untrained is not None:
         targets, untrained_from = with_untrained(targets, untrained), str(Path(next(iter(untrained.values())).source).parent)
-    if only is not None and not (training_ids if only == "training" else untrained_ids)(targets):
+    if only is not None and not target_sets(targets)[only]:
         raise BadInput(f"--only {only}: the run has no {only} targets")
     with log.decoding():  # a damaged config is a damaged log
         chosen = Preset(**log.config.parameters["preset"])
@@ -486,8 +487,7 @@ def prepare_evaluation(
     counts = {"training": trials or exp2_trials, "untrained": trials or exp1_trials}
     if only is not None:
         counts = {group: n if group == only else 0 for group, n in counts.items()}
-    keys = [(t, k) for t in training_ids(targets) for k in range(1, counts["training"] + 1)]
-    keys += [(t, k) for t in untrained_ids(targets) for k in range(1, counts["untrained"] + 1)]
+    keys = [(t, k) for group, ids in target_sets(targets).items() for t in ids for k in range(1, counts[group] + 1)]
     placements: dict[tuple[str, int], tuple[float, float]] = {}
     redrawn = 0
     for target, k in keys:
