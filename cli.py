@@ -123,6 +123,18 @@ def _features(features: str) -> str:
     return check_features(features)
 
 
+def _path(option: str, kind: str = "folder") -> Callable[[str], Path]:
+    """The parser of a path option or argument (a ``kind``: folder or file): an empty value would silently mean the current directory."""
+
+    def parse(text: str) -> Path:
+        if not text:
+            hint = f" (use {option} . for the current directory)" if kind == "folder" else ""
+            raise BadInput(f"{option} '': must name a {kind}{hint}")
+        return Path(text)
+
+    return parse
+
+
 def _run_dir(text: str) -> Path:
     """``--run``: a folder path; an empty one would silently mean the current directory."""
     if not text:
@@ -169,7 +181,7 @@ def _format(fmt: str) -> str:
 
 @app.command("objects")
 def objects_command(
-    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
 ) -> None:
     """List the object catalog: id, name, shape and height."""
@@ -190,7 +202,7 @@ def objects_command(
 def probe_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object to probe."),
     gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
-    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a sentence."),
 ) -> None:
     """Measure OBJECT's softness and height: squeeze a deformable (FEM) copy of it between two fingertips."""
@@ -220,9 +232,16 @@ MAX_PERIODS = 50
 whole record every period, so the cost grows with the square of the periods."""
 
 
+MAX_AMPLITUDE = 5.0
+"""Largest starting amplitude of one `wipe`: five times the reference sponge's grounded pattern and
+press (learned amplitudes span 0.4-1.5).  Beyond about 2 the pattern leaves the arm's reach and the
+contact force stops growing with a (sponge, 2 periods without adaptation: 48, 28 and 37 N at a = 2, 4
+and 8)."""
+
+
 def _positive_amplitude(value: Optional[float]) -> Optional[float]:
-    if value is not None and (not math.isfinite(value) or value <= 0):
-        raise BadInput(f"--amplitude = {value}: must be a finite number > 0")
+    if value is not None and (not math.isfinite(value) or not 0 < value <= MAX_AMPLITUDE):
+        raise BadInput(f"--amplitude = {value}: must be a number > 0 and <= {MAX_AMPLITUDE:g}")
     return value
 
 
@@ -242,9 +261,9 @@ def wipe_command(
     seed: int = typer.Option(0, "--seed", help="Seed of everything random (dirt patch, sensor noise)."),
     gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
     frames: Optional[Path] = typer.Option(
-        None, "--frames", help="Directory to save the head camera's PNG into, once per period (created if needed)."
+        None, "--frames", parser=_path("--frames"), help="Directory to save the head camera's PNG into, once per period (created if needed)."
     ),
-    video: Optional[Path] = typer.Option(None, "--video", help="Write the trial as seen by the head camera to FILE.mp4."),
+    video: Optional[Path] = typer.Option(None, "--video", parser=_path("--video", "file"), help="Write the trial as seen by the head camera to FILE.mp4."),
     camera: Optional[bool] = typer.Option(
         None,
         "--camera/--no-camera",
@@ -256,8 +275,8 @@ def wipe_command(
         show_default=False,
     ),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
-    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
-    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", help=CALIBRATION_HELP),
+    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
+    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the trial's figures."),
 ) -> None:
     """Run one wiping experiment: ground the action with the reference sponge, then wipe with OBJECT."""
@@ -361,8 +380,8 @@ def cycle_command(
     features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
     grasp_pose: bool = typer.Option(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
-    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
-    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", help=CALIBRATION_HELP),
+    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
+    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print the object's row as one JSON object."),
 ) -> None:
     """Run one iteration of the learning cycle for OBJECT (explore, experiment, ground, model, execution).
@@ -394,8 +413,8 @@ def campaign_command(
     features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
     grasp_pose: bool = typer.Option(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
-    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
-    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", help=CALIBRATION_HELP),
+    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
+    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print run, rows, wall_s as one JSON object."),
 ) -> None:
     """Run the learning cycle over a list of objects; running it again on the same --run resumes."""
@@ -432,7 +451,7 @@ def table_command(
 @app.command("plot")
 def plot_command(
     run: str = typer.Option(..., "--run", help="Run directory to read (not modified; may be read-only)."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Directory for the PNGs (default: DIR/plots)."),
+    out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out"), help="Directory for the PNGs (default: DIR/plots)."),
 ) -> None:
     """Write the run's figures: force and dirt per phase (Fig. 5), predictions against measurements, dirt fields."""
     run_dir = _run_dir(run)
@@ -473,10 +492,10 @@ def haptic_command(
     seed: int = typer.Option(0, "--seed", help="Seed of everything random (chippings, pushes, particles, sensor noise)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the figures."),
     plot: Optional[Path] = typer.Option(
-        None, "--plot", help="Directory for the force/height trace and the particle maps (created if needed)."
+        None, "--plot", parser=_path("--plot"), help="Directory for the force/height trace and the particle maps (created if needed)."
     ),
-    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
-    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", help=CALIBRATION_HELP),
+    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
+    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
 ) -> None:
     """Haptic effect inference in a physical scene: wipe, get pushed, estimate, recover, compare with the truth.
 
@@ -508,9 +527,9 @@ def haptic_command(
 @app.command("calibrate-haptic")
 def calibrate_haptic_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the tool to calibrate."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Write the calibration to FILE (JSON) for --haptic-calibration."),
+    out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out", "file"), help="Write the calibration to FILE (JSON) for --haptic-calibration."),
     seed: int = typer.Option(1000, "--seed", help="Seed of the calibration trials (the shipped calibration's is 1000)."),
-    catalog: Optional[Path] = typer.Option(None, "--catalog", help=CATALOG_HELP),
+    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print the calibration as one JSON object."),
 ) -> None:
     """Calibrate OBJECT's haptic contact model from trials the head camera observes (wood table, 1, 3 and 6 periods).
@@ -584,7 +603,7 @@ def _need_torch() -> None:
 @mtrnn_app.command("run")
 def mtrnn_run_command(
     run: str = typer.Option(..., "--run", help=RUN_HELP),
-    targets: Optional[Path] = typer.Option(None, "--targets", help=TARGETS_HELP),
+    targets: Optional[Path] = typer.Option(None, "--targets", parser=_path("--targets"), help=TARGETS_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
     preset: str = typer.Option("paper", "--preset", help="paper (8 demonstrations per object, 3 and 6 trials) or quick."),
     as_json: bool = typer.Option(False, "--json", help="Print stage times, peak memory and both tables as one JSON object."),
@@ -623,7 +642,7 @@ def mtrnn_table_command(
 @mtrnn_app.command("plot")
 def mtrnn_plot_command(
     run: str = typer.Option(..., "--run", help="Run directory to read (not modified)."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Directory for the figures (default: DIR/plots)."),
+    out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out"), help="Directory for the figures (default: DIR/plots)."),
     video: bool = typer.Option(False, "--video", help="Also write a short video of one trial (experiment 1, first trial on the first untrained target)."),
 ) -> None:
     """Write the figures: Cs PCA at step 20 (Fig. 8), joints against the nearest demonstration (Fig. 10), tactile traces (Fig. 11), loss curves."""
@@ -647,9 +666,9 @@ def mtrnn_evaluate_command(
         ..., "--run", metavar="DIR",
         help="Run directory to read (not modified; its models trained); give --run several times to pool runs that differ only in their seed.",
     ),
-    targets: Optional[Path] = typer.Option(None, "--targets", help="The 3D target directory the runs were made with (default: the shipped objects/targets/)."),
+    targets: Optional[Path] = typer.Option(None, "--targets", parser=_path("--targets"), help="The 3D target directory the runs were made with (default: the shipped objects/targets/)."),
     untrained: Optional[Path] = typer.Option(
-        None, "--untrained", metavar="DIR",
+        None, "--untrained", parser=_path("--untrained"), metavar="DIR",
         help="Targets of your own (*.toml, any role) to meet in place of the runs' untrained targets: objects no part of the run has seen.",
     ),
     jitter_mm: Optional[float] = typer.Option(
@@ -706,7 +725,7 @@ def _by(text: Optional[str]) -> Optional[list[str]]:
 
 
 @sweep_app.command("init")
-def sweep_init_command(file: Path = typer.Argument(..., metavar="FILE", help="The spec file to write (must not exist).")) -> None:
+def sweep_init_command(file: Path = typer.Argument(..., parser=_path("FILE", "file"), metavar="FILE", help="The spec file to write (must not exist).")) -> None:
     """Write a commented example sweep specification to FILE."""
     from bootstrap.sweep.spec import write_example
 
@@ -715,7 +734,7 @@ def sweep_init_command(file: Path = typer.Argument(..., metavar="FILE", help="Th
 
 @sweep_app.command("run")
 def sweep_run_command(
-    spec: Path = typer.Argument(..., metavar="SPEC", help="The sweep specification (TOML; see `sweep init`)."),
+    spec: Path = typer.Argument(..., parser=_path("SPEC", "file"), metavar="SPEC", help="The sweep specification (TOML; see `sweep init`)."),
     out: str = typer.Option(..., "--out", help="The sweep's folder (created; an existing one is resumed)."),
     engine: str = typer.Option("local", "--engine", help="local (a process pool on this machine) or ray (needs the cluster extra of the package)."),
     workers: Optional[int] = typer.Option(None, "--workers", help="Campaigns at a time (default: the number of cores)."),
@@ -772,7 +791,7 @@ def sweep_table_command(
 def sweep_plot_command(
     sweep_dir: str = typer.Argument(..., metavar="DIR", help=SWEEP_DIR_HELP),
     by: Optional[str] = typer.Option(None, "--by", help=BY_HELP),
-    out: Optional[Path] = typer.Option(None, "--out", help="Directory for the PNGs (default: DIR/plots)."),
+    out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out"), help="Directory for the PNGs (default: DIR/plots)."),
 ) -> None:
     """Write the sweep's figures with error bars: amplitude and dirt per object per condition, the learning curve."""
     from bootstrap.api import plot_sweep
@@ -820,6 +839,19 @@ def _fail(error: BaseException, code: int) -> None:
     sys.exit(code)
 
 
+PIPE_CLOSED = 128 + signal.SIGPIPE
+"""Exit code when the reader of stdout closed it early (``bootstrap table ... | head``): what a shell
+reports for a tool that SIGPIPE stopped.  No message: the reader has what it wanted."""
+
+
+def _pipe_closed() -> None:
+    """Exit `PIPE_CLOSED` quietly, stdout pointed at /dev/null so that the interpreter's last flush cannot fail."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+    sys.exit(PIPE_CLOSED)
+
+
 def _interrupt(signum: int, frame: object) -> None:
     """SIGTERM as SIGINT: unwind (closing the run and releasing its lease), then exit 130.
 
@@ -830,13 +862,20 @@ def _interrupt(signum: int, frame: object) -> None:
 
 
 def main(argv: Optional[list[str]] = None) -> None:
-    """Entry point: run the app and map every outcome to its exit code (0, 1, 2, 130) and one line."""
+    """Entry point: run the app and map every outcome to its exit code (0, 1, 2, 130, 141) and one line."""
     args = sys.argv[1:] if argv is None else argv
     _session.debug = _session.resumable = False
     handles_signals = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _interrupt) if handles_signals else None
     try:
         code = app(args=args, prog_name="bootstrap", standalone_mode=False)
+        sys.stdout.flush()  # a reader that closed the pipe early shows here, not at the interpreter's exit
+    except SystemExit as exit_:
+        if isinstance(exit_.__context__, BrokenPipeError):  # Click's own answer to a closed pipe: exit 1, silent
+            _pipe_closed()
+        raise
+    except BrokenPipeError:
+        _pipe_closed()
     except NoArgsIsHelpError:
         sys.exit(2)  # Typer has printed the help already
     except UsageError as error:

@@ -55,15 +55,7 @@ def check_video_path(path: Path) -> Path:
     path = Path(path)
     if path.suffix.lower() != ".mp4":
         raise BadInput(f"--video {path}: must end in .mp4")
-    if not path.parent.is_dir():
-        raise BadInput(f"--video {path}: directory {path.parent} does not exist")
-    if path.is_symlink():
-        raise BadInput(f"--video {path}: a symbolic link; refusing to write through it")
-    if path.is_dir():
-        raise BadInput(f"--video {path}: is a directory")
-    if not _writable(path.parent):
-        raise BadInput(f"--video {path}: cannot write into {path.parent} (read-only or not permitted)")
-    return path
+    return check_output_file("--video", path)
 
 
 def make_output_dir(option: str, path: Path) -> Path:
@@ -189,7 +181,8 @@ def check_output_file(option: str, path: Path) -> Path:
     if path.is_dir():
         raise BadInput(f"{option} {path}: is a directory")
     if not path.parent.is_dir():
-        raise BadInput(f"{option} {path}: directory {path.parent} does not exist")
+        missing = f"{path.parent} is not a directory" if path.parent.exists() else f"directory {path.parent} does not exist"
+        raise BadInput(f"{option} {path}: {missing}")
     if not _writable(path.parent):
         raise BadInput(f"{option} {path}: cannot write into {path.parent} (read-only or not permitted)")
     return path

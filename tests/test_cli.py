@@ -65,6 +65,7 @@ def test_unknown_object_suggests_close_names(tmp_path):
         (["--amplitude", "-1.5"], ["--amplitude", "-1.5"]),
         (["--amplitude", "nan"], ["--amplitude", "nan"]),
         (["--amplitude", "inf"], ["--amplitude", "inf"]),
+        (["--amplitude", "1e300"], ["--amplitude", "1e+300", "<= 5"]),
         (["--periods", "0"], ["--periods", "0", ">= 1"]),
         (["--periods", "two"], ["two"]),
         (["--seed", "-3"], ["--seed", "-3"]),
@@ -151,6 +152,7 @@ def _existing_file(folder: Path) -> Path:
         ("--frames", _existing_file, "not a directory"),
         ("--video", lambda d: d / "clip.avi", "must end in .mp4"),
         ("--video", lambda d: d / "missing" / "clip.mp4", "does not exist"),
+        ("--video", lambda d: _existing_file(d) / "clip.mp4", "afile is not a directory"),
     ],
 )
 def test_bad_media_options(tmp_path, run, option, make, fragment):
@@ -251,3 +253,38 @@ def test_names_with_markup_are_printed_as_written(tmp_path, run):
     result = run(["objects", "--catalog", str(catalog)], tmp_path)
     assert result.returncode == 0, result.stderr
     assert "[/]" in result.stdout and "[bold]can[/bold]" in result.stdout
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["plot", "--run", "r", "--out", ""],
+        ["mtrnn", "plot", "--run", "r", "--out", ""],
+        ["sweep", "plot", "s", "--out", ""],
+        ["wipe", "sponge_s", "--frames", ""],
+        ["wipe", "sponge_s", "--video", ""],
+        ["haptic", "skim", "--plot", ""],
+        ["campaign", "--run", "r", "--catalog", ""],
+        ["mtrnn", "evaluate", "--run", "r", "--untrained", ""],
+        ["sweep", "init", ""],
+    ],
+)
+def test_an_empty_path_is_refused_not_read_as_the_current_folder(tmp_path, run, args):
+    """An empty path option (which Path() reads as ".") exits 2 naming it, and nothing is written here."""
+    option = args[args.index("") - 1] if args[args.index("") - 1].startswith("--") else "FILE"
+    assert_bad_input(run(args, tmp_path), f"{option} ''", "must name a")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_reader_that_closed_the_pipe_ends_the_command_quietly(tmp_path):
+    """Output into a closed pipe (as `bootstrap objects | head -c0`) exits 141, as a tool stopped by SIGPIPE, with no message."""
+    import os
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)  # nobody will read: the first flush meets EPIPE
+    try:
+        result = subprocess.run([*CLI, "objects", "--json"], stdout=write_end, stderr=subprocess.PIPE, text=True, cwd=tmp_path, timeout=120)
+    finally:
+        os.close(write_end)
+    assert result.returncode == 141, result.stderr
+    assert result.stderr == ""

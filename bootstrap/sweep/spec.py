@@ -199,7 +199,5 @@ def write_example(path: Path | str) -> Path:
     path = Path(path)
     if path.exists() or path.is_symlink():
         raise BadInput(f"{path}: exists; choose another file (sweep init never overwrites)")
-    if not path.parent.is_dir():
-        raise BadInput(f"{path}: directory {path.parent} does not exist")
     write_atomically(check_output_file("FILE", path), EXAMPLE_SPEC.encode("utf-8"))
     return path
