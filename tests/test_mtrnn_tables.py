@@ -240,3 +240,37 @@ def test_an_evaluation_of_one_set_of_targets_has_neither_columns_nor_differences
     [untrained] = evaluation_difference_rows(runs)
     assert (untrained["targets"], untrained["minus"], untrained["difference"]) == ("untrained", "teacher", -37.5)
     assert "trials per target and run: training targets left out, 3 untrained;" in evaluation_text(runs, "markdown").splitlines()[0]
+
+
+def _trained_run(folder: Path) -> Path:
+    """A run log with what `mtrnn plot` draws from: the CAE's and MTRNN's telemetry, two demonstrations and one learned trial."""
+    rng = np.random.default_rng(0)
+    joints = {"low": [-1.0] * 7, "high": [1.0] * 7}
+    with RunLog.open(folder, RunConfig(0, "targets", "mtrnn", SETTINGS, "test")) as log:
+        for k in (1, 2):
+            log.record_stage("cube", k, "demonstration", {}, {"demo_joints": rng.uniform(-1, 1, (108, 7))})
+        log.record_stage("models", 1, "cae", {}, {"loss": np.linspace(1.0, 0.1, 20)})
+        mtrnn = {"scalers": {"joint": joints}, "input_sets": ["image_tactile_joint"], "demonstration_targets": ["cube", "cube"],
+                 "selected_iteration": {"image_tactile_joint": 10}}
+        log.record_stage("models", 1, "mtrnn", mtrnn, {"loss": np.linspace(2.0, 0.2, 20)[:, None], "cs": rng.normal(size=(1, 2, 108, 13))})
+        log.record_stage("untrained_1", 1, "exp1_image_tactile_joint", {"success": {"left": True, "upper": True, "right": False},
+                         "cs_step20": rng.normal(size=13).tolist()},
+                         {"trial_joints": rng.uniform(-1, 1, (108, 7)), "trial_tactile": rng.uniform(0, 2, (108, 12))})
+    return folder
+
+
+def test_plot_reads_the_whole_run_before_it_writes_a_figure(run, tmp_path):
+    """`mtrnn plot` draws Figs. 8, 10, 11 and the losses from the log; with one telemetry file damaged it exits 2
+    naming the file, and neither the --out folder nor any figure exists (the damaged file is the last one read)."""
+    good = _trained_run(tmp_path / "good")
+    result = run(["mtrnn", "plot", "--run", str(good), "--out", str(tmp_path / "figs")], ROOT)
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == [
+        "cs_pca.png", "joints_untrained_1.png", "loss.png", "tactile_untrained_1.png"]
+    damaged = _trained_run(tmp_path / "damaged")
+    with RunLog.read(damaged) as log:
+        trial = damaged / log.stages(object="untrained_1")[0].telemetry_file
+    trial.write_bytes(trial.read_bytes()[:-10])
+    result = run(["mtrnn", "plot", "--run", str(damaged), "--out", str(tmp_path / "none")], ROOT)
+    assert result.returncode == 2 and result.stderr.count("\n") == 1 and "truncated or damaged" in result.stderr, result.stderr
+    assert not (tmp_path / "none").exists()

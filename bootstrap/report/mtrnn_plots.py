@@ -37,21 +37,30 @@ VIDEO_FPS = 5.0
 
 
 def plot_mtrnn_run(log: RunLog, out_dir: Path, video: bool = False) -> list[Path]:
-    """Write the figures into ``out_dir`` (created), each atomically; returns their paths."""
+    """Write the figures into ``out_dir`` (created), each atomically; returns their paths.
+
+    Everything is read from the log first, so a run that is not trained yet or whose
+    telemetry is damaged is refused before the folder or any figure is written.
+    """
     mtrnn = log.get_stage(MODELS, 1, "mtrnn")
     if mtrnn is None:
         raise BadInput(f"--run {log.run_dir}: the MTRNNs are not trained yet; run `bootstrap mtrnn run` first")
     figure_objects = _figure_objects(log)
-    frames = _video_frames(log, figure_objects) if video else None  # refused before any figure is written
-    out_dir = make_output_dir("--out", out_dir)
-    paths = [_loss(log, out_dir, mtrnn), _pca(log, out_dir, mtrnn)]
+    frames = _video_frames(log, figure_objects) if video else None
+    losses = log.load_telemetry(MODELS, 1, "cae")["loss"], log.load_telemetry(MODELS, 1, "mtrnn")["loss"]
+    cs = log.load_telemetry(MODELS, 1, "mtrnn")["cs"][0, :, CS_STEP]
+    trials = [(r.object, r.payload["cs_step20"]) for r in log.stages(stage=EXP1_LEARNED)]
     joints = Ranges.from_dict(mtrnn["scalers"]["joint"])
-    demos = {f"{r.object}_{r.iteration}": r for r in log.stages(stage="demonstration")}
-    for target in figure_objects:
-        arrays = log.load_telemetry(target, 1, EXP1_LEARNED)
-        if not arrays:
-            continue
-        paths += _trajectories(log, out_dir, target, arrays, joints, demos)
+    demos = [
+        (f"{r.object}_{r.iteration}", joints.scale(log.load_telemetry(r.object, r.iteration, "demonstration")["demo_joints"]))
+        for r in log.stages(stage="demonstration")
+    ]
+    generated = {target: log.load_telemetry(target, 1, EXP1_LEARNED) for target in figure_objects}
+    out_dir = make_output_dir("--out", out_dir)
+    paths = [_loss(out_dir, mtrnn, *losses), _pca(out_dir, mtrnn, cs, trials)]
+    for target, arrays in generated.items():
+        if arrays:
+            paths += _trajectories(out_dir, target, arrays, joints, demos)
     if frames is not None:
         paths.append(_video(frames, out_dir / f"trial_{figure_objects[0]}.mp4"))
     return paths
@@ -63,9 +72,7 @@ def _figure_objects(log: RunLog) -> list[str]:
     return logged[:1] + logged[1:][-1:]
 
 
-def _loss(log: RunLog, out_dir: Path, mtrnn: dict) -> Path:
-    cae = log.load_telemetry(MODELS, 1, "cae")["loss"]
-    losses = log.load_telemetry(MODELS, 1, "mtrnn")["loss"]
+def _loss(out_dir: Path, mtrnn: dict, cae: np.ndarray, losses: np.ndarray) -> Path:
     selected = mtrnn.get("selected_iteration", {})
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.6))
     left.semilogy(np.arange(1, len(cae) + 1), cae)
@@ -81,10 +88,9 @@ def _loss(log: RunLog, out_dir: Path, mtrnn: dict) -> Path:
     return save_figure(fig, out_dir / "loss.png", dpi=110)
 
 
-def _pca(log: RunLog, out_dir: Path, mtrnn: dict) -> Path:
-    cs = log.load_telemetry(MODELS, 1, "mtrnn")["cs"][0, :, CS_STEP]
+def _pca(out_dir: Path, mtrnn: dict, cs: np.ndarray, trials: list[tuple[str, list[float]]]) -> Path:
+    """Fig. 8 from ``cs`` (demonstrations, 13), the training sequences' Cs at step 20, and the trials' (target, Cs)."""
     names = mtrnn["demonstration_targets"]
-    trials = [(r.object, r.payload["cs_step20"]) for r in log.stages(stage=EXP1_LEARNED)]
     pca = PCA(n_components=2).fit(cs)
     fig, ax = plt.subplots(figsize=(6, 5))
     colours = {}
@@ -105,19 +111,15 @@ def _pca(log: RunLog, out_dir: Path, mtrnn: dict) -> Path:
     return save_figure(fig, out_dir / "cs_pca.png", dpi=110)
 
 
-def _trajectories(log: RunLog, out_dir: Path, target: str, arrays: dict, joints: Ranges, demos: dict) -> list[Path]:
+def _trajectories(out_dir: Path, target: str, arrays: dict, joints: Ranges, demos: list[tuple[str, np.ndarray]]) -> list[Path]:
+    """Figs. 10 and 11 for one trial; ``demos`` are (name, scaled joints (STEPS, 7)) of every demonstration."""
     mine = joints.scale(arrays["trial_joints"])
-    best, best_name = None, None
-    for name, record in demos.items():
-        theirs = joints.scale(log.load_telemetry(record.object, record.iteration, "demonstration")["demo_joints"])
-        distance = float(((theirs - mine) ** 2).mean())
-        if best is None or distance < best[0]:
-            best, best_name = (distance, theirs), name
+    best_name, best = min(demos, key=lambda demo: float(((demo[1] - mine) ** 2).mean()))
     steps = np.arange(len(mine))
     fig, ax = plt.subplots(figsize=(8, 4))
     for j in range(mine.shape[1]):
         ax.plot(steps, mine[:, j], color=f"C{j}", label=f"joint {j + 1}")
-        ax.plot(steps, best[1][:, j], ":", color=f"C{j}")
+        ax.plot(steps, best[:, j], ":", color=f"C{j}")
     ax.set(title=f"{target}: generated (solid) and nearest training data {best_name} (dotted)", xlabel="step (0.2 s)", ylabel="scaled angle")
     ax.legend(fontsize=7, ncol=4)
     fig.tight_layout()
