@@ -593,11 +593,12 @@ def _pooled_runs(texts: list[str]) -> Iterator[list]:
             log.close()
 
 
-def _need_torch() -> None:
+def _need_torch(what: str = "mtrnn") -> None:
+    """BadInput naming ``what`` and the install command when PyTorch is not installed."""
     import importlib.util
 
     if importlib.util.find_spec("torch") is None:
-        raise BadInput(f"mtrnn: PyTorch is not installed; install the learned extra: {TORCH_INSTALL}")
+        raise BadInput(f"{what}: PyTorch is not installed; install the learned extra: {TORCH_INSTALL}")
 
 
 @mtrnn_app.command("run")
@@ -644,17 +645,23 @@ def mtrnn_plot_command(
     run: str = typer.Option(..., "--run", help="Run directory to read (not modified)."),
     out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out"), help="Directory for the figures (default: DIR/plots)."),
     video: bool = typer.Option(False, "--video", help="Also write a short video of one trial (experiment 1, first trial on the first untrained target)."),
+    cae: bool = typer.Option(
+        False, "--cae",
+        help="Also draw what the CAE makes of each target's frames (cae.png: a demonstration of each training target, experiment 1's first trial of each untrained one, with the reconstruction error). Needs the learned extra.",
+    ),
 ) -> None:
     """Write the figures: Cs PCA at step 20 (Fig. 8), joints against the nearest demonstration (Fig. 10), tactile traces (Fig. 11), loss curves."""
     from bootstrap.files import check_output_dir
     from bootstrap.report.mtrnn_plots import plot_mtrnn_run
 
+    if cae:
+        _need_torch("--cae")
     run_dir = _run_dir(run)
     log = _read_run(run_dir, paper3=True)
     try:
         target = check_output_dir("--out", out if out is not None else run_dir / "plots")
         with log.decoding():
-            paths = plot_mtrnn_run(log, target, video)
+            paths = plot_mtrnn_run(log, target, video, cae)
         for path in paths:
             print(path)
     finally:

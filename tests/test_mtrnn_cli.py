@@ -23,6 +23,19 @@ def test_without_torch_a_mtrnn_command_exits_2(run, monkeypatch, tmp_path):
     assert not (tmp_path / "r").exists()
 
 
+def test_the_cae_figure_without_torch_names_the_option_and_the_install(run, monkeypatch, tmp_path):
+    """`mtrnn plot --cae` runs the CAE, so without PyTorch it exits 2 naming --cae and the install command (nothing written)."""
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "torch" else real(name, *a))
+    result = run(["mtrnn", "plot", "--run", str(tmp_path / "r"), "--cae"], ROOT)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [
+        "bootstrap: --cae: PyTorch is not installed; install the learned extra: pip install torch==2.13.0 && pip install -e '.[learned]'"]
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.parametrize("command", ["table", "plot"])
 def test_reading_a_run_needs_no_torch(run, monkeypatch, tmp_path, command):
     """Without PyTorch, `mtrnn table` and `mtrnn plot` still read runs: a folder without a log is named as such."""

@@ -114,12 +114,35 @@ def test_tables_have_every_trial(quick, run):
 
 
 def test_plot_writes_the_figures(quick, run, tmp_path):
-    """`mtrnn plot --video` writes the PCA, trajectory, tactile and loss figures and the video."""
-    result = run(["mtrnn", "plot", "--run", str(quick), "--out", str(tmp_path), "--video"], ROOT)
+    """`mtrnn plot --video --cae` writes the PCA, trajectory, tactile, loss and CAE figures and the video."""
+    result = run(["mtrnn", "plot", "--run", str(quick), "--out", str(tmp_path), "--video", "--cae"], ROOT)
     assert result.returncode == 0, result.stderr
     names = {Path(line).name for line in result.stdout.split()}
-    assert {"loss.png", "cs_pca.png", "joints_untrained_1.png", "tactile_untrained_4.png", "trial_untrained_1.mp4"} <= names
-    assert all((tmp_path / name).stat().st_size > 1000 for name in names)
+    assert {"loss.png", "cs_pca.png", "cae.png", "joints_untrained_1.png", "tactile_untrained_4.png", "trial_untrained_1.mp4"} <= names
+    assert all((tmp_path / name).stat().st_size > 1000 for name in names if not name.endswith(".csv"))
+    rows = (tmp_path / "cae.csv").read_text().splitlines()
+    assert rows[0] == "target,sequence,reconstruction_error" and [r.split(",")[0] for r in rows[1:]] == [*TRAINING, *UNTRAINED]
+
+
+def test_the_cae_figure_shows_every_target_with_its_own_error(quick):
+    """`cae_reconstructions`: one demonstration per training target and experiment 1's first trial per untrained
+    target, their frames as logged and reconstructions that err as `reconstruction_error` says (on the training
+    targets below the mean training image's error)."""
+    from bootstrap.learned.cae import reconstruction_error
+    from bootstrap.learned.keys import CAE_FIGURE_STEPS
+    from bootstrap.learned.run import cae_reconstructions, load_cae
+
+    with RunLog.read(quick) as log:
+        items = cae_reconstructions(log)
+        model, payload = load_cae(log), log.get_stage(MODELS, 1, "cae")
+        demo = log.load_telemetry("big_cube", 1, "demonstration")["demo_images"]
+    assert [i["target"] for i in items] == [*TRAINING, *UNTRAINED]
+    cube = items[[i["target"] for i in items].index("big_cube")]
+    assert np.array_equal(cube["frames"], demo[list(CAE_FIGURE_STEPS)])
+    assert cube["error"] == pytest.approx(reconstruction_error(model, demo))
+    shown = ((cube["reconstructions"] / 255.0 - cube["frames"] / 255.0) ** 2).mean()
+    assert shown == pytest.approx(reconstruction_error(model, cube["frames"]), abs=1e-4)  # uint8 rounding only
+    assert all(i["error"] < payload["mean_image_error"] for i in items if i["target"] in TRAINING)
 
 
 def test_evaluate_meets_fresh_placements_of_every_target_and_leaves_the_run_alone(quick, run):

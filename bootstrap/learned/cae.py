@@ -62,6 +62,13 @@ def encode(model: CAE, images_uint8: np.ndarray, batch: int = 256) -> np.ndarray
     return np.concatenate(out).astype(np.float64) if out else np.zeros((0, FEATURES))
 
 
+def reconstruct(model: CAE, images_uint8: np.ndarray) -> np.ndarray:
+    """The CAE's reconstruction (N, 96, 128, 3) uint8 of frames (N, 96, 128, 3) uint8."""
+    with torch.no_grad():
+        out = model(to_tensor(images_uint8)).permute(0, 2, 3, 1).numpy()
+    return np.round(out * 255.0).astype(np.uint8)
+
+
 def reconstruction_error(model: CAE, images_uint8: np.ndarray) -> float:
     """Mean squared pixel error (pixels in [0, 1]) of the CAE on frames (N, 96, 128, 3)."""
     with torch.no_grad():

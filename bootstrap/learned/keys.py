@@ -29,6 +29,9 @@ EXP2_METHODS: tuple[str, ...] = (*INPUT_SETS, *BASELINES)
 EXP1_LEARNED: str = f"exp1_{FULL_MODEL}"
 """The stage of experiment 1's learned trials."""
 
+CAE_FIGURE_STEPS: tuple[int, ...] = (0, 36, 72, 107)
+"""The steps of a sequence that ``mtrnn plot --cae`` shows: the start, two points of the wipe, the end."""
+
 TARGET_SETS: tuple[str, ...] = ("training", "untrained")
 """The two sets of targets, by role: experiment 2's and experiment 1's (`mtrnn evaluate --only` keeps one)."""
 

@@ -33,10 +33,10 @@ import torch
 
 from bootstrap import __version__
 from bootstrap.errors import BadInput, ControlError
-from bootstrap.learned.cae import CAE, encode
+from bootstrap.learned.cae import CAE, encode, reconstruct, reconstruction_error
 from bootstrap.learned.episode import Episode, ReplayCommander, run_episode
 from bootstrap.learned.keys import (
-    CS_STEP, EXP1_METHODS, EXP2_METHODS, FORCE_THRESHOLD_N, INPUT_SETS, MODELS, RUN_KIND, TARGET_SETS,
+    CAE_FIGURE_STEPS, CS_STEP, EXP1_LEARNED, EXP1_METHODS, EXP2_METHODS, FORCE_THRESHOLD_N, INPUT_SETS, MODELS, RUN_KIND, TARGET_SETS,
 )
 from bootstrap.learned.mtrnn import MODALITY_SLICES, MTRNN, generation_alpha, io_mask
 from bootstrap.learned.normalise import feature_ranges, joint_ranges, tactile_ranges
@@ -294,8 +294,7 @@ class MtrnnRun:
 
     def _cae(self) -> CAE:
         """The trained CAE from its hash-checked weight file."""
-        payload = self.log.get_stage(MODELS, 1, "cae")
-        return load_weights(self._weights_path(payload["weights"]), payload["sha256"], CAE())
+        return load_cae(self.log)
 
     def _validation_success(self, cae: CAE, models: MTRNN, scalers: Scalers) -> np.ndarray:
         """Each model's mean side success (M,) in the loop on the training targets' validation placements.
@@ -382,6 +381,38 @@ class MtrnnRun:
         if create:
             folder.mkdir(exist_ok=True)
         return folder / name
+
+
+def load_cae(log: RunLog) -> CAE:
+    """The run's trained CAE from its hash-checked weight file (BadInput when not trained yet, or the file is damaged)."""
+    payload = log.get_stage(MODELS, 1, "cae")
+    if payload is None:
+        raise BadInput(f"--run {log.run_dir}: the CAE is not trained yet; run `bootstrap mtrnn run` first")
+    return load_weights(Path(log.run_dir) / WEIGHTS_DIR / payload["weights"], payload["sha256"], CAE())
+
+
+def cae_reconstructions(log: RunLog) -> list[dict[str, Any]]:
+    """What the CAE makes of each target's frames: the first demonstration of every training target,
+    experiment 1's first learned trial of every untrained one (the frames the policy saw).
+
+    Returns one dict per target, in the log's order: ``target``, ``sequence`` (the stage),
+    ``frames`` and ``reconstructions`` ((len(CAE_FIGURE_STEPS), 96, 128, 3) uint8 at those steps)
+    and ``error``, the mean squared pixel error (pixels in [0, 1]) over all the sequence's frames.
+    """
+    model = load_cae(log)
+    sequences = [(r, "demo") for r in log.stages(stage="demonstration") if r.iteration == 1]
+    sequences += [(r, "trial") for r in log.stages(stage=EXP1_LEARNED) if r.iteration == 1]
+    out = []
+    for record, prefix in sequences:
+        images = log.load_telemetry(record.object, record.iteration, record.stage).get(f"{prefix}_images")
+        if images is None:
+            continue
+        out.append({
+            "target": record.object, "sequence": f"{record.stage} {record.iteration}",
+            "frames": images[list(CAE_FIGURE_STEPS)], "reconstructions": reconstruct(model, images[list(CAE_FIGURE_STEPS)]),
+            "error": reconstruction_error(model, images),
+        })
+    return out
 
 
 EVALUATION: str = "evaluation"

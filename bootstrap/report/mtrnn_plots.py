@@ -10,7 +10,10 @@
 * ``loss.png``: the CAE's and the three MTRNNs' training loss per iteration, each MTRNN's
   kept checkpoint marked;
 * ``trial_<object>.mp4`` (``--video``): experiment 1's first learned trial on the first
-  untrained target as the camera saw it.
+  untrained target as the camera saw it;
+* ``cae.png`` and ``cae.csv`` (``--cae``, needs PyTorch): what the CAE makes of each target's
+  frames, the first demonstration of every training target and experiment 1's first learned
+  trial of every untrained one, with the reconstruction error over each sequence.
 """
 
 from __future__ import annotations
@@ -26,8 +29,8 @@ import numpy as np  # noqa: E402
 from sklearn.decomposition import PCA  # noqa: E402
 
 from bootstrap.errors import BadInput, BootstrapError  # noqa: E402
-from bootstrap.files import atomic_path, make_output_dir  # noqa: E402
-from bootstrap.learned.keys import CS_STEP, EXP1_LEARNED, FORCE_THRESHOLD_N, FULL_MODEL, MODELS  # noqa: E402
+from bootstrap.files import atomic_path, make_output_dir, write_atomically  # noqa: E402
+from bootstrap.learned.keys import CAE_FIGURE_STEPS, CS_STEP, EXP1_LEARNED, FORCE_THRESHOLD_N, FULL_MODEL, MODELS  # noqa: E402
 from bootstrap.learned.normalise import Ranges  # noqa: E402
 from bootstrap.report.figures import save_figure  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
@@ -36,11 +39,12 @@ VIDEO_SCALE = 4
 VIDEO_FPS = 5.0
 
 
-def plot_mtrnn_run(log: RunLog, out_dir: Path, video: bool = False) -> list[Path]:
+def plot_mtrnn_run(log: RunLog, out_dir: Path, video: bool = False, cae: bool = False) -> list[Path]:
     """Write the figures into ``out_dir`` (created), each atomically; returns their paths.
 
     Everything is read from the log first, so a run that is not trained yet or whose
-    telemetry is damaged is refused before the folder or any figure is written.
+    telemetry is damaged is refused before the folder or any figure is written.  ``cae``
+    adds ``cae.png`` and needs PyTorch (the CAE is run on the logged frames).
     """
     mtrnn = log.get_stage(MODELS, 1, "mtrnn")
     if mtrnn is None:
@@ -56,14 +60,46 @@ def plot_mtrnn_run(log: RunLog, out_dir: Path, video: bool = False) -> list[Path
         for r in log.stages(stage="demonstration")
     ]
     generated = {target: log.load_telemetry(target, 1, EXP1_LEARNED) for target in figure_objects}
+    if cae:
+        from bootstrap.learned.run import cae_reconstructions  # torch: only when asked
+
+        reconstructions = cae_reconstructions(log)
     out_dir = make_output_dir("--out", out_dir)
     paths = [_loss(out_dir, mtrnn, *losses), _pca(out_dir, mtrnn, cs, trials)]
+    if cae:
+        paths += _cae(out_dir, reconstructions, log.get_stage(MODELS, 1, "cae"))
     for target, arrays in generated.items():
         if arrays:
             paths += _trajectories(out_dir, target, arrays, joints, demos)
     if frames is not None:
         paths.append(_video(frames, out_dir / f"trial_{figure_objects[0]}.mp4"))
     return paths
+
+
+def _cae(out_dir: Path, reconstructions: list[dict], payload: dict) -> list[Path]:
+    """``cae.png``: per target, its frames (top) and the CAE's reconstruction (below), with the error over the
+    sequence; ``cae.csv``: target, sequence, error, one row per target."""
+    rows = ["target,sequence,reconstruction_error"] + [f"{i['target']},{i['sequence']},{i['error']:.6f}" for i in reconstructions]
+    table = out_dir / "cae.csv"
+    write_atomically(table, ("\n".join(rows) + "\n").encode("utf-8"))
+    rows = len(reconstructions)
+    fig, axes = plt.subplots(2 * rows, 1, figsize=(8, 2.0 * 2 * rows), squeeze=False)
+    for k, item in enumerate(reconstructions):
+        for row, (images, what) in enumerate(((item["frames"], "frames"), (item["reconstructions"], "CAE"))):
+            ax = axes[2 * k + row, 0]
+            ax.imshow(np.concatenate(list(images), axis=1))
+            ax.set_axis_off()
+            title = f"{item['target']} ({item['sequence']}): {what}"
+            if row == 1:
+                title += f", error {item['error']:.4f} over the sequence"
+            ax.set_title(title, fontsize=8)
+    fig.suptitle(
+        f"CAE reconstructions at steps {', '.join(map(str, CAE_FIGURE_STEPS))}; training frames' error "
+        f"{payload['reconstruction_error']:.4f}, the mean image's {payload['mean_image_error']:.4f}",
+        fontsize=9,
+    )
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.4 / fig.get_figheight()))  # room for the title line
+    return [save_figure(fig, out_dir / "cae.png", dpi=110), table]
 
 
 def _figure_objects(log: RunLog) -> list[str]:
