@@ -650,7 +650,7 @@ def mtrnn_plot_command(
         help="Also draw what the CAE makes of each target's frames (cae.png: a demonstration of each training target, experiment 1's first trial of each untrained one, with the reconstruction error). Needs the learned extra.",
     ),
 ) -> None:
-    """Write the figures: Cs PCA at step 20 (Fig. 8), joints against the nearest demonstration (Fig. 10), tactile traces (Fig. 11), loss curves."""
+    """Write the figures: Cs PCA at step 20 (Fig. 8), joints against the nearest demonstration (Fig. 10), tactile traces (Fig. 11), loss curves; with --cae the CAE's reconstructions."""
     from bootstrap.files import check_output_dir
     from bootstrap.report.mtrnn_plots import plot_mtrnn_run
 
