@@ -51,8 +51,8 @@ def plot_mtrnn_run(log: RunLog, out_dir: Path, video: bool = False, cae: bool = 
         raise BadInput(f"--run {log.run_dir}: the MTRNNs are not trained yet; run `bootstrap mtrnn run` first")
     figure_objects = _figure_objects(log)
     frames = _video_frames(log, figure_objects) if video else None
-    losses = log.load_telemetry(MODELS, 1, "cae")["loss"], log.load_telemetry(MODELS, 1, "mtrnn")["loss"]
-    cs = log.load_telemetry(MODELS, 1, "mtrnn")["cs"][0, :, CS_STEP]
+    training = log.load_telemetry(MODELS, 1, "mtrnn")
+    losses, cs = (log.load_telemetry(MODELS, 1, "cae")["loss"], training["loss"]), training["cs"][0, :, CS_STEP]
     trials = [(r.object, r.payload["cs_step20"]) for r in log.stages(stage=EXP1_LEARNED)]
     joints = Ranges.from_dict(mtrnn["scalers"]["joint"])
     demos = [
@@ -79,11 +79,10 @@ def plot_mtrnn_run(log: RunLog, out_dir: Path, video: bool = False, cae: bool = 
 def _cae(out_dir: Path, reconstructions: list[dict], payload: dict) -> list[Path]:
     """``cae.png``: per target, its frames (top) and the CAE's reconstruction (below), with the error over the
     sequence; ``cae.csv``: target, sequence, error, one row per target."""
-    rows = ["target,sequence,reconstruction_error"] + [f"{i['target']},{i['sequence']},{i['error']:.6f}" for i in reconstructions]
+    lines = ["target,sequence,reconstruction_error"] + [f"{i['target']},{i['sequence']},{i['error']:.6f}" for i in reconstructions]
     table = out_dir / "cae.csv"
-    write_atomically(table, ("\n".join(rows) + "\n").encode("utf-8"))
-    rows = len(reconstructions)
-    fig, axes = plt.subplots(2 * rows, 1, figsize=(8, 2.0 * 2 * rows), squeeze=False)
+    write_atomically(table, ("\n".join(lines) + "\n").encode("utf-8"))
+    fig, axes = plt.subplots(2 * len(reconstructions), 1, figsize=(8, 4.0 * len(reconstructions)), squeeze=False)
     for k, item in enumerate(reconstructions):
         for row, (images, what) in enumerate(((item["frames"], "frames"), (item["reconstructions"], "CAE"))):
             ax = axes[2 * k + row, 0]
