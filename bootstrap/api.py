@@ -152,12 +152,10 @@ def run_sweep(
     """
     from bootstrap.report.console import sweep_progress
     from bootstrap.sweep.grid import points
-    from bootstrap.sweep.runner import check_engine
     from bootstrap.sweep.runner import run_sweep as _run_sweep
     from bootstrap.sweep.spec import SweepSpec, load_spec
 
     checked = spec if isinstance(spec, SweepSpec) else load_spec(spec)
-    check_engine(engine, workers, address)  # before the progress display: a refusal is one line
     with sweep_progress(len(points(checked)), enabled=progress) as report:
         return _run_sweep(checked, Path(out), engine, workers, address, report)
 

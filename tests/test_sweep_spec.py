@@ -219,3 +219,22 @@ def test_features_is_a_grid_key_and_brings_its_model_settings():
     assert experiment_for({"features": "press", "models.amplitude.C": 7.0}).models.amplitude.C == 7.0
     with pytest.raises(BadInput, match="features = 'touch'"):
         spec_of('[grid]\nfeatures = ["touch"]')
+
+
+@pytest.mark.parametrize("out", ["afile", "busy", "old"])
+def test_a_refused_sweep_run_prints_one_line_and_changes_nothing(tmp_path, run, out):
+    """`sweep run` into a file, a non-empty folder that is no sweep, or a sweep of another spec: exit 2, one line (no progress bar), nothing written."""
+    (tmp_path / "good.toml").write_text('[grid]\nseed = [0]\n')
+    (tmp_path / "afile").write_text("")
+    (tmp_path / "busy").mkdir()
+    (tmp_path / "busy" / "x").write_text("")
+    other = spec_of('[grid]\nseed = [0]\nsensor = ["haptic"]')
+    open_sweep(tmp_path / "old", other, points(other))
+    manifest = (tmp_path / "old" / MANIFEST_NAME).read_bytes()
+    before = sorted(str(p) for p in tmp_path.rglob("*"))
+    result = run(["sweep", "run", "good.toml", "--out", out], tmp_path)
+    assert result.returncode == 2, result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and f"{tmp_path / out}" in result.stderr, result.stderr
+    assert sorted(str(p) for p in tmp_path.rglob("*")) == before
+    assert (tmp_path / "old" / MANIFEST_NAME).read_bytes() == manifest
+

@@ -103,7 +103,9 @@ def campaign_progress(n_objects: int, enabled: bool = True) -> Iterator[Callable
 def sweep_progress(total: int, enabled: bool = True) -> Iterator[Callable[..., None] | None]:
     """A Rich progress bar over a sweep's points: done, failed, running, pending and the elapsed time.
 
-    Yields the callback the sweep reports its counts to (None when disabled).
+    Yields the callback the sweep reports its counts to (None when disabled).  The bar
+    appears at the first report, which the sweep makes once its input checks passed, so
+    that a refusal is the one line of its error.
     """
     if not enabled:
         yield None
@@ -120,11 +122,20 @@ def sweep_progress(total: int, enabled: bool = True) -> Iterator[Callable[..., N
     )
     task = progress.add_task("sweep", total=total, failed=0, running=0, pending=total)
 
+    started = False
+
     def report(done: int = 0, failed: int = 0, running: int = 0, pending: int = 0, **_: object) -> None:
+        nonlocal started
+        if not started:
+            progress.start()
+            started = True
         progress.update(task, completed=done, failed=failed, running=running, pending=pending)
 
-    with progress:
+    try:
         yield report
+    finally:
+        if started:
+            progress.stop()
 
 
 def print_sweep_status(status: dict[str, Any]) -> None:
