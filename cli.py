@@ -728,7 +728,12 @@ def _folder(option: str, text: str) -> Path:
 
 
 def _by(text: Optional[str]) -> Optional[list[str]]:
-    return None if text is None else [part.strip() for part in text.split(",") if part.strip()]
+    if text is None:
+        return None
+    keys = [part.strip() for part in text.split(",") if part.strip()]
+    if not keys:
+        raise BadInput(f"--by {text!r}: give a comma-separated list of the sweep's settings")
+    return keys
 
 
 @sweep_app.command("init")

@@ -182,10 +182,10 @@ def plot_sweep(sweep_dir: Path | str, out_dir: Path | str, by: Sequence[str] | N
     from bootstrap.report.sweep_plots import plot_learning_curve, plot_object_stats
     from bootstrap.sweep.aggregate import check_by, condition_keys, learning_curve, object_stats, sweep_frame
 
+    keys = condition_keys(sweep_dir) if by is None else check_by(by, sweep_dir)
     frame = sweep_frame(sweep_dir)
     if frame.empty:
         raise BadInput(f"{sweep_dir}: no finished object in any point yet; nothing to plot")
-    keys = condition_keys(sweep_dir) if by is None else check_by(by, sweep_dir)
     out_dir = make_output_dir("--out", Path(out_dir))
     stats = object_stats(frame, keys)
     return [*plot_object_stats(stats, keys, out_dir), plot_learning_curve(learning_curve(frame, keys), keys, out_dir)]

@@ -238,3 +238,29 @@ def test_a_refused_sweep_run_prints_one_line_and_changes_nothing(tmp_path, run, 
     assert sorted(str(p) for p in tmp_path.rglob("*")) == before
     assert (tmp_path / "old" / MANIFEST_NAME).read_bytes() == manifest
 
+
+def _small_sweep(tmp_path: Path) -> Path:
+    """A sweep folder of a 2 x 2 grid (sensor x features) with no point run yet."""
+    spec = spec_of('[grid]\nseed = [0]\nsensor = ["camera", "haptic"]\nfeatures = ["paper", "press"]')
+    open_sweep(tmp_path / "sw", spec, points(spec))
+    return tmp_path / "sw"
+
+
+@pytest.mark.parametrize(
+    "by, fragment",
+    [
+        ("", "--by '': give a comma-separated list"),
+        (",", "--by ',': give a comma-separated list"),
+        (" , ", "--by ' , ': give a comma-separated list"),
+        ("features,features", "--by features,features: names 'features' twice"),
+        ("sensor,colour", "'colour' is not a setting of this sweep"),
+    ],
+)
+@pytest.mark.parametrize("command", ["table", "plot"])
+def test_sweep_by_that_names_no_setting_or_one_twice_is_refused(tmp_path, run, command, by, fragment):
+    """`--by` naming no setting, a setting twice, or an unknown one: exit 2 with one line, as an empty --objects is."""
+    _small_sweep(tmp_path)
+    result = run(["sweep", command, "sw", "--by", by], tmp_path)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0], result.stderr

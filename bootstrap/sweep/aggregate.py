@@ -60,10 +60,12 @@ def condition_keys(sweep_dir: Path | str) -> list[str]:
 
 
 def check_by(by: Sequence[str], sweep_dir: Path | str) -> list[str]:
-    """``by`` if every key is a setting of the sweep's spec (grid or fixed); `BadInput` listing them otherwise."""
+    """``by`` if every key is a setting of the sweep's spec (grid or fixed), each once; `BadInput` listing them otherwise."""
     spec = read_manifest(sweep_dir).spec
     settings = [*spec["grid"], *spec["fixed"]]
-    for key in by:
+    for i, key in enumerate(by):
+        if key in by[:i]:
+            raise BadInput(f"--by {','.join(by)}: names {key!r} twice")
         if key not in settings:
             raise BadInput(f"--by {','.join(by)}: {key!r} is not a setting of this sweep (settings: {', '.join(settings)})")
     return list(by)
