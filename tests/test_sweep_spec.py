@@ -264,3 +264,35 @@ def test_sweep_by_that_names_no_setting_or_one_twice_is_refused(tmp_path, run, c
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and fragment in lines[0], result.stderr
+
+
+DAMAGES = {
+    "points a string": lambda m: m.update(points="runs"),
+    "a point without run": lambda m: m["points"][0].pop("run"),
+    "spec a number": lambda m: m.update(spec=7),
+    "spec without grid": lambda m: m["spec"].pop("grid"),
+    "settings null": lambda m: m["points"][0].update(settings=None),
+    "objects a number": lambda m: m["points"][0].update(objects=7),
+    "run outside the folder": lambda m: m["points"][0].update(run="../elsewhere"),
+    "failure without reason": lambda m: m.update(failures={"seed-0": {"host": "h", "at": 0.0}}),
+    "sweep_id a list": lambda m: m.update(sweep_id=[]),
+}
+
+
+@pytest.mark.parametrize("damage", DAMAGES)
+@pytest.mark.parametrize("command", [["status"], ["table"], ["plot"], ["table", "--by", "sensor"], ["run", "good.toml", "--out"]])
+def test_a_damaged_manifest_is_refused_by_every_sweep_command(tmp_path, run, command, damage):
+    """A sweep.json of the right kind but with wrong types or missing keys: exit 2, one line `sweep.json: damaged manifest (...)`, the file untouched."""
+    (tmp_path / "good.toml").write_text('[grid]\nseed = [0]\n')
+    spec = load_spec(tmp_path / "good.toml")
+    open_sweep(tmp_path / "sw", spec, points(spec))
+    path = tmp_path / "sw" / MANIFEST_NAME
+    data = json.loads(path.read_text())
+    DAMAGES[damage](data)
+    path.write_text(json.dumps(data))
+    damaged = path.read_bytes()
+    result = run(["sweep", *command, "sw"], tmp_path)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"{MANIFEST_NAME}: damaged manifest (" in lines[0], result.stderr
+    assert path.read_bytes() == damaged and sorted(p.name for p in (tmp_path / "sw").iterdir()) == [MANIFEST_NAME]

@@ -32,6 +32,7 @@ from bootstrap import __version__
 from bootstrap.cycle.results import finished_objects
 from bootstrap.errors import BadInput
 from bootstrap.files import write_atomically
+from bootstrap.records import RecordError, from_jsonable
 from bootstrap.runlog import DATABASE_NAME, RunLog
 from bootstrap.runlog.database import connect_read_only
 from bootstrap.runlog.lease import read_holder
@@ -66,6 +67,34 @@ class Manifest:
         return json.dumps(data, indent=1, sort_keys=False)
 
 
+@dataclass(frozen=True)
+class _SpecShape:
+    """What `Manifest.spec` holds (`SweepSpec.to_dict`), for checking a manifest that is read."""
+
+    grid: dict[str, list[Any]]
+    fixed: dict[str, Any]
+    lists: dict[str, list[str]]
+
+
+@dataclass(frozen=True)
+class _PointShape:
+    """What each of `Manifest.points` holds."""
+
+    name: str
+    run: str
+    settings: dict[str, Any]
+    objects: list[str]
+
+
+@dataclass(frozen=True)
+class _FailureShape:
+    """What each of `Manifest.failures` holds."""
+
+    reason: str
+    host: str
+    at: float
+
+
 def manifest_path(sweep_dir: Path) -> Path:
     """``<sweep_dir>/sweep.json``."""
     return Path(sweep_dir) / MANIFEST_NAME
@@ -83,9 +112,18 @@ def read_manifest(sweep_dir: Path | str) -> Manifest:
     if not isinstance(data, dict) or data.get("kind") != MANIFEST_KIND or data.get("format") != MANIFEST_FORMAT:
         raise BadInput(f"{path}: not a manifest of format {MANIFEST_FORMAT} of a {MANIFEST_KIND}")
     try:
-        return Manifest(**{key: value for key, value in data.items() if key not in ("kind", "format")})
-    except TypeError as error:
+        manifest = from_jsonable(Manifest, {key: value for key, value in data.items() if key not in ("kind", "format")}, "manifest")
+        from_jsonable(_SpecShape, manifest.spec, "manifest.spec")
+        for i, entry in enumerate(manifest.points):
+            from_jsonable(_PointShape, entry, f"manifest.points[{i}]")
+            run = Path(entry["run"])
+            if run.is_absolute() or ".." in run.parts:
+                raise RecordError(f"manifest.points[{i}].run = {entry['run']!r}: not a folder inside the sweep's")
+        for name, failure in manifest.failures.items():
+            from_jsonable(_FailureShape, failure, f"manifest.failures.{name}")
+    except RecordError as error:
         raise BadInput(f"{path}: damaged manifest ({error})") from None
+    return manifest
 
 
 def write_manifest(sweep_dir: Path, manifest: Manifest) -> None:
