@@ -39,6 +39,7 @@ except ImportError:  # pragma: no cover - older Typer on plain Click
 
 from bootstrap.catalog import REFERENCE_OBJECT
 from bootstrap.errors import BadInput, BootstrapError
+from bootstrap.skills.limits import MAX_PERIODS
 
 app = typer.Typer(
     name="bootstrap",
@@ -225,11 +226,6 @@ def probe_command(
             f"(fingertip distance at {low:g} N minus at {high:g} N), height h = {result.height_mm:.1f} mm "
             f"({result.wall_s:.1f} s)"
         )
-
-
-MAX_PERIODS = 50
-"""Most wiping periods of one `wipe` (about 110 s simulated): the haptic sensor re-estimates the
-whole record every period, so the cost grows with the square of the periods."""
 
 
 MAX_AMPLITUDE = 5.0

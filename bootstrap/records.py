@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import math
 import types
 import typing
 from functools import cache
@@ -164,6 +165,42 @@ def _convert(kind: Any, data: Any, where: str) -> Any:
         except (TypeError, ValueError, BootstrapError) as error:
             raise RecordError(f"{where}: {error}") from None
     raise TypeError(f"{where}: records do not support fields of type {kind!r}")
+
+
+def check_range(
+    name: str,
+    value: Any,
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    integer: bool = False,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> None:
+    """ValueError ``name = value: must be ...`` unless ``value`` is a finite number (an integer if ``integer``) within the bounds.
+
+    The bounds are inclusive unless ``low_open`` / ``high_open``; None: unbounded on that side.
+    """
+    kind = "an integer" if integer else "a finite number"
+    bounds = [f"{'>' if low_open else '>='} {low:g}" if low is not None else "", f"{'<' if high_open else '<='} {high:g}" if high is not None else ""]
+    allowed = " and ".join(b for b in bounds if b)
+    number = not isinstance(value, bool) and isinstance(value, int if integer else (int, float))
+    if (
+        not number
+        or not math.isfinite(value)
+        or (low is not None and (value <= low if low_open else value < low))
+        or (high is not None and (value >= high if high_open else value > high))
+    ):
+        raise ValueError(f"{name} = {value!r}: must be {kind}{' ' + allowed if allowed else ''}")
+
+
+def check_finite(data: typing.Mapping[str, Any], where: str = "") -> None:
+    """ValueError naming the first number of a (nested) JSON-ready mapping that is not finite (NaN, infinity)."""
+    for key, value in flatten(data).items():
+        for i, item in enumerate(value if isinstance(value, list) else [value]):
+            if isinstance(item, float) and not math.isfinite(item):
+                shown = f"{where}{key}" + (f"[{i}]" if isinstance(value, list) else "")
+                raise ValueError(f"{shown} = {item!r}: must be a finite number")
 
 
 def flatten(data: typing.Mapping[str, Any], prefix: str = "") -> dict[str, Any]:

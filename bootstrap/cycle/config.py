@@ -15,13 +15,14 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from bootstrap.models import AMPLITUDE_MODEL, DEFAULT_FEATURES, EFFECT_MODEL, FEATURES, MODEL_SETTINGS, SVRSettings
-from bootstrap.records import Record
+from bootstrap.records import Record, check_finite, check_range
 from bootstrap.sensors import SENSORS
 from bootstrap.sensors.camera import CameraSensorSettings
 from bootstrap.sensors.haptic import HapticSensorSettings
 from bootstrap.sensors.stopping import StopRule
 from bootstrap.sim.grasp import GraspPoseModel
 from bootstrap.sim.world import WorldConfig
+from bootstrap.skills.limits import MAX_PERIODS
 from bootstrap.skills.press_record import PressSettings
 from bootstrap.skills.wiping import WipeParameters
 
@@ -46,13 +47,10 @@ class CycleSettings(Record):
 
     def __post_init__(self) -> None:
         for name in ("max_periods", "execution_periods"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} = {value!r}: must be an integer >= 1")
-        if not self.effect_tolerance >= 0:
-            raise ValueError(f"effect_tolerance = {self.effect_tolerance!r}: must be a number >= 0")
-        if not all(factor > 0 for factor in self.exploration_factors):
-            raise ValueError(f"exploration_factors = {self.exploration_factors!r}: must be numbers > 0")
+            check_range(name, getattr(self, name), 1, MAX_PERIODS, integer=True)
+        check_range("effect_tolerance", self.effect_tolerance, 0.0)
+        for i, factor in enumerate(self.exploration_factors):
+            check_range(f"exploration_factors[{i}]", factor, 0.0, low_open=True)
 
 
 @dataclass(frozen=True)
@@ -92,6 +90,7 @@ class ExperimentConfig(Record):
     grasp: GraspPoseModel = GraspPoseModel()
 
     def __post_init__(self) -> None:
+        check_finite(self.to_dict())  # every setting a number of a field without a range of its own too
         if self.sensor not in SENSORS:
             raise ValueError(f"sensor = {self.sensor!r}: must be one of {', '.join(SENSORS)}")
         if self.features not in FEATURES:

@@ -30,6 +30,7 @@ from bootstrap.catalog import ObjectSpec
 from bootstrap.haptic import ContactModel, HapticEstimate, HapticRecord, ParticleSet, SampleLabel, Task, estimate_effect
 from bootstrap.haptic.calibration import SPHERE_INDENTATION_SHARE, AbsorbCalibration, calibration_or_shipped
 from bootstrap.geometry import Footprint
+from bootstrap.records import check_range
 from bootstrap.sim.world import World
 from bootstrap.sensors.stopping import StopRule
 
@@ -59,6 +60,9 @@ class HapticSensorSettings:
     """How many particles model the medium (spread uniformly over the task's dirt area)."""
 
     particles: int = 10_000
+
+    def __post_init__(self) -> None:
+        check_range("particles", self.particles, 1, integer=True)
 
 
 @dataclass

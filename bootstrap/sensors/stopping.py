@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from bootstrap.perception import levels_converged
+from bootstrap.records import check_range
 
 
 @dataclass(frozen=True)
@@ -18,6 +19,10 @@ class StopRule:
 
     d_eps: float = 0.01
     min_periods: int = 3
+
+    def __post_init__(self) -> None:
+        check_range("d_eps", self.d_eps, 0.0)
+        check_range("min_periods", self.min_periods, 1, integer=True)
 
     def converged(self, period_values: Sequence[float | None]) -> bool:
         """Whether a sensor's per-period dirt levels (None: a period without a reading) have converged."""

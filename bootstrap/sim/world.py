@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from bootstrap.records import check_range
 from bootstrap.sim.bullet import connect, pybullet
 
 from bootstrap.sim.arm_model import (
@@ -68,6 +69,17 @@ class WorldConfig:
     solver_iterations: int = 20
     camera: CameraConfig = CameraConfig()
     joint_position_gain: float = 0.3
+
+    def __post_init__(self) -> None:
+        check_range("physics_hz", self.physics_hz, 1, integer=True)
+        check_range("control_hz", self.control_hz, 1, self.physics_hz, integer=True)
+        check_range("solver_iterations", self.solver_iterations, 1, integer=True)
+        for name in ("grip_stiffness_n_m", "effective_tool_mass_kg", "joint_position_gain"):
+            check_range(name, getattr(self, name), 0.0, low_open=True)
+        for name in ("contact_damping_ratio", "force_noise_n"):
+            check_range(name, getattr(self, name), 0.0)
+        for i, radius in enumerate(self.patch_radii_m):
+            check_range(f"patch_radii_m[{i}]", radius, 0.0, low_open=True)
 
     @property
     def control_substeps(self) -> int:

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bootstrap.records import Record
+from bootstrap.records import Record, check_range
 
 NOMINAL_FORCE_N = 25.0
 """The force the depth is reported at: the wiping force f0 (N)."""
@@ -41,6 +41,14 @@ class PressSettings(Record):
     stop_force_n: float = 28.0
     fit_band_n: tuple[float, float] = (8.0, 26.0)
     max_descent_m: float = 0.08
+
+    def __post_init__(self) -> None:
+        for name in ("approach_speed_m_s", "contact_force_n", "ramp_speed_m_s", "stop_force_n", "max_descent_m"):
+            check_range(name, getattr(self, name), 0.0, low_open=True)
+        check_range("clearance_m", self.clearance_m, 0.0)
+        low, high = self.fit_band_n
+        if not 0.0 <= low < high <= self.stop_force_n:
+            raise ValueError(f"fit_band_n = {self.fit_band_n!r}: must be (low, high) with 0 <= low < high <= stop_force_n")
 
 
 @dataclass(frozen=True)

@@ -31,8 +31,10 @@ from bootstrap.primitives.demonstration import load_demonstration
 from bootstrap.primitives.fitting import fit_dimension, learn_from_demonstration
 from bootstrap.primitives.integrator import DMPIntegrator
 from bootstrap.primitives.learned import LearnedDMP
+from bootstrap.records import check_range
 from bootstrap.skills.action import GroundedAction
 from bootstrap.skills.force_adaptation import amplitude_update, fraction_in_band, surface_velocity
+from bootstrap.skills.limits import MAX_FORCE_TARGET_N, MAX_PERIODS
 from bootstrap.sim.world import World
 
 
@@ -70,6 +72,18 @@ class WipeParameters:
     adaptation_correction_m: float = 0.002
     contact_threshold_n: float = 5.0
     settled_band_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        check_range("force_target_n", self.force_target_n, 0.0, MAX_FORCE_TARGET_N, low_open=True)
+        check_range("b_minus", self.b_minus, 0.0, 1.0, low_open=True, high_open=True)
+        for name in ("force_band_n", "surface_gain_m_s_n", "clearance_m"):
+            check_range(name, getattr(self, name), 0.0, low_open=True)
+        check_range("adaptation_periods", self.adaptation_periods, 1, MAX_PERIODS, integer=True)
+        check_range("adaptation_max_reproductions", self.adaptation_max_reproductions, 1, integer=True)
+        for name in ("adaptation_band_fraction", "settled_band_fraction"):
+            check_range(name, getattr(self, name), 0.0, 1.0)
+        for name in ("adaptation_correction_m", "contact_threshold_n"):
+            check_range(name, getattr(self, name), 0.0)
 
 
 @dataclass
