@@ -301,28 +301,32 @@ def _read_bounded(path: Path, where: str, what: str = "object") -> bytes:
     return raw
 
 
-def check_reference(catalog: Mapping[str, ObjectSpec], directory: str | Path | None = None) -> ObjectSpec:
-    """The reference object's spec; `BadInput` before any work when the catalog lacks it.
+def check_reference(
+    catalog: Mapping[str, ObjectSpec], directory: str | Path | None = None, option: str = "--catalog"
+) -> ObjectSpec:
+    """The reference object's spec; `BadInput` (naming ``option`` and ``directory``) before any work when the catalog lacks it.
 
     Every wiping experiment and every run grounds its action with `REFERENCE_OBJECT`
     first (learn-to-wipe, iteration 1).
     """
     if REFERENCE_OBJECT in catalog:
         return catalog[REFERENCE_OBJECT]
-    where = "the catalog" if directory is None else f"--catalog {_display(Path(directory))}"
+    where = "the catalog" if directory is None else f"{option} {_display(Path(directory))}"
     raise BadInput(
         f"{where} lacks the reference object {REFERENCE_OBJECT} ({REFERENCE_OBJECT}.toml), "
         "with which every wiping action is grounded; add it"
     )
 
 
-def load_catalog(directory: str | Path = DEFAULT_CATALOG_DIR) -> dict[str, ObjectSpec]:
+def load_catalog(directory: str | Path = DEFAULT_CATALOG_DIR, option: str = "--catalog") -> dict[str, ObjectSpec]:
     """Load every ``*.toml`` of a catalog directory, keyed and sorted by id.
 
     Parameters
     ----------
     directory : str or Path
         The catalog folder (the CLI's ``--catalog``); default the shipped one.
+    option : str
+        Where the folder was given, for the messages of a missing or empty folder.
 
     Returns
     -------
@@ -334,7 +338,7 @@ def load_catalog(directory: str | Path = DEFAULT_CATALOG_DIR) -> dict[str, Objec
     BadInput
         The directory is missing or holds no ``*.toml``, or a file is invalid.
     """
-    specs = (load_object(file) for file in catalog_files(directory, "--catalog", "object"))
+    specs = (load_object(file) for file in catalog_files(directory, option, "object"))
     return {spec.id: spec for spec in specs}
 
 

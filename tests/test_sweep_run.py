@@ -207,22 +207,24 @@ def test_the_ray_engine_gives_the_same_run_folders(reference, tmp_path):
 
 
 def test_a_failing_point_leaves_the_others_done_and_says_why(tmp_path):
-    """A point whose catalog lacks an object fails with that reason; the other finishes; status and exit code tell."""
-    good, bad = tmp_path / "good", tmp_path / "bad"
-    good.mkdir()
-    bad.mkdir()
-    for name in ("sponge_s.toml", "foam.toml"):
-        shutil.copy(ROOT / "objects" / name, good / name)
-    shutil.copy(ROOT / "objects" / "sponge_s.toml", bad / "sponge_s.toml")
+    """A point whose run log is damaged fails with that reason; the other finishes; status and exit code tell."""
+    from bootstrap.sweep.grid import points
+    from bootstrap.sweep.manifest import open_sweep
+    from bootstrap.sweep.spec import load_spec
+
     (tmp_path / "fail.toml").write_text(
-        '[grid]\ncatalog = ["good", "bad"]\n[fixed]\nobjects = "two"\ncycle.max_periods = 3\ncycle.execution_periods = 1\n'
+        '[grid]\nseed = [0, 1]\n[fixed]\nobjects = "two"\ncycle.max_periods = 3\ncycle.execution_periods = 1\n'
         'sensor = "haptic"\n[lists]\ntwo = ["sponge_s", "foam"]\n'
     )
+    spec = load_spec(tmp_path / "fail.toml")  # a spec's values are checked at load: the failure is planted in a run folder
+    open_sweep(tmp_path / "out", spec, points(spec))
+    (tmp_path / "out" / "runs" / "seed-1").mkdir(parents=True)
+    (tmp_path / "out" / "runs" / "seed-1" / "log.sqlite").write_bytes(b"not a database" * 100)
     result = sweep_cli(["sweep", "run", "fail.toml", "--out", "out", "--workers", "2", "--json"], tmp_path)
     assert result.returncode == 1
     assert "1 point(s) failed" in result.stderr
     status = {p["name"]: p for p in json.loads(result.stdout)["points"]}
-    assert status["catalog-good"]["status"] == "done" and status["catalog-good"]["objects_done"] == 2
-    assert status["catalog-bad"]["status"] == "failed" and "unknown object 'foam'" in status["catalog-bad"]["reason"]
+    assert status["seed-0"]["status"] == "done" and status["seed-0"]["objects_done"] == 2
+    assert status["seed-1"]["status"] == "failed" and "log.sqlite" in status["seed-1"]["reason"], status["seed-1"]
     shown = sweep_cli(["sweep", "status", "out", "--json"], tmp_path)
     assert json.loads(shown.stdout)["counts"] == {"done": 1, "failed": 1, "running": 0, "pending": 0}

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import json
+import shutil
 import tomllib
 from pathlib import Path
 
 import pytest
 
-from bootstrap.catalog import TABLE_I_ORDER
+from bootstrap.catalog import DEFAULT_CATALOG_DIR, TABLE_I_ORDER
 from bootstrap.cycle.config import ExperimentConfig
 from bootstrap.errors import BadInput
 from bootstrap.sweep.grid import points
@@ -57,6 +58,21 @@ def test_the_example_spec_is_valid_and_init_writes_it(tmp_path):
         ('[fixed]\ngrasp.enabled = 1', ["grasp.enabled = 1", "true or false"]),
         ('[runs]\nx = 1', ["unknown table or key 'runs'", "[grid], [fixed], [lists]"]),
         ('[lists]\nmine = []', ["[lists].mine", "non-empty list"]),
+        ('[fixed]\nwipe.force_target_n = nan', ["[fixed]: wipe.force_target_n = nan", "finite number > 0 and <= 100"]),
+        ('[fixed]\nwipe.force_target_n = 1e9', ["wipe.force_target_n = 1000000000.0", "<= 100"]),
+        ('[grid]\nwipe.force_target_n = [25.0, -5.0]', ["[grid]: wipe.force_target_n = -5.0", "> 0"]),
+        ('[fixed]\nwipe.b_minus = 7', ["wipe.b_minus = 7", "> 0 and < 1"]),
+        ('[fixed]\nwipe.adaptation_periods = 0', ["wipe.adaptation_periods = 0", "integer >= 1 and <= 50"]),
+        ('[fixed]\nwipe.adaptation_max_reproductions = -1', ["wipe.adaptation_max_reproductions = -1", "integer >= 1"]),
+        ('[fixed]\nwipe.force_band_n = inf', ["wipe.force_band_n = inf", "finite number > 0"]),
+        ('[fixed]\nwipe.clearance_m = -1', ["wipe.clearance_m = -1", "> 0"]),
+        ('[fixed]\ncamera.frame_px = [0, 0]', ["camera.frame_px = [0, 0]", "integer >= 1"]),
+        ('[fixed]\ncycle.max_periods = 100000', ["cycle.max_periods = 100000", "<= 50"]),
+        ('[fixed]\nworld.table_top_z_m = -inf', ["world.table_top_z_m = -inf", "finite number"]),
+        ('[fixed]\nworld.control_hz = 480', ["world.control_hz = 480", "<= 240"]),
+        ('[fixed]\nobjects = "one"\n[lists]\none = ["sponge_s", "nope"]', ["[lists].one: unknown object 'nope'", "valid: cardboard_box"]),
+        ('[lists]\nspare = ["sponge_s", "fom"]', ["[lists].spare: unknown object 'fom'", "did you mean foam"]),
+        ('[fixed]\ncatalog = "/nonexistent_catalog"', ["[fixed]: catalog = /nonexistent_catalog: no such directory"]),
     ],
 )
 def test_a_bad_spec_is_refused_in_one_line(text, fragments):
@@ -96,7 +112,7 @@ def test_orders_are_permutations_and_shuffles_are_seeded():
     assert object_order("mine", {"mine": ("foam", "sponge_s")}) == ("foam", "sponge_s")
 
 
-def test_points_are_named_by_their_settings_and_more_seeds_keep_the_names():
+def test_points_are_named_by_their_settings_and_more_seeds_keep_the_names(tmp_path):
     """Every combination is a point named key-value (seed last); adding seeds adds names and keeps the old ones."""
     small = points(spec_of('[grid]\nseed = "0..1"\nsensor = ["camera", "haptic"]'))
     assert [p.name for p in small] == [
@@ -105,8 +121,10 @@ def test_points_are_named_by_their_settings_and_more_seeds_keep_the_names():
     more = points(spec_of('[grid]\nseed = "0..2"\nsensor = ["camera", "haptic"]'))
     assert {p.name for p in small} < {p.name for p in more} and len(more) == 6
     assert small[0].settings["objects"] == "paper" and small[0].objects == TABLE_I_ORDER
+    for folder in ("a", "b"):
+        shutil.copytree(DEFAULT_CATALOG_DIR, tmp_path / folder / "objects")
     with pytest.raises(BadInput, match="same run name"):
-        points(spec_of('[grid]\ncatalog = ["/a/objects", "/b/objects"]'))
+        points(spec_of('[grid]\ncatalog = ["a/objects", "b/objects"]', tmp_path))
 
 
 def test_only_added_seeds_are_accepted_on_the_same_folder(tmp_path):
@@ -296,3 +314,52 @@ def test_a_damaged_manifest_is_refused_by_every_sweep_command(tmp_path, run, com
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and f"{MANIFEST_NAME}: damaged manifest (" in lines[0], result.stderr
     assert path.read_bytes() == damaged and sorted(p.name for p in (tmp_path / "sw").iterdir()) == [MANIFEST_NAME]
+
+
+def test_a_catalog_is_read_when_the_spec_is(tmp_path):
+    """A spec's catalogs must exist and hold the reference and every point's objects: checked at load, naming the catalog of a grid."""
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "half").mkdir()
+    shutil.copy(DEFAULT_CATALOG_DIR / "sponge_s.toml", tmp_path / "half")
+    (tmp_path / "nosponge").mkdir()
+    shutil.copy(DEFAULT_CATALOG_DIR / "foam.toml", tmp_path / "nosponge")
+    for text, fragment in (
+        ('[fixed]\ncatalog = "empty"', "[fixed]: catalog = %s: the directory holds no *.toml object files" % (tmp_path / "empty")),
+        ('[fixed]\ncatalog = "nosponge"', "[fixed]: catalog = %s lacks the reference object sponge_s" % (tmp_path / "nosponge")),
+        ('[fixed]\ncatalog = "half"', "s.toml: objects = 'paper': unknown object 'sponge_m'"),
+        ('[grid]\ncatalog = ["%s", "half"]\n[fixed]\nobjects = "two"\n[lists]\ntwo = ["sponge_s", "foam"]' % DEFAULT_CATALOG_DIR,
+         "s.toml [lists].two (catalog %s): unknown object 'foam'" % (tmp_path / "half")),
+    ):
+        with pytest.raises(BadInput) as error:
+            spec_of(text, tmp_path)
+        assert fragment in str(error.value) and "\n" not in str(error.value), str(error.value)
+    assert spec_of('[fixed]\ncatalog = "half"\nobjects = "one"\n[lists]\none = ["sponge_s"]', tmp_path).fixed["catalog"] == str(tmp_path / "half")
+
+
+@pytest.mark.parametrize(
+    "text, fragment",
+    [
+        ('[fixed]\nwipe.force_target_n = nan\n', "bad.toml [fixed]: wipe.force_target_n = nan: must be a finite number"),
+        ('[fixed]\ncatalog = "nonexist_cat"\n', "bad.toml [fixed]: catalog = nonexist_cat: no such directory"),
+        ('[fixed]\nobjects = "one"\n[lists]\none = ["sponge_s", "nope"]\n', "bad.toml [lists].one: unknown object 'nope'"),
+    ],
+)
+def test_a_spec_value_refused_at_load_writes_nothing(tmp_path, run, text, fragment):
+    """`sweep run` with a bad value, catalog or object id: exit 2 with one line, and no sweep folder, manifest or run folder."""
+    (tmp_path / "bad.toml").write_text(text)
+    result = run(["sweep", "run", "bad.toml", "--out", "out"], tmp_path)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0], result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_the_period_bound_is_the_same_for_wipe_and_a_sweep(tmp_path, run):
+    """`wipe --periods` and a spec's cycle.max_periods take the one bound MAX_PERIODS: it is allowed, one more is refused."""
+    from bootstrap.skills.limits import MAX_PERIODS
+
+    assert spec_of(f"[fixed]\ncycle.max_periods = {MAX_PERIODS}").fixed["cycle.max_periods"] == MAX_PERIODS
+    with pytest.raises(BadInput, match=f"cycle.max_periods = {MAX_PERIODS + 1}: must be an integer >= 1 and <= {MAX_PERIODS}"):
+        spec_of(f"[fixed]\ncycle.max_periods = {MAX_PERIODS + 1}")
+    result = run(["wipe", "sponge_s", "--periods", str(MAX_PERIODS + 1)], tmp_path)
+    assert result.returncode == 2 and f"<= {MAX_PERIODS}" in result.stderr, result.stderr

@@ -176,7 +176,7 @@ def object_order(value: str, lists: Mapping[str, tuple[str, ...]]) -> tuple[str,
 def check_catalog(value: Any, base: Path, where: str) -> str:
     """A catalog directory (relative paths from ``base``, the spec's folder), as an absolute path.
 
-    Only its form is checked here: the directory is read where the campaign runs.
+    Only its form is checked here; `bootstrap.sweep.spec` reads the directory once the spec's objects are known.
     """
     if not isinstance(value, str) or not value.strip():
         raise BadInput(f"{where}: catalog = {value!r}: must be a directory path (a string)")

@@ -15,9 +15,11 @@
     three = ["sponge_s", "foam", "metal_can"]
 
 Keys are those of `bootstrap.sweep.settings`; every key and value is checked when the
-file is read, with one line naming the file, the key, the value and what is allowed.
-What needs the catalog's contents (that it holds a listed object) is checked where
-the point runs, and fails that point alone.  `EXAMPLE_SPEC` is the commented example
+file is read, with one line naming the file, the key, the value and what is allowed,
+before anything is written: the run configuration's values by the configuration's own
+ranges, and each catalog (that it exists and holds the reference object and every
+object the points and the lists name) by reading it.  A point checks its catalog again
+where it runs (it may have changed since).  `EXAMPLE_SPEC` is the commented example
 that ``bootstrap sweep init FILE`` writes.
 """
 
@@ -28,7 +30,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from bootstrap.catalog import DEFAULT_CATALOG_DIR
+from bootstrap.catalog import DEFAULT_CATALOG_DIR, check_reference, load_catalog
+from bootstrap.cycle.results import campaign_objects
 from bootstrap.errors import BadInput
 from bootstrap.files import check_output_file, write_atomically
 from bootstrap.records import flatten
@@ -38,6 +41,7 @@ from bootstrap.sweep.settings import (
     check_objects,
     check_seed,
     experiment_for,
+    object_order,
     seed_values,
 )
 
@@ -99,6 +103,27 @@ def _lists(table: Any, where: str) -> dict[str, tuple[str, ...]]:
     return lists
 
 
+def _check_catalogs(
+    grid: Mapping[str, tuple[Any, ...]], fixed: Mapping[str, Any], lists: Mapping[str, tuple[str, ...]], source: str
+) -> None:
+    """Each catalog exists and holds the reference object and every point's objects; a list no point takes is in one of them."""
+    catalogs = grid.get("catalog", (fixed.get("catalog"),))
+    orders = grid.get("objects", (fixed.get("objects"),))
+    option = f"{source} [{'grid' if 'catalog' in grid else 'fixed'}]: catalog ="
+    known: dict[str, Any] = {}
+    for directory in catalogs:
+        objects = load_catalog(directory, option)
+        check_reference(objects, directory, option)
+        known.update(objects)
+        for order in orders:
+            given = f"{source} [lists].{order}" if order in lists else f"{source}: objects = {order!r}"
+            in_catalog = f" (catalog {directory})" if len(catalogs) > 1 else ""
+            campaign_objects(objects, object_order(order, lists), given + in_catalog)
+    for name, ids in lists.items():
+        if name not in orders:
+            campaign_objects(known, ids, f"{source} [lists].{name}")
+
+
 def parse_spec(data: Mapping[str, Any], source: str, base: Path) -> SweepSpec:
     """Check a decoded spec (``source`` names it in messages; relative catalogs are taken from ``base``)."""
     unknown = sorted(set(data) - set(SECTIONS))
@@ -136,6 +161,7 @@ def parse_spec(data: Mapping[str, Any], source: str, base: Path) -> SweepSpec:
             fixed[key] = value
     # The fixed and grid settings together must make a valid config (rules across fields).
     experiment_for({**fixed, **{key: values[0] for key, values in grid.items()}}, source)
+    _check_catalogs(grid, fixed, lists, source)
     if "seed" in grid:  # seed last: a point's name lists its condition first
         grid["seed"] = grid.pop("seed")
     return SweepSpec(grid, fixed, lists, source)
