@@ -39,7 +39,7 @@ except ImportError:  # pragma: no cover - older Typer on plain Click
 
 from bootstrap.catalog import REFERENCE_OBJECT
 from bootstrap.errors import BadInput, BootstrapError
-from bootstrap.skills.limits import MAX_PERIODS
+from bootstrap.skills.limits import MAX_AMPLITUDE, MAX_PERIODS
 
 app = typer.Typer(
     name="bootstrap",
@@ -228,13 +228,6 @@ def probe_command(
         )
 
 
-MAX_AMPLITUDE = 5.0
-"""Largest starting amplitude of one `wipe`: five times the reference sponge's grounded pattern and
-press (learned amplitudes span 0.4-1.5).  Beyond about 2 the pattern leaves the arm's reach and the
-contact force stops growing with a (sponge, 2 periods without adaptation: 48, 28 and 37 N at a = 2, 4
-and 8)."""
-
-
 def _positive_amplitude(value: Optional[float]) -> Optional[float]:
     if value is not None and (not math.isfinite(value) or not 0 < value <= MAX_AMPLITUDE):
         raise BadInput(f"--amplitude = {value}: must be a number > 0 and <= {MAX_AMPLITUDE:g}")
@@ -245,7 +238,7 @@ def _positive_amplitude(value: Optional[float]) -> Optional[float]:
 def wipe_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object to wipe with."),
     amplitude: Optional[float] = typer.Option(
-        None, "--amplitude", help="Starting amplitude a0 of the wiping DMP (default 1.0, the reference sponge's)."
+        None, "--amplitude", help=f"Starting amplitude a0 of the wiping DMP, > 0 and <= {MAX_AMPLITUDE:g} (default 1.0, the reference sponge's)."
     ),
     adapt: bool = typer.Option(
         True, "--adapt/--no-adapt", help="Explore the amplitude online by the force rule, eq. (5)."

@@ -8,3 +8,9 @@ whole record every period, so the cost grows with the square of the periods."""
 
 MAX_FORCE_TARGET_N = 100.0
 """Largest wiping force f0 (N): four times the paper's 25 N."""
+
+MAX_AMPLITUDE = 5.0
+"""Largest starting amplitude a0 of one `wipe`: five times the reference sponge's grounded pattern
+and press (learned amplitudes span 0.4-1.5).  A sanity bound on input: already beyond about 2 the
+contact force stops growing with a (the sponge, 2 periods without adaptation: 48, 28 and 37 N at
+a0 = 2, 4 and 8)."""
