@@ -162,6 +162,7 @@ def interrupt_campaign(run: Path, signum: int) -> None:
     assert out == ""
     assert lease_rows(run) == []  # nothing for the next run to wait for
     assert 1 <= len(stage_rows(run)) < 6
+    assert sorted(path.name for path in run.iterdir()) == ["log.sqlite", "telemetry"]  # closed: no -wal, -shm
 
 
 def test_sigint_exits_130_with_one_line_and_releases_the_lease(tmp_path):
@@ -484,3 +485,39 @@ def test_a_run_path_with_a_newline_keeps_the_error_on_one_line(tmp_path, run):
         assert result.returncode == 2, result.stderr
         line = one_line(result.stderr)
         assert "\x1b" not in line and ("\\n" in line or "\\x1b" in line), line
+
+
+# -- readers change nothing; unreadable runs ---------------------------------------------------
+
+
+@pytest.mark.slow
+def test_readers_leave_a_resumed_run_byte_for_byte(tmp_path, reference, run):
+    """A resumed campaign's folder is its files alone; `table`, `evaluate`, `plot --out` elsewhere and a refusing reader change none."""
+    import shutil
+
+    invoke, folder = run, tmp_path / "run"
+    shutil.copytree(reference[0], folder)
+    resumed = invoke([*CAMPAIGN, "--run", str(folder)], tmp_path)
+    assert resumed.returncode == 0, resumed.stderr
+    before = tree(folder)
+    assert [name for name in before if not name.startswith("telemetry")] == ["log.sqlite"]
+    for command, code in (
+        (["table"], 0), (["evaluate"], 0), (["plot", "--out", str(tmp_path / "plots")], 0), (["mtrnn", "table"], 2),
+    ):
+        result = invoke([*command, "--run", str(folder)], tmp_path)
+        assert result.returncode == code, (command, result.stderr)
+        assert tree(folder) == before, command
+
+
+@pytest.mark.slow
+def test_a_live_run_can_be_read_and_its_writer_leaves_one_file(tmp_path):
+    """`table` reads a campaign while it runs; once the campaign ends its log is one file again (no -wal, -shm)."""
+    folder = tmp_path / "run"
+    process = start_campaign(folder)
+    wait_for_stages(folder, 1, process)
+    assert {"log.sqlite-wal", "log.sqlite-shm"} <= {path.name for path in folder.iterdir()}
+    table = cli(["table", "--run", str(folder), "--format", "json"])
+    assert table.returncode == 0, table.stderr
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 0, err
+    assert sorted(path.name for path in folder.iterdir()) == ["log.sqlite", "telemetry"]

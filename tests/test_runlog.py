@@ -315,6 +315,41 @@ def test_release_frees_the_run_and_a_second_open_in_the_same_process_is_refused(
     acquire(run_dir).release()
 
 
+def _files(run_dir: Path) -> dict[str, bytes]:
+    """Every file directly in the run folder and its bytes."""
+    return {path.name: path.read_bytes() for path in sorted(run_dir.iterdir()) if path.is_file()}
+
+
+def test_a_closed_run_is_one_file_that_readers_leave_as_it_was(run_dir: Path) -> None:
+    """A writer's log is in WAL mode while it is open; closed (new or resumed), it is log.sqlite alone, which a reader does not change."""
+    for resumes in range(2):
+        with RunLog.open(run_dir, make_config()) as log:
+            log.record_stage("sponge_s", resumes + 1, "ground", {"a": 1.0})
+            assert {"log.sqlite-wal", "log.sqlite-shm"} <= set(_files(run_dir))
+            with RunLog.read(run_dir) as live:  # a reader of the live run sees its stages
+                assert len(live.stages()) == resumes + 1
+        assert set(_files(run_dir)) == {"log.sqlite"}
+        before = _files(run_dir)
+        with RunLog.read(run_dir) as log:
+            assert [r.key for r in log.stages()][-1] == ("sponge_s", resumes + 1, "ground")
+        assert _files(run_dir) == before
+
+
+def test_a_reader_open_when_the_writer_closes_keeps_the_wal_for_the_next_writer(run_dir: Path) -> None:
+    """A reader still open when the writer closes keeps the log in WAL mode (readable); the next writer's close makes it one file."""
+    with RunLog.open(run_dir, make_config()) as log:
+        log.record_stage("sponge_s", 1, "ground", {"a": 1.0})
+        reader = RunLog.read(run_dir)
+    try:
+        assert [r.key for r in reader.stages()] == [("sponge_s", 1, "ground")]
+    finally:
+        reader.close()
+    with RunLog.read(run_dir) as log:
+        assert len(log.stages()) == 1
+    RunLog.open(run_dir, make_config()).close()
+    assert set(_files(run_dir)) == {"log.sqlite"}
+
+
 def _empty_log(run: Path) -> None:
     run.mkdir(parents=True)
     (run / "log.sqlite").write_bytes(b"")

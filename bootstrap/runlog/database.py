@@ -1,7 +1,10 @@
 """The run folder's SQLite file: where it lives, its schema, and how it is opened.
 
-A run folder holds ``log.sqlite`` (WAL journal, so readers never block the writer)
-and ``telemetry/``.  Schema (version 1)::
+A run folder holds ``log.sqlite`` and ``telemetry/``.  While a writer has the run open
+the log is in SQLite's WAL journal mode (readers never block the writer), with its
+``-wal`` and ``-shm`` files beside it; a writer that closes cleanly switches it back
+to the rollback journal (`leave_wal`), so a finished run's log is one file, which a
+read-only reader opens without creating any.  Schema (version 1)::
 
     meta    (key TEXT PRIMARY KEY, value TEXT)            -- schema_version
     config  (id = 1, json TEXT, created_at REAL)          -- the RunConfig, written once
@@ -18,7 +21,8 @@ or new (empty, or holding only the temporaries of a creation that crashed), and
 or foreign ``log.sqlite``, a symlink, telemetry without its log, unrelated files.  A
 new run's database is written whole under a temporary name and renamed into place,
 so ``log.sqlite`` never exists without its schema.  Readers open it read-only
-(`connect_read_only`).  Nothing here ever deletes or rewrites an existing file.
+(`connect_read_only`).  Nothing here ever deletes or rewrites an existing file (but
+for SQLite's own journal files, which it deletes when the writer closes).
 """
 
 from __future__ import annotations
@@ -142,8 +146,8 @@ def connect(db_path: Path) -> sqlite3.Connection:
     The connection runs in autocommit mode (``isolation_level=None``): callers open
     their own ``BEGIN IMMEDIATE`` ... ``COMMIT`` transactions.  ``synchronous=FULL``
     makes a committed stage survive a power cut or reboot, not only a crash.  The
-    WAL journal mode is set by `ensure_schema`, once the file is known to be a run
-    log (or empty), so that opening a foreign file never changes it.
+    WAL journal mode is set by `prepare_folder`, once the file is known to be a run
+    log, so that opening a foreign file never changes it.
     """
     connection = sqlite3.connect(
         str(db_path), timeout=BUSY_TIMEOUT_S, isolation_level=None, check_same_thread=True
@@ -172,9 +176,10 @@ def prepare_folder(folder: Path) -> None:
 
     Call it holding the run's lease.  An existing ``log.sqlite`` must be a regular,
     non-empty file with the run-log schema, and ``telemetry/`` (if present) a real
-    folder; it is then switched to the WAL journal.  A folder without ``log.sqlite``
-    must be empty (but for crashed creations' temporaries): then the schema is
-    written to a temporary file, fsynced and renamed to ``log.sqlite``.
+    folder.  A folder without ``log.sqlite`` must be empty (but for crashed creations'
+    temporaries): then the schema is written to a temporary file, fsynced and renamed
+    to ``log.sqlite``.  Either way the log is then switched to the WAL journal, for
+    the time the writer has it open (`leave_wal` switches it back).
 
     Raises
     ------
@@ -192,7 +197,21 @@ def prepare_folder(folder: Path) -> None:
                 "adopt it as a run, nothing was changed: give a new or empty --run DIR"
             )
         _create(db_path)
-        return
+    else:
+        _check_existing(folder, db_path)
+    connection = connect(db_path)
+    try:
+        with reported_as_damage(db_path):
+            _check_tables(connection, db_path, _tables(connection))
+            mode = connection.execute("PRAGMA journal_mode=WAL").fetchone()[0]
+        if str(mode).lower() != "wal":
+            raise damaged(db_path, f"journal mode {mode!r} could not be set to WAL")
+    finally:
+        connection.close()
+
+
+def _check_existing(folder: Path, db_path: Path) -> None:
+    """`BadInput` unless ``log.sqlite`` is a regular non-empty file and ``telemetry/`` (if any) a real folder."""
     info = os.lstat(db_path)
     if stat.S_ISLNK(info.st_mode):
         raise damaged(db_path, "a symbolic link")
@@ -207,15 +226,22 @@ def prepare_folder(folder: Path) -> None:
             f"{telemetry}: {kind}, not the run's own telemetry folder; nothing was changed: "
             "restore it or start a new --run DIR"
         )
-    connection = connect(db_path)
+
+
+def leave_wal(connection: sqlite3.Connection) -> bool:
+    """Switch the writer's log back to the rollback journal; whether it was switched.
+
+    Call it on the writer's last connection, holding the lease.  SQLite checkpoints the
+    ``-wal`` into the log and deletes the ``-wal`` and ``-shm`` files, so that a finished
+    run is one file and a ``mode=ro`` reader of it creates none.  SQLite refuses at once
+    (no wait) while another connection is open, a reader's of this run: the log then
+    stays in WAL mode, and its side files stay for the readers and the next writer.
+    """
     try:
-        with reported_as_damage(db_path):
-            _check_tables(connection, db_path, _tables(connection))
-            mode = connection.execute("PRAGMA journal_mode=WAL").fetchone()[0]
-        if str(mode).lower() != "wal":
-            raise damaged(db_path, f"journal mode {mode!r} could not be set to WAL")
-    finally:
-        connection.close()
+        mode = connection.execute("PRAGMA journal_mode=DELETE").fetchone()[0]
+    except sqlite3.OperationalError:  # "database is locked": a reader has it open
+        return False
+    return str(mode).lower() == "delete"
 
 
 def _create(db_path: Path) -> None:
@@ -251,12 +277,14 @@ def _create(db_path: Path) -> None:
 
 
 def connect_read_only(db_path: Path) -> sqlite3.Connection:
-    """Open a run database for reading only: it never writes or creates a file.
+    """Open a run database for reading only: it never writes the log.
 
-    ``mode=ro`` first.  Where SQLite cannot open the WAL's shared-memory file (a
-    read-only mount, another user's run folder) it falls back to ``immutable=1``,
-    which reads the main file as it stands: there, stages still in the ``-wal`` of a
-    writer that crashed are not seen.
+    ``mode=ro`` first.  A finished run's log (its writer closed cleanly, `leave_wal`)
+    is read without creating a file.  A log in WAL mode (its writer still running, or
+    killed) is read through the writer's ``-wal`` and ``-shm`` files, which SQLite may
+    update; where it cannot open the shared-memory file (a read-only mount, another
+    user's run folder) it falls back to ``immutable=1``, which reads the main file as
+    it stands: there, stages still in the ``-wal`` of a writer that crashed are not seen.
 
     Raises
     ------

@@ -40,6 +40,7 @@ from bootstrap.runlog.database import (
     connect,
     connect_read_only,
     database_path,
+    leave_wal,
     prepare_folder,
     reported_as_damage,
 )
@@ -107,10 +108,12 @@ class Lease:
             )
 
     def release(self) -> None:
-        """Delete the lease row if it is still ours, then unlock the folder (idempotent).
+        """Delete the lease row if it is still ours, leave the WAL journal, then unlock the folder (idempotent).
 
-        The row is deleted on a best-effort basis (a full disk may refuse it): the lock,
-        which is what keeps other writers out, is released in any case.
+        The row is deleted and the log switched back to the rollback journal
+        (`bootstrap.runlog.database.leave_wal`) on a best-effort basis (a full disk, an
+        open reader may refuse them): the lock, which is what keeps other writers out,
+        is released in any case.
         """
         if self._descriptor is None:
             return
@@ -119,6 +122,7 @@ class Lease:
             connection = connect(self._db_path)
             try:
                 connection.execute("DELETE FROM lease WHERE id = 1 AND token = ?", (self.token,))
+                leave_wal(connection)
             finally:
                 connection.close()
         except (sqlite3.Error, OSError):
