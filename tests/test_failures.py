@@ -521,3 +521,69 @@ def test_a_live_run_can_be_read_and_its_writer_leaves_one_file(tmp_path):
     _, err = process.communicate(timeout=120)
     assert process.returncode == 0, err
     assert sorted(path.name for path in folder.iterdir()) == ["log.sqlite", "telemetry"]
+
+
+def as_another_user() -> list[str]:
+    """A prefix that runs a command as a user whom file permissions bind: nobody when this is root (setpriv), or skip."""
+    if os.geteuid() != 0:
+        return []
+    prefix = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"]
+    if _works([*prefix, "true"]):
+        return prefix
+    pytest.skip("running as root without setpriv: file permissions cannot be tested")
+
+
+@pytest.fixture
+def shared_dir() -> Path:
+    """A folder another user may enter (tmp_path's parents are private to this one)."""
+    import shutil
+    import tempfile
+
+    folder = Path(tempfile.mkdtemp(prefix="wipe-bootstrap-test-"))
+    folder.chmod(0o777)
+    yield folder
+    for path in [folder, *folder.rglob("*")]:
+        path.chmod(0o777 if path.is_dir() else 0o666)
+    shutil.rmtree(folder)
+
+
+def _small_run(folder: Path, sensor: str = "camera") -> Path:
+    """A run log with a config and no stages (enough for the checks that come before reading stages)."""
+    from bootstrap.runlog import RunConfig, RunLog
+
+    RunLog.open(folder, RunConfig(0, "catalog", sensor, {}, "test")).close()
+    return folder
+
+
+@pytest.mark.parametrize("what", ["log", "folder"])
+def test_an_unreadable_run_is_bad_input_naming_its_log(shared_dir, what):
+    """A log.sqlite (or run folder) the user may not read: readers and writers exit 2 with `--run X: cannot read X/log.sqlite: Permission denied`."""
+    prefix = as_another_user()
+    folder = _small_run(shared_dir / "run")
+    (folder / "log.sqlite" if what == "log" else folder).chmod(0)
+    env_dir = shared_dir / "home"
+    env_dir.mkdir(mode=0o777)
+    env_dir.chmod(0o777)
+    env = {**ENV, "HOME": str(env_dir), "MPLCONFIGDIR": str(env_dir)}
+    commands = [["table"], ["mtrnn", "table"], ["campaign", "--objects", "sponge_s"]]
+    for command in commands:
+        result = subprocess.run(
+            [*prefix, *CLI, *command, "--run", "run"], cwd=shared_dir, env=env, capture_output=True, text=True, timeout=120
+        )
+        assert result.returncode == 2, (command, result.stderr)
+        assert one_line(result.stderr) == "bootstrap: --run run: cannot read run/log.sqlite: Permission denied", command
+
+
+def test_a_run_that_cannot_be_written_says_whether_it_can_still_be_read(shared_dir):
+    """A writer on a run folder it may not write into exits 2; it says the log can still be read only where there is one."""
+    prefix = as_another_user()
+    _small_run(shared_dir / "run").chmod(0o555)
+    (shared_dir / "empty").mkdir(mode=0o555)
+    (shared_dir / "empty").chmod(0o555)
+    for name, hint in (("run", True), ("empty", False)):
+        result = subprocess.run(
+            [*prefix, *CLI, *CAMPAIGN, "--run", name], cwd=shared_dir, env=ENV, capture_output=True, text=True, timeout=120
+        )
+        assert result.returncode == 2, result.stderr
+        line = one_line(result.stderr)
+        assert line.startswith(f"bootstrap: run {name}: cannot write into it") and ("can still be read" in line) == hint, line

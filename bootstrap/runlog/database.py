@@ -102,11 +102,36 @@ def database_path(run_dir: Path) -> Path:
 
 
 def check_run_folder(run_dir: Path | str) -> Path:
-    """``--run`` of a reader as a `Path`; `BadInput` naming it when it holds no run log."""
+    """``--run`` of a reader as a `Path`; `BadInput` naming it when it holds no readable run log."""
     folder = Path(run_dir)
-    if not database_path(folder).is_file():
+    info = check_readable(folder)
+    if info is None or not stat.S_ISREG(info.st_mode):
         raise BadInput(f"--run {folder}: no run log there (expected {database_path(folder)})")
     return folder
+
+
+def check_readable(folder: Path) -> os.stat_result | None:
+    """The status of ``folder``'s ``log.sqlite`` (None when there is none), checked readable by opening it.
+
+    Opening for reading changes nothing (``O_NONBLOCK``: a FIFO planted there does not block).
+
+    Raises
+    ------
+    BadInput
+        ``--run DIR: cannot read DIR/log.sqlite: Permission denied`` (or the system's other
+        reason), when the log, or the folder itself, may not be read by this process.
+    """
+    db_path = database_path(folder)
+    try:
+        descriptor = os.open(db_path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    except OSError as error:
+        raise BadInput(f"--run {folder}: cannot read {db_path}: {error.strerror or error}") from None
+    try:
+        return os.fstat(descriptor)
+    finally:
+        os.close(descriptor)
 
 
 def damaged(db_path: Path, reason: str) -> BadInput:

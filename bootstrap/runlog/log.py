@@ -32,6 +32,7 @@ import math
 import os
 import re
 import sqlite3
+import stat
 import time
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
@@ -47,6 +48,7 @@ from bootstrap.files import write_atomically
 from bootstrap.runlog.config import ABSENT, RunConfig, compare
 from bootstrap.runlog.database import (
     TELEMETRY_DIR_NAME,
+    check_readable,
     check_schema,
     connect,
     connect_read_only,
@@ -230,24 +232,25 @@ class RunLog:
         BadInput
             The run exists with other settings (each differing setting named with
             its stored and requested value), does not exist and ``create`` is False,
-            cannot be created or written (a read-only mount, under a file), is in use by
+            cannot be read, created or written (a read-only mount, under a file), is in use by
             another process, is neither a run nor empty, or its database is damaged.
         """
         folder = Path(run_dir)
         db_path = database_path(folder)
         if folder.exists() and not folder.is_dir():
             raise BadInput(f"run {folder}: not a folder")
-        if not create and not db_path.exists():
+        existing = check_readable(folder) if folder.is_dir() else None
+        if not create and existing is None:
             raise BadInput(f"run {folder} does not exist (no {db_path})")
         if not folder.exists():
             try:
                 folder.mkdir(parents=True, exist_ok=True)
             except OSError as error:
                 raise BadInput(f"run {folder}: cannot create the folder ({error.strerror or error})") from None
-        if not os.access(folder, os.W_OK | os.X_OK) or (db_path.exists() and not os.access(db_path, os.W_OK)):
+        if not os.access(folder, os.R_OK | os.W_OK | os.X_OK) or (existing is not None and not os.access(db_path, os.W_OK)):
+            readable = " (its log can still be read)" if existing is not None else ""
             raise BadInput(
-                f"run {folder}: cannot write into it (read-only or not permitted); "
-                "table and plot can still read it, or give another --run DIR"
+                f"run {folder}: cannot write into it (read-only or not permitted); give another --run DIR{readable}"
             )
         lease = acquire(folder)
         connection: sqlite3.Connection | None = None
@@ -269,11 +272,12 @@ class RunLog:
         Raises
         ------
         BadInput
-            No run log in ``run_dir``, or a damaged one.
+            No run log in ``run_dir``, an unreadable or a damaged one.
         """
         folder = Path(run_dir)
         db_path = database_path(folder)
-        if not db_path.is_file():
+        info = check_readable(folder)
+        if info is None or not stat.S_ISREG(info.st_mode):
             raise BadInput(f"run {folder} does not exist (no {db_path})")
         connection = connect_read_only(db_path)
         try:
