@@ -155,16 +155,15 @@ def _read_run(run_dir: Path, paper3: bool):
 
     ``paper3``: the command reads paper-3 (``mtrnn``) runs, else learning-cycle runs.
     """
-    from bootstrap.learned.keys import RUN_KIND
+    from bootstrap.learned.keys import check_run_kind
     from bootstrap.runlog import RunLog
 
     log = RunLog.read(_existing_run(run_dir))
-    sensor = log.config.sensor
-    if (sensor == RUN_KIND) != paper3:
+    try:
+        check_run_kind(run_dir, log.config.sensor, paper3)
+    except BadInput:
         log.close()
-        if paper3:
-            raise BadInput(f"--run {run_dir}: a learning-cycle run ({sensor} sensor), not a paper-3 run; read it with `bootstrap table`, `plot` or `evaluate`")
-        raise BadInput(f"--run {run_dir}: a paper-3 (mtrnn) run, not a learning-cycle run; read it with `bootstrap mtrnn table`, `mtrnn plot` or `mtrnn evaluate`")
+        raise
     return log
 
 

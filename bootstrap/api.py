@@ -129,12 +129,24 @@ def run_campaign(
         calibration = shipped_with_file(calibration)
     check_objects(ids, config, calibration, catalog_option)
     run = Path(run)
+    _check_campaign_run(run)
     started = time.perf_counter()
     with open_cycle(run, specs, seed, config, calibration) as cycle:
         with campaign_progress(len(ids), enabled=progress) as report:
             cycle.ctx.progress = report
             rows = [cycle.run_object(object_id) for object_id in ids]
     return campaign_summary(run, rows, time.perf_counter() - started)
+
+
+def _check_campaign_run(run: Path) -> None:
+    """`BadInput` in one line when ``run`` holds a run a campaign cannot resume: a paper-3 (mtrnn) one, an unreadable one."""
+    from bootstrap.learned.keys import check_run_kind
+    from bootstrap.runlog import RunLog
+
+    existing = RunLog.read_existing(run)
+    if existing is not None:
+        with existing:
+            check_run_kind(run, existing.config.sensor, paper3=False, writer=True)
 
 
 def run_sweep(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 from pathlib import Path
 
@@ -144,6 +145,32 @@ def test_readers_refuse_a_run_of_the_other_kind_and_a_damaged_payload(run, tmp_p
         result = run(command, ROOT)
         assert result.returncode == 2 and result.stderr.count("\n") == 1 and words in result.stderr, (command, result.stderr)
     assert not (paper3 / "plots").exists() and not (tmp_path / "c" / "plots").exists()
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    return {str(path.relative_to(folder)): path.read_bytes() for path in sorted(folder.rglob("*")) if path.is_file()}
+
+
+def test_writers_refuse_a_run_of_the_other_kind_in_one_short_line(run, tmp_path):
+    """`campaign`/`cycle` on a paper-3 run and `mtrnn run` on a learning-cycle run exit 2 with one short line saying
+    what the run is and which command resumes it (not every setting that differs); nothing in the run changes."""
+    paper3 = _run(tmp_path / "m", 0, {"cube": [(True, True, True)]})
+    cycle = tmp_path / "c"
+    RunLog.open(cycle, RunConfig(0, "catalog", "camera", {}, "test")).close()
+    cases = [
+        (["campaign", "--objects", "sponge_s", "--run", str(paper3)],
+         f"--run {paper3}: a paper-3 (mtrnn) run, not a learning-cycle run; resume it with `bootstrap mtrnn run`, or give another --run DIR"),
+        (["cycle", "sponge_s", "--run", str(paper3)],
+         f"--run {paper3}: a paper-3 (mtrnn) run, not a learning-cycle run; resume it with `bootstrap mtrnn run`, or give another --run DIR"),
+    ]
+    if importlib.util.find_spec("torch") is not None:  # without it `mtrnn run` asks for the extra first
+        cases.append((["mtrnn", "run", "--preset", "quick", "--run", str(cycle)],
+                      f"--run {cycle}: a learning-cycle run (camera sensor), not a paper-3 run; resume it with `bootstrap campaign`, or give another --run DIR"))
+    before = _files(tmp_path)
+    for command, line in cases:
+        result = run(command, ROOT)
+        assert result.returncode == 2 and result.stderr == f"bootstrap: {line}\n", (command, result.stderr)
+    assert _files(tmp_path) == before
 
 
 def test_the_figures_take_the_runs_own_untrained_targets(tmp_path):

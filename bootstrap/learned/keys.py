@@ -6,8 +6,29 @@ the figures (`bootstrap.report.mtrnn_plots`) read them without importing torch o
 
 from __future__ import annotations
 
+from pathlib import Path
+
+from bootstrap.errors import BadInput
+
 RUN_KIND: str = "mtrnn"
 """``RunConfig.sensor`` of a paper-3 run (image, touch and joints; not a learning-cycle run)."""
+
+
+def check_run_kind(run_dir: Path | str, sensor: str, paper3: bool, writer: bool = False) -> None:
+    """BadInput (one line naming ``--run``) unless a run whose config names ``sensor`` is of the kind a command takes.
+
+    ``paper3``: the command takes paper-3 (``mtrnn``) runs, else learning-cycle runs;
+    ``writer``: it would resume the run (the message then says which command does).
+    """
+    if (sensor == RUN_KIND) == paper3:
+        return
+    if paper3:
+        kind = f"a learning-cycle run ({sensor} sensor), not a paper-3 run"
+        use = "resume it with `bootstrap campaign`" if writer else "read it with `bootstrap table`, `plot` or `evaluate`"
+    else:
+        kind = "a paper-3 (mtrnn) run, not a learning-cycle run"
+        use = "resume it with `bootstrap mtrnn run`" if writer else "read it with `bootstrap mtrnn table`, `mtrnn plot` or `mtrnn evaluate`"
+    raise BadInput(f"--run {run_dir}: {kind}; {use}{', or give another --run DIR' if writer else ''}")
 
 MODELS: str = "models"
 """The object of the training stages ``(MODELS, 1, "cae")`` and ``(MODELS, 1, "mtrnn")``."""

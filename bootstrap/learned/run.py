@@ -37,6 +37,7 @@ from bootstrap.learned.cae import CAE, encode, reconstruct, reconstruction_error
 from bootstrap.learned.episode import Episode, ReplayCommander, run_episode
 from bootstrap.learned.keys import (
     CAE_FIGURE_STEPS, CS_STEP, EXP1_LEARNED, EXP1_METHODS, EXP2_METHODS, FORCE_THRESHOLD_N, INPUT_SETS, MODELS, RUN_KIND, TARGET_SETS,
+    check_run_kind,
 )
 from bootstrap.learned.mtrnn import MODALITY_SLICES, MTRNN, generation_alpha, io_mask
 from bootstrap.learned.normalise import feature_ranges, joint_ranges, tactile_ranges
@@ -57,7 +58,6 @@ from bootstrap.learned.training import (
 from bootstrap.learned.results import side_rates
 from bootstrap.learned.wipe_rule import side_coverage, side_success
 from bootstrap.runlog import RunConfig, RunLog
-from bootstrap.runlog.database import database_path
 from bootstrap.seeding import check_seed
 from bootstrap.sim.target_scene import TargetScene, TargetSceneConfig
 from bootstrap.targets import TargetSpec, targets_hash
@@ -652,13 +652,15 @@ def run_mtrnn(
 def open_run(run_dir: Path, targets: Mapping[str, Any], seed: int, chosen: Preset) -> RunLog:
     """The run's log, created or resumed (`RunLog.open`: BadInput for a folder that is not this run's).
 
-    ``chosen`` is the preset `check_inputs` returned for these inputs.  A run resumed with
-    other targets is refused by `check_run_targets`, which names the run's own.
+    ``chosen`` is the preset `check_inputs` returned for these inputs.  A learning-cycle
+    run is refused in one line (`check_run_kind`), and a run resumed with other targets
+    by `check_run_targets`, which names the run's own.
     """
-    if database_path(Path(run_dir)).is_file():
-        with RunLog.read(run_dir) as existing:
-            if existing.config.sensor == RUN_KIND:
-                check_run_targets(existing, targets)
+    existing = RunLog.read_existing(run_dir)
+    if existing is not None:
+        with existing:
+            check_run_kind(run_dir, existing.config.sensor, paper3=True, writer=True)
+            check_run_targets(existing, targets)
     return RunLog.open(run_dir, run_config(targets, seed, chosen))
 
 

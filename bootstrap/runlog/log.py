@@ -292,6 +292,26 @@ class RunLog:
             raise
         return cls(folder, connection, stored, None)
 
+    @classmethod
+    def read_existing(cls, run_dir: Path | str) -> RunLog | None:
+        """`read` the run a writer is about to `open`, to check what it is; None when there is no log to read yet.
+
+        None also for a ``log.sqlite`` that is a symbolic link, not a regular file or
+        empty: `open` refuses those, naming what it found.
+
+        Raises
+        ------
+        BadInput
+            The log cannot be read (`bootstrap.runlog.database.check_readable`) or is damaged.
+        """
+        folder = Path(run_dir)
+        if not folder.is_dir():
+            return None
+        info = check_readable(folder)
+        if info is None or not stat.S_ISREG(info.st_mode) or info.st_size == 0 or os.path.islink(database_path(folder)):
+            return None
+        return cls.read(folder)
+
     # -- reading -------------------------------------------------------------------
 
     @contextmanager
