@@ -419,16 +419,7 @@ def _spec_from_table(data: dict[str, Any], object_id: str, path: Path, where: st
         noun = "key" if len(missing) == 1 else "keys"
         raise BadInput(f"{where}: missing {noun} {names} (required: {', '.join(REQUIRED_KEYS)})")
 
-    name = data["name"]
-    if not isinstance(name, str):
-        raise BadInput(f"{where}: name = {_show(name)}: must be a string")
-    if not name.strip():
-        raise BadInput(f"{where}: name = {_show(name)}: must not be empty")
-    if _CONTROL_CHARACTER.search(name):
-        raise BadInput(
-            f"{where}: name = {_show(name)}: must not hold a control character (newline, tab, "
-            "terminal escape code)"
-        )
+    name = check_name(where, data["name"])
 
     shape = data["shape"]
     if not isinstance(shape, str):
@@ -503,6 +494,20 @@ def _spec_from_table(data: dict[str, Any], object_id: str, path: Path, where: st
         cleaning_efficacy=efficacy,
         source=path,
     )
+
+
+def check_name(where: str, name: Any) -> str:
+    """A catalog file's display ``name``: a non-empty string without control characters; else `BadInput` naming ``where``."""
+    if not isinstance(name, str):
+        raise BadInput(f"{where}: name = {_show(name)}: must be a string")
+    if not name.strip():
+        raise BadInput(f"{where}: name = {_show(name)}: must not be empty")
+    if _CONTROL_CHARACTER.search(name):
+        raise BadInput(
+            f"{where}: name = {_show(name)}: must not hold a control character (newline, tab, "
+            "terminal escape code)"
+        )
+    return name
 
 
 def _number(where: str, key: str, value: Any) -> float:

@@ -33,7 +33,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from bootstrap.catalog import _display, _number, _require, _show, catalog_files, catalog_hash, load_entry
+from bootstrap.catalog import _display, _number, _require, _show, catalog_files, catalog_hash, check_name, load_entry
 from bootstrap.errors import BadInput
 
 DEFAULT_TARGETS_DIR: Path = Path(__file__).resolve().parent.parent / "objects" / "targets"
@@ -252,11 +252,12 @@ def _spec_from_table(data: dict[str, Any], target_id: str, path: Path, where: st
     if missing:
         names = ", ".join(repr(key) for key in missing)
         raise BadInput(f"{where}: missing key{'s' if len(missing) > 1 else ''} {names} (required: {', '.join(REQUIRED_KEYS)})")
-    for key, choices in (("name", None), ("profile", PROFILES), ("role", ROLES)):
+    check_name(where, data["name"])
+    for key, choices in (("profile", PROFILES), ("role", ROLES)):
         value = data[key]
         if not isinstance(value, str) or not value.strip():
             raise BadInput(f"{where}: {key} = {_show(value)}: must be a non-empty string")
-        if choices is not None and value not in choices:
+        if value not in choices:
             raise BadInput(f"{where}: {key} = {_show(value)}: must be one of {', '.join(choices)}")
     profile = data["profile"]
     numbers = {key: _number(where, key, data[key]) for key in ("bottom_width_mm", "height_mm", "depth_mm", "friction")}

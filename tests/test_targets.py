@@ -125,6 +125,9 @@ def test_hash_changes_with_a_file(tmp_path):
         ({"friction": "3"}, "friction = 3.0: must be in (0, 2]"),
         ({"colour": '"red"'}, "unknown key 'colour'"),
         ({"name": None}, "missing key 'name'"),
+        ({"name": '"big\\u001b[31mcube\\nx"'}, 'name = "big\\u001b[31mcube\\nx": must not hold a control character'),
+        ({"name": '""'}, 'name = "": must not be empty'),
+        ({"name": "7"}, "name = 7: must be a string"),
         ({"profile": '"dome"', "upper_width_mm": "200"}, "a dome's must be < bottom_width_mm"),
     ],
 )
