@@ -265,13 +265,28 @@ def read_catalog_file(path: Path, what: str) -> tuple[str, str, dict[str, Any]]:
             f"{where}: {what} id {entry_id!r} (the file's stem) must be 1-100 "
             "lowercase letters, digits and underscores, starting with a letter or digit"
         )
+    return entry_id, where, read_toml(path, where, what)
+
+
+def read_toml(path: Path, where: str, what: str) -> dict[str, Any]:
+    """A TOML file's parsed table: catalog files and sweep specs.
+
+    UTF-8 text; a byte order mark at its start (as some Windows editors write) is
+    accepted and skipped.  ``where`` names the file in messages, ``what`` the kind
+    of file ("object", "target", "sweep spec").
+
+    Raises
+    ------
+    BadInput
+        An unreadable, huge or endless file, or invalid TOML, in one line naming the file.
+    """
     raw = _read_bounded(path, where, what)
     try:
-        data = tomllib.loads(raw.decode("utf-8"))
+        return tomllib.loads(raw.decode("utf-8-sig"))
     except UnicodeDecodeError:
         raise BadInput(f"{where}: not valid TOML: the file is not UTF-8 text") from None
     except RecursionError:
-        raise BadInput(f"{where}: not valid TOML: nested too deeply ({_article(what)} {what} file is flat)") from None
+        raise BadInput(f"{where}: not valid TOML: nested too deeply") from None
     except tomllib.TOMLDecodeError as error:
         detail = str(error).splitlines()[0] if str(error) else "parse error"
         if len(detail) > _MAX_PARSE_MESSAGE_CHARS:
@@ -281,7 +296,6 @@ def read_catalog_file(path: Path, what: str) -> tuple[str, str, dict[str, Any]]:
             keep = max(_MAX_PARSE_MESSAGE_CHARS - len(tail) - 3, 20)
             detail = detail[:keep] + "..." + tail
         raise BadInput(f"{where}: not valid TOML: {detail}") from None
-    return entry_id, where, data
 
 def _article(word: str) -> str:
     return "an" if word[:1] in "aeiou" else "a"

@@ -350,6 +350,29 @@ def test_deeply_nested_toml_is_one_line_bad_input(in_tmp):
         load_object(path)
 
 
+@pytest.mark.parametrize("kind", ["object", "target", "sweep spec"])
+def test_a_byte_order_mark_at_the_start_of_a_toml_file_is_skipped(tmp_path, kind):
+    """An object, target or sweep spec file that starts with a UTF-8 byte order mark reads as the same file without it."""
+    from bootstrap.sweep.spec import EXAMPLE_SPEC, load_spec
+    from bootstrap.targets import load_target
+
+    root = Path(__file__).resolve().parent.parent
+    text, load = {
+        "object": ((root / "objects" / "sponge_s.toml").read_text(), load_object),
+        "target": ((root / "objects" / "targets" / "big_cube.toml").read_text(), load_target),
+        "sweep spec": (EXAMPLE_SPEC, load_spec),
+    }[kind]
+    plain, marked = tmp_path / "plain" / "sponge_s.toml", tmp_path / "marked" / "sponge_s.toml"
+    for path, data in ((plain, text.encode()), (marked, b"\xef\xbb\xbf" + text.encode())):
+        path.parent.mkdir()
+        path.write_bytes(data)
+    first, second = load(plain), load(marked)
+    if kind == "sweep spec":
+        assert (first.grid, first.fixed, first.lists) == (second.grid, second.fixed, second.lists)
+    else:
+        assert {**vars(first), "source": None} == {**vars(second), "source": None}
+
+
 def test_an_oversized_file_is_refused_before_it_is_read(in_tmp):
     """A file above the size cap is BadInput naming the file, its size and the cap; a 2 GB sparse file is refused at once."""
     from bootstrap.catalog import MAX_FILE_BYTES

@@ -25,12 +25,11 @@ that ``bootstrap sweep init FILE`` writes.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from bootstrap.catalog import DEFAULT_CATALOG_DIR, check_reference, load_catalog
+from bootstrap.catalog import DEFAULT_CATALOG_DIR, check_reference, load_catalog, read_toml
 from bootstrap.cycle.results import campaign_objects
 from bootstrap.errors import BadInput
 from bootstrap.files import check_output_file, write_atomically
@@ -172,10 +171,7 @@ def load_spec(path: Path | str) -> SweepSpec:
     path = Path(path)
     if not path.is_file():
         raise BadInput(f"{path}: no such spec file (write an example with `bootstrap sweep init {path}`)")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-        raise BadInput(f"{path}: not valid TOML: {str(error).splitlines()[0]}") from None
+    data = read_toml(path, str(path), "sweep spec")
     return parse_spec(data, str(path), path.parent.resolve())
 
 
