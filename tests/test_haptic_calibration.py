@@ -129,6 +129,32 @@ def test_a_calibration_file_round_trips(tmp_path):
             ' "models": {"x": {"mu": 1, "sigma": 1, "f_max_n": 25, "f_norm_n": 25}}}',
             "patch_fill = 7",
         ),
+        (
+            '{"surface": "wood", "medium": "pink_sand", "task": "absorb", "patch_fill": 0.7, "sphere_indentation_share": {"x": "y"},'
+            ' "models": {"x": {"mu": 1, "sigma": 1, "f_max_n": 25, "f_norm_n": 25}}}',
+            "sphere_indentation_share.x = 'y': must be a number",
+        ),
+        (
+            '{"surface": "wood", "medium": "pink_sand", "task": "absorb", "patch_fill": "0.7",'
+            ' "models": {"x": {"mu": 1, "sigma": 1, "f_max_n": 25, "f_norm_n": 25}}}',
+            "patch_fill = '0.7': must be a number",
+        ),
+        (
+            '{"surface": "wood", "medium": "pink_sand", "task": "absorb",'
+            ' "models": {"x": {"mu": 1, "sigma": 1, "f_max_n": 25, "f_norm_n": 25}}}',
+            "missing key patch_fill",
+        ),
+        (
+            '{"surface": "wood", "medium": "pink_sand", "task": "absorb", "patch_fill": 0.7,'
+            ' "models": {"x": {"mu": "m", "sigma": 1, "f_max_n": 25, "f_norm_n": 25}}}',
+            "models.x: contact model: mu = 'm': must be a finite number",
+        ),
+        ('{"surface": "wood", "medium": "pink_sand", "task": "absorb", "patch_fill": 0.7, "models": {"x": 5}}', "models.x = 5: must be an object"),
+        (
+            '{"surface": "wood", "medium": "pink_sand", "task": "absorb", "patch_fill": 0.7, "provenance": "me",'
+            ' "models": {"x": {"mu": 1, "sigma": 1, "f_max_n": 25, "f_norm_n": 25}}}',
+            "provenance = 'me': must be an object",
+        ),
     ],
 )
 def test_a_bad_calibration_file_is_one_line_of_bad_input(tmp_path, content, fragment):

@@ -106,13 +106,20 @@ class AbsorbCalibration:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "AbsorbCalibration":
-        """Inverse of `to_dict`."""
-        models = {tool: ContactModel.from_dict(values) for tool, values in data["models"].items()}
+        """Inverse of `to_dict`; ValueError naming the key (``models.<tool>``, ``patch_fill``, ...) of a bad or missing value."""
+        models = {
+            tool: _contact_model(f"models.{tool}", values) for tool, values in _table(data, "models").items()
+        }
+        if "patch_fill" not in data:
+            raise ValueError("missing key patch_fill")
         return cls(
             models=models,
-            patch_fill=float(data["patch_fill"]),
-            provenance=dict(data.get("provenance", {})),
-            sphere_indentation_share={k: float(v) for k, v in data.get("sphere_indentation_share", {}).items()},
+            patch_fill=_number("patch_fill", data["patch_fill"]),
+            provenance=dict(_table(data, "provenance")),
+            sphere_indentation_share={
+                tool: _number(f"sphere_indentation_share.{tool}", share)
+                for tool, share in _table(data, "sphere_indentation_share").items()
+            },
         )
 
     def covers(self, tool_id: str) -> bool:
@@ -142,6 +149,31 @@ class AbsorbCalibration:
             provenance={**self.provenance, "tools_from": tools_from},
             sphere_indentation_share=shares,
         )
+
+
+def _table(data: dict[str, Any], key: str) -> dict[str, Any]:
+    """``data[key]`` (an empty table when absent) if it is a JSON object; else ValueError naming the key."""
+    value = data.get(key, {})
+    if not isinstance(value, dict):
+        raise ValueError(f"{key} = {value!r}: must be an object")
+    return value
+
+
+def _number(key: str, value: Any) -> float:
+    """A JSON number as float; else ValueError naming the key (a bool or a string is not a number)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{key} = {value!r}: must be a number")
+    return float(value)
+
+
+def _contact_model(key: str, values: Any) -> ContactModel:
+    """A tool's `ContactModel` from its JSON object; ValueError naming the key."""
+    if not isinstance(values, dict):
+        raise ValueError(f"{key} = {values!r}: must be an object of contact model parameters")
+    try:
+        return ContactModel.from_dict(values)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{key}: {error}") from None
 
 
 @lru_cache(maxsize=1)
