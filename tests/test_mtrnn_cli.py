@@ -145,7 +145,7 @@ def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp
         (["mtrnn", "evaluate", "--run", str(damaged)], "not a usable run log (a stage payload has the wrong shape: TypeError"),
         (["mtrnn", "evaluate", "--run", str(cycle)], "a learning-cycle run (camera sensor), not a paper-3 run"),
         (["mtrnn", "evaluate", "--run", ""], "--run '': must name a run folder"),
-        ([*evaluate, "--run", str(untrained)], f"--run {untrained}: seed 0 again"),
+        ([*evaluate, "--run", str(untrained)], f"--run {untrained}: given twice (--run {untrained})"),
     ]
     for command, words in cases:
         result = run(command, ROOT)

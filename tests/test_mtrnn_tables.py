@@ -99,9 +99,12 @@ def test_mtrnn_table_pools_runs_and_refuses_a_repeated_seed_or_other_settings(ru
     assert result.returncode == 0, result.stderr
     (row,) = json.loads(result.stdout)["table_v"]
     assert row["cube U"] == 50.0 and row["runs"] == 2
-    for folder, words in ((again, "seed 0 again"), (other, "settings differ")):
+    for folder, words in (
+        (again, "seed 0 again"), (other, "settings differ"),
+        (a, f"--run {a}: given twice (--run {a})"), (b / ".." / "a", f"--run {b / '..' / 'a'}: given twice (--run {a})"),
+    ):
         result = run(["mtrnn", "table", "--run", str(a), "--run", str(folder)], ROOT)
-        assert result.returncode == 2 and result.stderr.count("\n") == 1 and words in result.stderr
+        assert result.returncode == 2 and result.stderr.count("\n") == 1 and words in result.stderr, result.stderr
 
 
 def test_one_table_prints_bare_and_both_carry_comment_titles(run, tmp_path):
@@ -139,6 +142,8 @@ def test_readers_refuse_a_run_of_the_other_kind_and_a_damaged_payload(run, tmp_p
         (["plot", "--run", str(paper3)], "a paper-3 (mtrnn) run, not a learning-cycle run"),
         (["mtrnn", "table", "--run", str(tmp_path / "bad")], "not a usable run log (a stage payload has the wrong shape: KeyError: 'success')"),
         (["mtrnn", "table", "--run", ""], "--run '': must name a run folder"),
+        (["mtrnn", "table", "--run", str(paper3 / "log.sqlite")], f"--run {paper3 / 'log.sqlite'}: not a folder"),
+        (["table", "--run", str(paper3 / "log.sqlite")], f"--run {paper3 / 'log.sqlite'}: not a folder"),
         (["mtrnn", "plot", "--run", ""], "--run '': must name a run folder"),
     ]
     for command, words in cases:

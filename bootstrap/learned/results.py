@@ -19,6 +19,7 @@ and 95 % t-interval.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
@@ -48,7 +49,13 @@ PAPER_TARGETS = ("big_cube", "small_cube", "big_bowl", "small_bowl")
 
 
 def check_poolable(logs: Sequence[RunLog], names: Sequence[str]) -> None:
-    """BadInput unless the runs (``names``: how the user gave them) are one study: same targets and settings, distinct seeds."""
+    """BadInput unless the runs (``names``: how the user gave them) are one study: distinct folders, same targets and settings, distinct seeds."""
+    folders: dict[Path, str] = {}
+    for log, name in zip(logs, names):
+        folder = log.run_dir.resolve()
+        if folder in folders:
+            raise BadInput(f"--run {name}: given twice (--run {folders[folder]}); pool different runs (seeds)")
+        folders[folder] = name
     first = logs[0].config
     seeds = {first.seed: names[0]}
     for log, name in zip(logs[1:], names[1:]):

@@ -102,8 +102,10 @@ def database_path(run_dir: Path) -> Path:
 
 
 def check_run_folder(run_dir: Path | str) -> Path:
-    """``--run`` of a reader as a `Path`; `BadInput` naming it when it holds no readable run log."""
+    """``--run`` of a reader as a `Path`; `BadInput` naming it when it is not a folder holding a readable run log."""
     folder = Path(run_dir)
+    if os.path.lexists(folder) and not folder.is_dir():
+        raise BadInput(f"--run {folder}: not a folder")
     info = check_readable(folder)
     if info is None or not stat.S_ISREG(info.st_mode):
         raise BadInput(f"--run {folder}: no run log there (expected {database_path(folder)})")
