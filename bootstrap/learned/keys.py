@@ -30,6 +30,7 @@ def check_run_kind(run_dir: Path | str, sensor: str, paper3: bool, writer: bool 
         use = "resume it with `bootstrap mtrnn run`" if writer else "read it with `bootstrap mtrnn table`, `mtrnn plot` or `mtrnn evaluate`"
     raise BadInput(f"--run {run_dir}: {kind}; {use}{', or give another --run DIR' if writer else ''}")
 
+
 MODELS: str = "models"
 """The object of the training stages ``(MODELS, 1, "cae")`` and ``(MODELS, 1, "mtrnn")``."""
 
