@@ -18,6 +18,7 @@ import time
 from contextlib import closing
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -587,3 +588,20 @@ def test_a_run_that_cannot_be_written_says_whether_it_can_still_be_read(shared_d
         assert result.returncode == 2, result.stderr
         line = one_line(result.stderr)
         assert line.startswith(f"bootstrap: run {name}: cannot write into it") and ("can still be read" in line) == hint, line
+
+
+def test_an_unreadable_telemetry_file_is_bad_input_naming_it(shared_dir):
+    """A stage's telemetry the user may not read: `load_telemetry` is BadInput `--run X: cannot read X/telemetry/...`."""
+    from bootstrap.runlog import RunConfig, RunLog
+
+    prefix = as_another_user()
+    with RunLog.open(shared_dir / "run", RunConfig(0, "catalog", "camera", {}, "test")) as log:
+        log.record_stage("sponge_s", 1, "explore", {"s": 0.1}, {"x": np.arange(3.0)})
+    telemetry = next((shared_dir / "run" / "telemetry").iterdir())
+    telemetry.chmod(0)
+    code = (
+        "from bootstrap.errors import BadInput\nfrom bootstrap.runlog import RunLog\n"
+        "log = RunLog.read('run')\ntry:\n    log.load_telemetry('sponge_s', 1, 'explore')\nexcept BadInput as error:\n    print(error)\n"
+    )
+    result = subprocess.run([*prefix, sys.executable, "-c", code], cwd=shared_dir, env=ENV, capture_output=True, text=True, timeout=120)
+    assert result.stdout.strip() == f"--run run: cannot read run/telemetry/{telemetry.name}: Permission denied", result.stderr

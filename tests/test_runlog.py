@@ -132,6 +132,17 @@ def test_config_json_round_trip_and_compare_names_each_setting() -> None:
         RunConfig.from_json(json.dumps({"sensor": "camera"}))
 
 
+def test_a_refused_resume_leaves_the_run_byte_for_byte(run_dir: Path) -> None:
+    """A reopen with other settings is refused before the lease is taken (its row would be a write): the folder's
+    files and their bytes stay as they were."""
+    with RunLog.open(run_dir, make_config()) as log:
+        log.record_stage("sponge_s", 1, "explore", {"s": 0.1}, {"x": np.arange(3.0)})
+    before = {p.relative_to(run_dir): p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+    with pytest.raises(BadInput, match="was started with seed 0; you asked for seed 1"):
+        RunLog.open(run_dir, make_config(seed=1))
+    assert {p.relative_to(run_dir): p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before
+
+
 def test_config_written_once_and_checked_on_reopen(run_dir: Path) -> None:
     """The config is stored once; a reopen with other settings names each one."""
     RunLog.open(run_dir, make_config()).close()

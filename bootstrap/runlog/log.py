@@ -252,6 +252,8 @@ class RunLog:
             raise BadInput(
                 f"run {folder}: cannot write into it (read-only or not permitted); give another --run DIR{readable}"
             )
+        if existing is not None:
+            _refuse_other_settings(folder, db_path, config)  # before the lease, whose row is a write
         lease = acquire(folder)
         connection: sqlite3.Connection | None = None
         try:
@@ -377,7 +379,8 @@ class RunLog:
         Raises
         ------
         BadInput
-            The file is missing, truncated or damaged (named; nothing is deleted).
+            The file is missing, truncated, damaged or not readable by this process
+            (named; nothing is deleted).
         """
         key = check_stage_key(object, iteration, stage)
         record = self._fetch(key)
@@ -393,6 +396,8 @@ class RunLog:
                 f"{shown}: telemetry of stage {key} is missing; nothing was deleted: "
                 "restore the file or start a new --run DIR"
             ) from None
+        except PermissionError as error:
+            raise BadInput(f"--run {self.run_dir}: cannot read {shown}: {error.strerror or error}") from None
         if hashlib.sha256(data).hexdigest() != record.telemetry_sha256:
             raise BadInput(
                 f"{shown}: telemetry of stage {key} is truncated or damaged ({len(data)} bytes, "
@@ -598,6 +603,12 @@ def _write_or_check_config(
                 connection.execute("ROLLBACK")
             raise
     stored = RunConfig.from_json(row[0], source=f"{db_path}: table config")
+    _check_same_settings(run_dir, stored, requested)
+    return stored
+
+
+def _check_same_settings(run_dir: Path, stored: RunConfig, requested: RunConfig) -> None:
+    """BadInput naming each setting in which ``requested`` differs from the run's ``stored`` config."""
     differing = compare(stored, requested)
     if differing:
         old, new = stored.settings(), requested.settings()
@@ -607,4 +618,23 @@ def _write_or_check_config(
             f"run {run_dir} was started with {was}; you asked for {asked}: "
             "use the same settings or a new --run DIR"
         )
-    return stored
+
+
+def _refuse_other_settings(run_dir: Path, db_path: Path, requested: RunConfig) -> None:
+    """`_check_same_settings` on a read-only look at the stored config, so that a refused resume writes nothing.
+
+    Anything unusual (no config yet, a file that is not a run log) is left to the check
+    under the lease, which names it.
+    """
+    try:
+        connection = connect_read_only(db_path)
+    except BadInput:
+        return
+    try:
+        row = connection.execute("SELECT json FROM config WHERE id = 1").fetchone()
+    except sqlite3.Error:
+        return
+    finally:
+        connection.close()
+    if row is not None:
+        _check_same_settings(run_dir, RunConfig.from_json(row[0], source=f"{db_path}: table config"), requested)
