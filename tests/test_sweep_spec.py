@@ -58,6 +58,8 @@ def test_the_example_spec_is_valid_and_init_writes_it(tmp_path):
         ('[fixed]\ngrasp.enabled = 1', ["grasp.enabled = 1", "true or false"]),
         ('[runs]\nx = 1', ["unknown table or key 'runs'", "[grid], [fixed], [lists]"]),
         ('[lists]\nmine = []', ["[lists].mine", "non-empty list"]),
+        ('[fixed]\nobjects = "paper"\n[lists]\npaper = ["sponge_s"]', ["[lists].paper", "built-in order", "another name"]),
+        ('[lists]\n"shuffle:3" = ["sponge_s"]', ["[lists].shuffle:3", "built-in order"]),
         ('[fixed]\nwipe.force_target_n = nan', ["[fixed]: wipe.force_target_n = nan", "finite number > 0 and <= 100"]),
         ('[fixed]\nwipe.force_target_n = 1e9', ["wipe.force_target_n = 1000000000.0", "<= 100"]),
         ('[grid]\nwipe.force_target_n = [25.0, -5.0]', ["[grid]: wipe.force_target_n = -5.0", "> 0"]),

@@ -154,6 +154,11 @@ def check_objects(value: Any, lists: Mapping[str, tuple[str, ...]], where: str) 
     raise BadInput(f"{where}: objects = {value!r}: must be {', '.join(ORDERS)} (K an integer >= 0){named}")
 
 
+def is_builtin_order(name: str) -> bool:
+    """Whether ``name`` is one of `ORDERS` (paper, reverse, shuffle:K), which a list of the spec may not be named."""
+    return name in ("paper", "reverse") or _SHUFFLE.fullmatch(name) is not None
+
+
 def object_order(value: str, lists: Mapping[str, tuple[str, ...]]) -> tuple[str, ...]:
     """The object ids an ``objects`` setting names, in the order the campaign takes them.
 

@@ -35,11 +35,13 @@ from bootstrap.errors import BadInput
 from bootstrap.files import check_output_file, write_atomically
 from bootstrap.records import flatten
 from bootstrap.sweep.settings import (
+    ORDERS,
     check_catalog,
     check_key,
     check_objects,
     check_seed,
     experiment_for,
+    is_builtin_order,
     object_order,
     seed_values,
 )
@@ -94,6 +96,8 @@ def _lists(table: Any, where: str) -> dict[str, tuple[str, ...]]:
         raise BadInput(f"{where}: must be a table of name = [object ids]")
     lists: dict[str, tuple[str, ...]] = {}
     for name, ids in table.items():
+        if is_builtin_order(name):
+            raise BadInput(f"{where}.{name}: the name of a built-in order ({', '.join(ORDERS)}); give the list another name")
         if not isinstance(ids, list) or not ids or not all(isinstance(i, str) for i in ids):
             raise BadInput(f"{where}.{name} = {ids!r}: must be a non-empty list of object ids")
         if len(set(ids)) != len(ids):
