@@ -182,7 +182,8 @@ def check_range(
     The bounds are inclusive unless ``low_open`` / ``high_open``; None: unbounded on that side.
     """
     kind = "an integer" if integer else "a finite number"
-    bounds = [f"{'>' if low_open else '>='} {low:g}" if low is not None else "", f"{'<' if high_open else '<='} {high:g}" if high is not None else ""]
+    shown = lambda bound: str(bound) if isinstance(bound, int) else f"{bound:g}"  # noqa: E731 - an int bound in full
+    bounds = [f"{'>' if low_open else '>='} {shown(low)}" if low is not None else "", f"{'<' if high_open else '<='} {shown(high)}" if high is not None else ""]
     allowed = " and ".join(b for b in bounds if b)
     number = not isinstance(value, bool) and isinstance(value, int if integer else (int, float))
     if (

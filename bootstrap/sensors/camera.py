@@ -26,6 +26,7 @@ from bootstrap.errors import BootstrapError
 from bootstrap.records import check_range
 from bootstrap.surfaces import DIRT_RGB, VISIBLE_MASS
 from bootstrap.haptic.effects import exposure
+from bootstrap.sim.camera import MAX_IMAGE_PX
 from bootstrap.sim.world import World
 from bootstrap.sensors.haptic import tool_footprint
 from bootstrap.sensors.stopping import StopRule
@@ -51,9 +52,9 @@ class CameraSensorSettings:
     min_visible_fraction: float = 0.25
 
     def __post_init__(self) -> None:
-        check_range("frames_per_period", self.frames_per_period, 1, integer=True)
+        check_range("frames_per_period", self.frames_per_period, 1, 120, integer=True)  # sanity limits: 10x the default
         for i, pixels in enumerate(self.frame_px):
-            check_range(f"frame_px[{i}]", pixels, 1, integer=True)
+            check_range(f"frame_px[{i}]", pixels, 1, MAX_IMAGE_PX, integer=True)
         check_range("min_visible_fraction", self.min_visible_fraction, 0.0, 1.0)
         if not 1 <= self.reading_frames <= self.frames_per_period:
             raise ValueError(

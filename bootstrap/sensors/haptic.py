@@ -62,7 +62,7 @@ class HapticSensorSettings:
     particles: int = 10_000
 
     def __post_init__(self) -> None:
-        check_range("particles", self.particles, 1, integer=True)
+        check_range("particles", self.particles, 1, 1_000_000, integer=True)  # a sanity limit, 100x the default
 
 
 @dataclass

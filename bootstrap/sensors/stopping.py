@@ -7,6 +7,7 @@ from typing import Sequence
 
 from bootstrap.perception import levels_converged
 from bootstrap.records import check_range
+from bootstrap.skills.limits import MAX_PERIODS
 
 
 @dataclass(frozen=True)
@@ -22,7 +23,7 @@ class StopRule:
 
     def __post_init__(self) -> None:
         check_range("d_eps", self.d_eps, 0.0)
-        check_range("min_periods", self.min_periods, 1, integer=True)
+        check_range("min_periods", self.min_periods, 1, MAX_PERIODS, integer=True)
 
     def converged(self, period_values: Sequence[float | None]) -> bool:
         """Whether a sensor's per-period dirt levels (None: a period without a reading) have converged."""

@@ -27,9 +27,14 @@ import numpy as np
 
 from bootstrap.dirt.field import DirtField
 from bootstrap.geometry import CELL_M
+from bootstrap.records import check_range
 from bootstrap.sim.bullet import pybullet
 from bootstrap.sim.render_server import MirrorScene, RenderServer, render_server
 from bootstrap.surfaces import DIRT_RGB, SURFACES, Surface
+
+
+MAX_IMAGE_PX = 2048
+"""The widest or tallest image the camera renders (pixels): a sanity limit, TinyRenderer's time grows with the pixels."""
 
 
 @dataclass(frozen=True)
@@ -58,6 +63,16 @@ class CameraConfig:
     fov_deg: float = 22.0
     near_m: float = 0.1
     far_m: float = 3.0
+
+    def __post_init__(self) -> None:
+        check_range("width_px", self.width_px, 1, MAX_IMAGE_PX, integer=True)
+        check_range("height_px", self.height_px, 1, MAX_IMAGE_PX, integer=True)
+        check_range("fov_deg", self.fov_deg, 0.0, 120.0, low_open=True)
+        check_range("near_m", self.near_m, 0.0, low_open=True)
+        check_range("far_m", self.far_m, self.near_m, low_open=True)
+        if tuple(self.eye_m) == tuple(self.target_m):
+            raise ValueError(f"target_m = {self.target_m!r}: must differ from eye_m (the camera looks from eye_m at it)")
+
 
 
 @dataclass(frozen=True)

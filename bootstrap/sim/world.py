@@ -71,9 +71,10 @@ class WorldConfig:
     joint_position_gain: float = 0.3
 
     def __post_init__(self) -> None:
-        check_range("physics_hz", self.physics_hz, 1, integer=True)
+        # upper bounds: sanity limits at ten times the defaults (a step costs in proportion)
+        check_range("physics_hz", self.physics_hz, 1, 2400, integer=True)
         check_range("control_hz", self.control_hz, 1, self.physics_hz, integer=True)
-        check_range("solver_iterations", self.solver_iterations, 1, integer=True)
+        check_range("solver_iterations", self.solver_iterations, 1, 200, integer=True)
         for name in ("grip_stiffness_n_m", "effective_tool_mass_kg", "joint_position_gain"):
             check_range(name, getattr(self, name), 0.0, low_open=True)
         for name in ("contact_damping_ratio", "force_noise_n"):

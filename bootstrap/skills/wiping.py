@@ -79,7 +79,7 @@ class WipeParameters:
         for name in ("force_band_n", "surface_gain_m_s_n", "clearance_m"):
             check_range(name, getattr(self, name), 0.0, low_open=True)
         check_range("adaptation_periods", self.adaptation_periods, 1, MAX_PERIODS, integer=True)
-        check_range("adaptation_max_reproductions", self.adaptation_max_reproductions, 1, integer=True)
+        check_range("adaptation_max_reproductions", self.adaptation_max_reproductions, 1, 60, integer=True)  # 10x the default
         for name in ("adaptation_band_fraction", "settled_band_fraction"):
             check_range(name, getattr(self, name), 0.0, 1.0)
         for name in ("adaptation_correction_m", "contact_threshold_n"):
