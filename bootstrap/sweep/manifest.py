@@ -104,7 +104,10 @@ def read_manifest(sweep_dir: Path | str) -> Manifest:
     """The manifest of a sweep's folder; `BadInput` when there is none or it is damaged."""
     path = manifest_path(Path(sweep_dir))
     if not path.is_file():
-        raise BadInput(f"{sweep_dir}: not a sweep folder (no {MANIFEST_NAME}; start one with `bootstrap sweep run SPEC --out {sweep_dir}`)")
+        # the hint only where `sweep run` would take the folder: one that does not exist yet, or an empty one
+        empty = not Path(sweep_dir).exists() or (Path(sweep_dir).is_dir() and not any(Path(sweep_dir).iterdir()))
+        hint = f"; start one with `bootstrap sweep run SPEC --out {sweep_dir}`" if empty else ""
+        raise BadInput(f"{sweep_dir}: not a sweep folder (no {MANIFEST_NAME}{hint})")
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as error:

@@ -173,6 +173,8 @@ def parse_spec(data: Mapping[str, Any], source: str, base: Path) -> SweepSpec:
 def load_spec(path: Path | str) -> SweepSpec:
     """Read and check a spec file; `BadInput` (one line: file, key, value, what is allowed)."""
     path = Path(path)
+    if path.is_dir():
+        raise BadInput(f"{path}: a folder, not a spec file (TOML; write an example with `bootstrap sweep init FILE`)")
     if not path.is_file():
         raise BadInput(f"{path}: no such spec file (write an example with `bootstrap sweep init {path}`)")
     data = read_toml(path, str(path), "sweep spec")
