@@ -133,6 +133,7 @@ def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp
         ([*evaluate, "--trials", "0"], "--trials 0: must be 1-100 per target"),
         ([*evaluate, "--methods", "teacher,dmp"], "--methods teacher,dmp: each must be one of image_tactile_joint, image_joint"),
         ([*evaluate, "--methods", "teacher,teacher,dmp"], "--methods teacher,teacher,dmp: each must be one of"),
+        ([*evaluate, "--methods", "teacher,teacher"], "--methods teacher,teacher: names a method twice"),
         ([*evaluate, "--format", "yaml"], "--format yaml"),
         ([*evaluate, "--only", "novel"], "--only novel: must be one of training, untrained (default: both)"),
         (["mtrnn", "evaluate", "--run", str(trained_alone), "--targets", str(cubes), "--only", "untrained"],

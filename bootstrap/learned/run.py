@@ -507,6 +507,8 @@ def prepare_evaluation(
     methods = tuple(dict.fromkeys(given))
     if not methods or any(m not in EXP2_METHODS for m in methods):
         raise BadInput(f"--methods {','.join(given)}: each must be one of {', '.join(EXP2_METHODS)}")
+    if len(methods) != len(given):
+        raise BadInput(f"--methods {','.join(given)}: names a method twice")
     if not log.has_stage(MODELS, 1, "mtrnn"):
         raise BadInput(f"--run {log.run_dir}: its models are not trained yet; finish it first (bootstrap mtrnn run --run {log.run_dir})")
     run = MtrnnRun(log, targets, chosen)
