@@ -297,6 +297,7 @@ def read_toml(path: Path, where: str, what: str) -> dict[str, Any]:
             detail = detail[:keep] + "..." + tail
         raise BadInput(f"{where}: not valid TOML: {detail}") from None
 
+
 def _article(word: str) -> str:
     return "an" if word[:1] in "aeiou" else "a"
 
