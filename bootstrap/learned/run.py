@@ -407,10 +407,10 @@ def cae_reconstructions(log: RunLog) -> list[dict[str, Any]]:
         images = log.load_telemetry(record.object, record.iteration, record.stage).get(f"{prefix}_images")
         if images is None:
             continue
+        shown = images[list(CAE_FIGURE_STEPS)]
         out.append({
             "target": record.object, "sequence": f"{record.stage} {record.iteration}",
-            "frames": images[list(CAE_FIGURE_STEPS)], "reconstructions": reconstruct(model, images[list(CAE_FIGURE_STEPS)]),
-            "error": reconstruction_error(model, images),
+            "frames": shown, "reconstructions": reconstruct(model, shown), "error": reconstruction_error(model, images),
         })
     return out
 
