@@ -323,10 +323,15 @@ def _object_list(text: Optional[str], catalog) -> list[str]:
 
     if text is None:
         return campaign_objects(catalog, None)
-    ids = [part.strip() for part in text.split(",") if part.strip()]
-    if not ids:
-        raise BadInput(f"--objects {text!r}: give a comma-separated list of catalog ids")
-    return campaign_objects(catalog, ids, f"--objects {text!r}")
+    return campaign_objects(catalog, _comma_items("--objects", text, "catalog ids"), f"--objects {text!r}")
+
+
+def _comma_items(option: str, text: str, what: str) -> list[str]:
+    """A comma-separated option's items, stripped; none of them may be empty (``a,,b`` is a typo, not two items)."""
+    items = [part.strip() for part in text.split(",")]
+    if not all(items):
+        raise BadInput(f"{option} {text!r}: give a comma-separated list of {what}, with no empty item")
+    return items
 
 
 def _campaign(
@@ -487,8 +492,7 @@ def haptic_command(
 ) -> None:
     """Haptic effect inference in a physical scene: wipe, get pushed, estimate, recover, compare with the truth.
 
-    collect and skim push a few hundred glass chippings on a board, absorb takes up the
-    dirt patch; the estimate reads only TCP poses and wrist forces.
+    collect and skim push a few hundred glass chippings on a board, absorb takes up the dirt patch; the estimate reads only TCP poses and wrist forces.
     """
     from bootstrap.catalog import get_object
     from bootstrap.experiments.haptic_scenarios import HapticOptions, check_options, haptic_calibration_for, run_haptic_task
@@ -522,8 +526,7 @@ def calibrate_haptic_command(
 ) -> None:
     """Calibrate OBJECT's haptic contact model from trials the head camera observes (wood table, 1, 3 and 6 periods).
 
-    The camera's dirt level with the arm parked out of view, against the estimator's, sets
-    mu, f_max and (for a sphere) its footprint; the ground truth is never read.
+    The camera's dirt level with the arm parked out of view, against the estimator's, sets mu, f_max and (for a sphere) its footprint; the ground truth is never read.
     """
     from bootstrap.catalog import get_object
     from bootstrap.files import check_output_file, write_atomically
@@ -718,10 +721,7 @@ def _folder(option: str, text: str) -> Path:
 def _by(text: Optional[str]) -> Optional[list[str]]:
     if text is None:
         return None
-    keys = [part.strip() for part in text.split(",") if part.strip()]
-    if not keys:
-        raise BadInput(f"--by {text!r}: give a comma-separated list of the sweep's settings")
-    return keys
+    return _comma_items("--by", text, "the sweep's settings")
 
 
 @sweep_app.command("init")

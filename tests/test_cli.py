@@ -58,6 +58,14 @@ def test_unknown_object_suggests_close_names(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("text", ["", ",", "sponge_s,,foam", "sponge_s,", " , foam"])
+def test_campaign_objects_with_an_empty_item_are_refused(tmp_path, text):
+    """`campaign --objects` with no id or an empty item (a typo such as ``a,,b``) exits 2 before any run is made."""
+    result = run_process(["campaign", "--run", "r", "--objects", text], tmp_path)
+    assert_bad_input(result, f"--objects {text!r}", "comma-separated list of catalog ids")
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.parametrize(
     "args, fragments",
     [
@@ -196,6 +204,28 @@ def test_help_explains_commands(tmp_path):
     assert wipe.returncode == 0
     for option in ("--amplitude", "--adapt", "--periods", "--seed", "--gui", "--json", "--catalog"):
         assert option in wipe.stdout
+
+
+def _commands(group, path=()):
+    """Every (name path, click command) under a click group, the group itself included."""
+    yield path, group
+    for name, command in getattr(group, "commands", {}).items():
+        yield from _commands(command, (*path, name))
+
+
+def test_every_help_paragraph_is_one_line_so_the_terminal_wraps_it():
+    """No command's help text has a hard line break inside a paragraph (the help keeps it, and it shows mid-sentence)."""
+    import typer
+
+    sys.path.insert(0, str(ROOT))
+    import cli
+
+    found = []
+    for path, command in _commands(typer.main.get_command(cli.app)):
+        for paragraph in (command.help or "").strip().split("\n\n"):
+            if "\n" in paragraph.strip():
+                found.append(f"{' '.join(path) or 'bootstrap'}: {paragraph[:60]!r}")
+    assert found == []
 
 
 @pytest.mark.parametrize(

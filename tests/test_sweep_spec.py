@@ -282,6 +282,8 @@ def _small_sweep(tmp_path: Path) -> Path:
         ("", "--by '': give a comma-separated list"),
         (",", "--by ',': give a comma-separated list"),
         (" , ", "--by ' , ': give a comma-separated list"),
+        ("sensor,", "--by 'sensor,': give a comma-separated list of the sweep's settings, with no empty item"),
+        ("sensor,,features", "with no empty item"),
         ("features,features", "--by features,features: names 'features' twice"),
         ("sensor,colour", "'colour' is not a setting of this sweep"),
     ],
