@@ -112,6 +112,14 @@ def test_a_calibration_file_round_trips(tmp_path):
     assert again == calibration and again.digest == calibration.digest
 
 
+def test_a_calibration_file_saved_with_a_byte_order_mark_reads_the_same(tmp_path):
+    """A calibration file re-saved by an editor that writes a UTF-8 BOM reads as the file without it."""
+    calibration = _one_tool("new_pad", -1.2, 0.7)
+    path = tmp_path / "cal.json"
+    path.write_bytes(b"\xef\xbb\xbf" + json.dumps(calibration.to_dict()).encode())
+    assert load_calibration_file(path) == calibration
+
+
 @pytest.mark.parametrize(
     "content, fragment",
     [

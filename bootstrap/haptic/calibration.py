@@ -214,6 +214,9 @@ def contact_model_for(tool_id: str, task: Task | str, calibration: AbsorbCalibra
 def load_calibration_file(path: str | Path) -> AbsorbCalibration:
     """Read a calibration file a user gives (as `bootstrap calibrate-haptic --out` writes it).
 
+    UTF-8 JSON; a byte order mark at its start (as some Windows editors write) is
+    accepted and skipped, as in the TOML files.
+
     Raises
     ------
     BadInput
@@ -221,7 +224,7 @@ def load_calibration_file(path: str | Path) -> AbsorbCalibration:
     """
     where = f"--haptic-calibration {path}"
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
+        data = json.loads(Path(path).read_text(encoding="utf-8-sig"))
     except OSError as error:
         raise BadInput(f"{where}: cannot read the file: {error.strerror or error}") from None
     except (UnicodeDecodeError, json.JSONDecodeError) as error:
