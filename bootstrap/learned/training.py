@@ -236,9 +236,9 @@ def load_weights(path: Path, sha256: str, module: torch.nn.Module) -> torch.nn.M
     try:
         data = Path(path).read_bytes()
     except OSError as error:
-        raise BadInput(f"{path}: cannot read the weights: {error.strerror or error}; start a new --run DIR") from None
+        raise BadInput(f"{path}: cannot read the weights: {error.strerror or error}; restore the file or redo the run in a new folder") from None
     if hashlib.sha256(data).hexdigest() != sha256:
-        raise BadInput(f"{path}: the weights' sha256 differs from the one the run log recorded; restore the file or start a new --run DIR")
+        raise BadInput(f"{path}: the weights' sha256 differs from the one the run log recorded; restore the file or redo the run in a new folder")
     with np.load(io.BytesIO(data), allow_pickle=False) as archive:
         load_state_arrays(module, {name: archive[name] for name in archive.files})
     module.eval()

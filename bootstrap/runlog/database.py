@@ -140,7 +140,7 @@ def damaged(db_path: Path, reason: str) -> BadInput:
     """The one-line error for a database that is not a usable run log."""
     return BadInput(
         f"{db_path}: not a usable run log ({reason}); nothing was deleted: "
-        "move the file away or start a new --run DIR"
+        "move the file away or redo the run in a new folder"
     )
 
 
@@ -251,7 +251,7 @@ def _check_existing(folder: Path, db_path: Path) -> None:
         kind = "a symbolic link" if telemetry.is_symlink() else "not a folder"
         raise BadInput(
             f"{telemetry}: {kind}, not the run's own telemetry folder; nothing was changed: "
-            "restore it or start a new --run DIR"
+            "restore it or redo the run in a new folder"
         )
 
 

@@ -394,7 +394,7 @@ class RunLog:
         except FileNotFoundError:
             raise BadInput(
                 f"{shown}: telemetry of stage {key} is missing; nothing was deleted: "
-                "restore the file or start a new --run DIR"
+                "restore the file or redo the run in a new folder"
             ) from None
         except PermissionError as error:
             raise BadInput(f"--run {self.run_dir}: cannot read {shown}: {error.strerror or error}") from None
@@ -402,7 +402,7 @@ class RunLog:
             raise BadInput(
                 f"{shown}: telemetry of stage {key} is truncated or damaged ({len(data)} bytes, "
                 f"the log recorded {record.telemetry_bytes} bytes and another sha256); nothing "
-                "was deleted: restore the file or start a new --run DIR"
+                "was deleted: restore the file or redo the run in a new folder"
             )
         with np.load(io.BytesIO(data), allow_pickle=False) as archive:
             return {name: archive[name] for name in archive.files}
