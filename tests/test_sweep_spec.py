@@ -308,6 +308,10 @@ DAMAGES = {
     "run outside the folder": lambda m: m["points"][0].update(run="../elsewhere"),
     "failure without reason": lambda m: m.update(failures={"seed-0": {"host": "h", "at": 0.0}}),
     "sweep_id a list": lambda m: m.update(sweep_id=[]),
+    "a point given twice": lambda m: m["points"].append(dict(m["points"][0])),
+    "two points in one run folder": lambda m: m["points"].append(dict(m["points"][0], name="other")),
+    "settings without a seed": lambda m: m["points"][0]["settings"].pop("seed"),
+    "a seed of text": lambda m: m["points"][0]["settings"].update(seed="0"),
 }
 
 
@@ -356,6 +360,10 @@ def test_a_catalog_is_read_when_the_spec_is(tmp_path):
         ('[fixed]\nwipe.force_target_n = nan\n', "bad.toml [fixed]: wipe.force_target_n = nan: must be a finite number"),
         ('[fixed]\ncatalog = "nonexist_cat"\n', "bad.toml [fixed]: catalog = nonexist_cat: no such directory"),
         ('[fixed]\nobjects = "one"\n[lists]\none = ["sponge_s", "nope"]\n', "bad.toml [lists].one: unknown object 'nope'"),
+        ('[grid]\nseed = "0..100000"\n', "bad.toml [grid]: seed = '0..100000': 100001 seeds; a sweep has at most 10,000 points"),
+        ('[grid]\nseed = "0..999999999999999999"\n', "a sweep has at most 10,000 points"),
+        ('[grid]\nseed = "0..2999"\nsensor = ["camera", "haptic"]\nfeatures = ["paper", "press"]\n',
+         "bad.toml [grid]: 3000 seed x 2 sensor x 2 features make 12,000 points; a sweep has at most 10,000"),
     ],
 )
 def test_a_spec_value_refused_at_load_writes_nothing(tmp_path, run, text, fragment):

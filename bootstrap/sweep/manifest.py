@@ -117,11 +117,19 @@ def read_manifest(sweep_dir: Path | str) -> Manifest:
     try:
         manifest = from_jsonable(Manifest, {key: value for key, value in data.items() if key not in ("kind", "format")}, "manifest")
         from_jsonable(_SpecShape, manifest.spec, "manifest.spec")
+        seen: dict[str, set[str]] = {"name": set(), "run": set()}
         for i, entry in enumerate(manifest.points):
             from_jsonable(_PointShape, entry, f"manifest.points[{i}]")
             run = Path(entry["run"])
             if run.is_absolute() or ".." in run.parts:
                 raise RecordError(f"manifest.points[{i}].run = {entry['run']!r}: not a folder inside the sweep's")
+            seed = entry["settings"].get("seed")
+            if not isinstance(seed, int) or isinstance(seed, bool):
+                raise RecordError(f"manifest.points[{i}].settings.seed = {seed!r}: every point needs an integer seed")
+            for key in seen:
+                if entry[key] in seen[key]:
+                    raise RecordError(f"manifest.points[{i}].{key} = {entry[key]!r}: a second point of that {key}")
+                seen[key].add(entry[key])
         for name, failure in manifest.failures.items():
             from_jsonable(_FailureShape, failure, f"manifest.failures.{name}")
     except RecordError as error:

@@ -134,12 +134,20 @@ def check_seed(value: Any, where: str) -> int:
     return value
 
 
+MAX_POINTS = 10_000
+"""The most points one sweep may have: a sanity bound (a paper campaign takes minutes, so
+10,000 points are weeks of one machine), checked before its manifest is written."""
+
+
 def seed_values(value: Any, where: str) -> tuple[int, ...]:
-    """The seeds of a grid: a list of integers >= 0, or an inclusive range ``"A..B"``."""
+    """The seeds of a grid: a list of integers >= 0, or an inclusive range ``"A..B"`` of at most `MAX_POINTS`."""
     if isinstance(value, str):
         match = re.fullmatch(r"\s*(\d+)\s*\.\.\s*(\d+)\s*", value)
         if match is None or int(match[1]) > int(match[2]):
             raise BadInput(f"{where}: seed = {value!r}: must be a list of integers >= 0 or a range \"A..B\" with A <= B")
+        count = int(match[2]) - int(match[1]) + 1
+        if count > MAX_POINTS:
+            raise BadInput(f"{where}: seed = {value!r}: {count} seeds; a sweep has at most {MAX_POINTS:,} points")
         return tuple(range(int(match[1]), int(match[2]) + 1))
     if not isinstance(value, list) or not value:
         raise BadInput(f"{where}: seed = {value!r}: must be a list of integers >= 0 or a range \"A..B\" with A <= B")

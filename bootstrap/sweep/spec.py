@@ -25,6 +25,7 @@ that ``bootstrap sweep init FILE`` writes.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -35,6 +36,7 @@ from bootstrap.errors import BadInput
 from bootstrap.files import check_output_file, write_atomically
 from bootstrap.records import flatten
 from bootstrap.sweep.settings import (
+    MAX_POINTS,
     ORDERS,
     check_catalog,
     check_key,
@@ -159,6 +161,10 @@ def parse_spec(data: Mapping[str, Any], source: str, base: Path) -> SweepSpec:
         where = f"{source} [fixed]"
         check_key(key, where)
         fixed[key] = _check_value(key, value, lists, base, where)
+    count = math.prod(len(values) for values in grid.values())
+    if count > MAX_POINTS:
+        sizes = " x ".join(f"{len(values)} {key}" for key, values in grid.items())
+        raise BadInput(f"{source} [grid]: {sizes} make {count:,} points; a sweep has at most {MAX_POINTS:,} (split it into several)")
     for key, value in DEFAULTS.items():
         if key not in grid and key not in fixed:
             fixed[key] = value
