@@ -3,7 +3,8 @@
 Thin by design: parse, call one library function, print.  Exit codes: 0 success,
 2 bad input (one line on stderr naming the file or option, the value and what is
 allowed; nothing written), 130 interrupted (SIGINT or SIGTERM: the run's lease is
-released on the way out), 1 anything else.  Every failure is one line on stderr with
+released on the way out), 141 the reader of stdout closed it early (no message),
+1 anything else.  Every failure is one line on stderr with
 control characters escaped; ``bootstrap --debug ...`` prints the traceback before it.
 """
 
@@ -377,7 +378,7 @@ def cycle_command(
     haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print the object's row as one JSON object."),
 ) -> None:
-    """Run one iteration of the learning cycle for OBJECT (explore, experiment, ground, model, execution).
+    """Run one iteration of the learning cycle for OBJECT (explore, haptic calibration of a new tool, experiment, ground, model, execution).
 
     If OBJECT is already done in the run, print its row and do nothing.
     """
@@ -408,7 +409,7 @@ def campaign_command(
     grasp_pose: bool = typer.Option(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
     catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
     haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
-    as_json: bool = typer.Option(False, "--json", help="Print run, rows, wall_s as one JSON object."),
+    as_json: bool = typer.Option(False, "--json", help="Print run, rows, wall_s, sim_s and physics_steps as one JSON object (no progress bar)."),
 ) -> None:
     """Run the learning cycle over a list of objects; running it again on the same --run resumes."""
     _session.resumable = True  # an interrupt from here on: running it again resumes
@@ -443,7 +444,7 @@ def table_command(
 
 @app.command("plot")
 def plot_command(
-    run: str = typer.Option(..., "--run", help="Run directory to read (not modified; may be read-only)."),
+    run: str = typer.Option(..., "--run", help="Run directory to read (not modified, but for the default --out DIR/plots; on a read-only run give --out)."),
     out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out"), help="Directory for the PNGs (default: DIR/plots)."),
 ) -> None:
     """Write the run's figures: force and dirt per phase (Fig. 5), predictions against measurements, dirt fields."""
@@ -558,7 +559,10 @@ def calibrate_haptic_command(
 # The learned policy for wiping 3D objects: CAE + MTRNN from image, touch and joints.
 
 mtrnn_app = typer.Typer(
-    help="Wipe 3D objects with a learned policy (CAE + MTRNN, paper 3): collect, train, experiments 1 and 2.",
+    help=(
+        "Wipe 3D objects with a learned policy (CAE + MTRNN, paper 3): collect, train, experiments 1 and 2 (run), "
+        "their tables and figures, and fresh placements (evaluate)."
+    ),
     no_args_is_help=True,
 )
 app.add_typer(mtrnn_app, name="mtrnn")
@@ -598,7 +602,7 @@ def mtrnn_run_command(
     targets: Optional[Path] = typer.Option(None, "--targets", parser=_path("--targets"), help=TARGETS_HELP),
     seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
     preset: str = typer.Option("paper", "--preset", help="paper (8 demonstrations per object, 3 and 6 trials) or quick."),
-    as_json: bool = typer.Option(False, "--json", help="Print stage times, peak memory and both tables as one JSON object."),
+    as_json: bool = typer.Option(False, "--json", help="Print stage times, peak memory, Tables IV and V and the paired differences as one JSON object."),
 ) -> None:
     """Collect demonstrations, train the CAE and the three MTRNNs, run experiments 1 and 2; running it again resumes."""
     _need_torch()
@@ -633,7 +637,7 @@ def mtrnn_table_command(
 
 @mtrnn_app.command("plot")
 def mtrnn_plot_command(
-    run: str = typer.Option(..., "--run", help="Run directory to read (not modified)."),
+    run: str = typer.Option(..., "--run", help="Run directory to read (not modified, but for the default --out DIR/plots; on a read-only run give --out)."),
     out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out"), help="Directory for the figures (default: DIR/plots)."),
     video: bool = typer.Option(False, "--video", help="Also write a short video of one trial (experiment 1, first trial on the first untrained target)."),
     cae: bool = typer.Option(
