@@ -112,7 +112,9 @@ def _calibration(path: Optional[Path]):
 
 def _catalog_option(catalog: Optional[Path]) -> str:
     """`` --catalog DIR`` as the user gave it, for messages that name a command to run."""
-    return "" if catalog is None else f" --catalog {catalog}"
+    from bootstrap.experiments.haptic_calibration import catalog_option
+
+    return catalog_option(catalog)
 
 
 def _notify(message: str) -> None:
@@ -303,7 +305,7 @@ def wipe_command(
         camera=camera,
         surface=surface,
     )
-    result = run_wipe(spec, objects, options, calibration=calibration, notify=_notify)
+    result = run_wipe(spec, objects, options, calibration=calibration, notify=_notify, catalog_option=_catalog_option(catalog))
     if as_json:
         print(json.dumps(result.to_dict()))
     else:
@@ -508,7 +510,7 @@ def haptic_command(
     base = _calibration(haptic_calibration)
     if plot_dir is not None:
         make_output_dir("--plot", plot_dir)  # a folder that cannot be made fails before the scenario
-    calibration = haptic_calibration_for(spec, objects, options, base, _notify)
+    calibration = haptic_calibration_for(spec, objects, options, base, _notify, catalog_dir=catalog)
     result = run_haptic_task(spec, options, calibration=calibration)
     plots = [] if plot_dir is None else plot_haptic(result, plot_dir)
     if as_json:

@@ -123,6 +123,17 @@ def test_haptic_on_glass_with_a_new_tool_names_the_way_out(catalog_dir, tmp_path
     assert not run.exists()
 
 
+def test_haptic_absorb_with_a_new_tool_needs_the_reference_object(tmp_path):
+    """`haptic absorb` of a tool without a model, from a catalog without sponge_s: exit 2 naming --catalog, before any trial."""
+    catalog = tmp_path / "c"
+    catalog.mkdir()
+    (catalog / "wooden_block.toml").write_text((ROOT / "examples" / "objects" / "wooden_block.toml").read_text())
+    result = _cli(["haptic", "absorb", "--tool", "wooden_block", "--catalog", str(catalog)], tmp_path)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    line, = result.stderr.strip().splitlines()
+    assert line.startswith("bootstrap: --catalog c lacks the reference object sponge_s"), line
+
+
 def test_the_new_object_is_not_in_the_shipped_calibration(catalog_dir):
     """The test object is untrained: the shipped haptic calibration does not know it, the catalog loads it."""
     assert "test_brick" in load_catalog(catalog_dir) and not absorb_calibration().covers("test_brick")
@@ -145,6 +156,7 @@ def test_calibrate_haptic_feeds_wipe_on_glass(catalog_dir, tmp_path):
     wood = _cli(["wipe", "test_brick", "--catalog", str(catalog_dir), "--periods", "3", "--json"], catalog_dir)
     assert wood.returncode == 0, wood.stderr
     assert "calibrating one from 3 camera-observed trials" in wood.stderr
+    assert f"(`bootstrap calibrate-haptic test_brick --catalog {catalog_dir} --out FILE` keeps one)" in wood.stderr
     assert json.loads(wood.stdout)["dirt_haptic"] is not None
 
 

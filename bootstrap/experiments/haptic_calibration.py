@@ -21,6 +21,7 @@ where a command's contact models come from.
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
@@ -201,19 +202,28 @@ def calibration_for(
     surface: str,
     calibrate: Callable[[], AbsorbCalibration],
     notify: Callable[[str], None] | None = None,
+    catalog_option: str = "",
 ) -> AbsorbCalibration:
     """The contact models a command estimates ``spec`` with: ``base`` (default: shipped) if it covers the tool.
 
     Otherwise, where the camera sees the dirt on ``surface``, the tool is calibrated now
     (``calibrate()``, a one-tool calibration merged into ``base``; ``notify`` is told
-    first, in one line); elsewhere `BadInput` names the way out (`no_calibration_message`).
+    first, in one line, with the command that keeps one); elsewhere `BadInput` names the
+    way out (`no_calibration_message`).  ``catalog_option`` is `` --catalog DIR`` as the
+    user gave it (`catalog_option`), so both commands named run as written.
     """
-    base = check_calibration(spec.id, base, surface)
+    base = check_calibration(spec.id, base, surface, catalog_option)
     if base.covers(spec.id):
         return base
     if notify is not None:
         notify(
             f"{spec.id} has no haptic contact model: calibrating one from {len(CALIBRATION_PERIODS)} "
-            "camera-observed trials on wood first (`bootstrap calibrate-haptic --out FILE` keeps one)"
+            f"camera-observed trials on wood first (`bootstrap calibrate-haptic {spec.id}{catalog_option} --out FILE` "
+            "keeps one)"
         )
     return base.merged(calibrate())
+
+
+def catalog_option(directory: str | Path | None) -> str:
+    """`` --catalog DIR`` as the user gave it (empty for the shipped catalog), for messages that name a command to run."""
+    return "" if directory is None else f" --catalog {directory}"

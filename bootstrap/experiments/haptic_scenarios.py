@@ -40,14 +40,15 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from bootstrap.catalog import ObjectSpec
+from bootstrap.catalog import ObjectSpec, check_reference
 from bootstrap.errors import BadInput, ControlError
 from bootstrap.haptic import ParticleSet, SampleLabel, Task, estimate_effect, recovery_waypoints
-from bootstrap.experiments.haptic_calibration import calibrate_object, calibration_for
+from bootstrap.experiments.haptic_calibration import calibrate_object, calibration_for, catalog_option
 from bootstrap.haptic.calibration import AbsorbCalibration, calibration_or_shipped, contact_model_for
 from bootstrap.haptic.contact_model import ContactModel
 from bootstrap.seeding import check_seed, stage_rng
@@ -201,16 +202,24 @@ def haptic_calibration_for(
     calibration: AbsorbCalibration | None = None,
     notify: Callable[[str], None] | None = None,
     config: WorldConfig = WorldConfig(),
+    catalog_dir: Path | None = None,
 ) -> AbsorbCalibration:
     """The contact models a scenario estimates with: ``calibration`` (default: shipped), with an absorb tool it
     lacks calibrated first from camera-observed trials (`bootstrap.experiments.haptic_calibration.calibration_for`).
 
-    Collect and skim use the paper's sponge model, so they need no tool calibration.
+    Collect and skim use the paper's sponge model, so they need no tool calibration.  A
+    calibration grounds its action with the reference object, so a ``catalog`` (read from
+    ``catalog_dir``, None: the shipped one) without it is `BadInput` before anything runs.
     """
     base = calibration_or_shipped(calibration)
     if Task(options.task) is not Task.ABSORB:
         return base
-    return calibration_for(spec, base, config.surface, lambda: calibrate_object(spec, catalog, options.seed), notify=notify)
+    if not base.covers(spec.id):
+        check_reference(catalog, catalog_dir)
+    return calibration_for(
+        spec, base, config.surface, lambda: calibrate_object(spec, catalog, options.seed), notify=notify,
+        catalog_option=catalog_option(catalog_dir),
+    )
 
 
 def run_haptic_task(

@@ -131,6 +131,7 @@ def run_wipe(
     params: WipeParameters = WipeParameters(),
     calibration: AbsorbCalibration | None = None,
     notify: Callable[[str], None] | None = None,
+    catalog_option: str = "",
 ) -> WipeResult:
     """Ground the action with the reference object, then run one wiping trial with ``spec``.
 
@@ -139,7 +140,9 @@ def run_wipe(
     estimates with ``calibration`` (default: the shipped contact models); a tool they
     lack is calibrated first from camera-observed trials on wood with this seed
     (`bootstrap.experiments.haptic_calibration.calibration_for`, which tells
-    ``notify``), or refused with `BadInput` on a table where the camera cannot.
+    ``notify``), or refused with `BadInput` on a table where the camera cannot;
+    ``catalog_option`` (`` --catalog DIR`` as the user gave it) completes the commands
+    those messages name.
     """
     started = time.perf_counter()
     config = replace(config, surface=options.surface)
@@ -155,6 +158,7 @@ def run_wipe(
         calibration = calibration_for(
             spec, calibration, options.surface,
             lambda: calibrate_standalone(spec, action, options.seed, "bootstrap wipe", config), notify=notify,
+            catalog_option=catalog_option,
         )
         noise = stage_rng(options.seed, spec.id, "wipe")
         camera = CameraDirtSensor(action.period_s) if options.camera_on else None
