@@ -214,14 +214,15 @@ def test_a_run_killed_as_pid_1_is_taken_over_by_the_next_pid_1(tmp_path, referen
 # -- defect 3: a run folder is a run or new -------------------------------------------
 
 
-def test_an_empty_log_is_refused_and_kept(tmp_path, run):
-    """A 0-byte log.sqlite exits 2 with one line naming it; nothing is written into the folder."""
+@pytest.mark.parametrize("command", [CAMPAIGN, ["table"], ["mtrnn", "table"], ["evaluate"]])
+def test_an_empty_log_is_refused_and_kept(tmp_path, run, command):
+    """A 0-byte log.sqlite exits 2 with one line naming it as empty, writer and readers alike; nothing is written into the folder."""
     invoke, run = run, tmp_path / "run"
     run.mkdir()
     (run / "log.sqlite").write_bytes(b"")
-    result = invoke([*CAMPAIGN, "--run", str(run)], tmp_path)
+    result = invoke([*command, "--run", str(run)], tmp_path)
     assert result.returncode == 2, result.stderr
-    assert str(run / "log.sqlite") in one_line(result.stderr)
+    assert f"{run / 'log.sqlite'}: not a usable run log (empty file, 0 bytes)" in one_line(result.stderr)
     assert tree(run) == {"log.sqlite": b""}
 
 

@@ -125,6 +125,7 @@ def test_a_calibration_file_saved_with_a_byte_order_mark_reads_the_same(tmp_path
     [
         ("{not json", "not a JSON calibration file"),
         ("[1, 2]", "expected a JSON object"),
+        ("{}", "no surface: must be 'wood'"),
         ('{"surface": "glass", "medium": "pink_sand", "task": "absorb", "models": {}}', "surface = 'glass'"),
         ('{"surface": "wood", "medium": "pink_sand", "task": "absorb", "models": {}}', "at least one tool"),
         (

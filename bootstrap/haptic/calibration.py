@@ -232,8 +232,9 @@ def load_calibration_file(path: str | Path) -> AbsorbCalibration:
     if not isinstance(data, dict):
         raise BadInput(f"{where}: expected a JSON object as bootstrap calibrate-haptic --out writes it")
     for key, value in (("surface", "wood"), ("medium", "pink_sand"), ("task", "absorb")):
+        given = f"{key} = {data[key]!r}" if key in data else f"no {key}"
         if data.get(key) != value:
-            raise BadInput(f"{where}: {key} = {data.get(key)!r}: must be {value!r} (a camera calibration of absorbing sand)")
+            raise BadInput(f"{where}: {given}: must be {value!r} (a camera calibration of absorbing sand)")
     models = data.get("models")
     if not isinstance(models, dict) or not models:
         raise BadInput(f"{where}: models must be an object with at least one tool")

@@ -109,6 +109,8 @@ def check_run_folder(run_dir: Path | str) -> Path:
     info = check_readable(folder)
     if info is None or not stat.S_ISREG(info.st_mode):
         raise BadInput(f"--run {folder}: no run log there (expected {database_path(folder)})")
+    if info.st_size == 0:
+        raise damaged(database_path(folder), "empty file, 0 bytes")  # as a writer says it
     return folder
 
 
