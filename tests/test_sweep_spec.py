@@ -360,7 +360,7 @@ def test_a_catalog_is_read_when_the_spec_is(tmp_path):
         ('[fixed]\nwipe.force_target_n = nan\n', "bad.toml [fixed]: wipe.force_target_n = nan: must be a finite number"),
         ('[fixed]\ncatalog = "nonexist_cat"\n', "bad.toml [fixed]: catalog = nonexist_cat: no such directory"),
         ('[fixed]\nobjects = "one"\n[lists]\none = ["sponge_s", "nope"]\n', "bad.toml [lists].one: unknown object 'nope'"),
-        ('[grid]\nseed = "0..100000"\n', "bad.toml [grid]: seed = '0..100000': 100001 seeds; a sweep has at most 10,000 points"),
+        ('[grid]\nseed = "0..100000"\n', "bad.toml [grid]: seed = '0..100000': 100,001 seeds; a sweep has at most 10,000 points"),
         ('[grid]\nseed = "0..999999999999999999"\n', "a sweep has at most 10,000 points"),
         ('[grid]\nseed = "0..2999"\nsensor = ["camera", "haptic"]\nfeatures = ["paper", "press"]\n',
          "bad.toml [grid]: 3000 seed x 2 sensor x 2 features make 12,000 points; a sweep has at most 10,000"),

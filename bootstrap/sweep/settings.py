@@ -147,7 +147,7 @@ def seed_values(value: Any, where: str) -> tuple[int, ...]:
             raise BadInput(f"{where}: seed = {value!r}: must be a list of integers >= 0 or a range \"A..B\" with A <= B")
         count = int(match[2]) - int(match[1]) + 1
         if count > MAX_POINTS:
-            raise BadInput(f"{where}: seed = {value!r}: {count} seeds; a sweep has at most {MAX_POINTS:,} points")
+            raise BadInput(f"{where}: seed = {value!r}: {count:,} seeds; a sweep has at most {MAX_POINTS:,} points")
         return tuple(range(int(match[1]), int(match[2]) + 1))
     if not isinstance(value, list) or not value:
         raise BadInput(f"{where}: seed = {value!r}: must be a list of integers >= 0 or a range \"A..B\" with A <= B")
