@@ -222,7 +222,9 @@ def test_an_empty_log_is_refused_and_kept(tmp_path, run, command):
     (run / "log.sqlite").write_bytes(b"")
     result = invoke([*command, "--run", str(run)], tmp_path)
     assert result.returncode == 2, result.stderr
-    assert f"{run / 'log.sqlite'}: not a usable run log (empty file, 0 bytes)" in one_line(result.stderr)
+    line = one_line(result.stderr)
+    assert f"{run / 'log.sqlite'}: not a usable run log (empty file, 0 bytes)" in line
+    assert line.endswith("move the file away or redo the run in a new folder"), line  # advice a reader can take too
     assert tree(run) == {"log.sqlite": b""}
 
 
