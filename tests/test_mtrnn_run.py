@@ -72,6 +72,21 @@ def test_the_selected_loss_is_the_kept_checkpoints(quick):
         assert mtrnn["final_loss"][name] == losses[-1, m]
 
 
+def test_the_kept_models_score_again_what_their_selection_recorded(quick):
+    """`success_in_loop` on the validation keys gives each kept model the validation share its selection logged."""
+    from bootstrap.learned.run import MtrnnRun, Preset, training_ids
+
+    with RunLog.read(quick) as log:
+        run = MtrnnRun(log, TARGETS, Preset(**log.config.parameters["preset"]))
+        cae, models, scalers = run.models()
+        data, refitted = run.training_data()
+        again = run.success_in_loop(cae, models, scalers, training_ids(TARGETS), run.preset.validation_trials, "validation")
+        payload = log.get_stage(MODELS, 1, "mtrnn")
+    assert again.tolist() == [payload["validation_success"][name] for name in payload["input_sets"]]
+    assert data.shape[1:] == (108, 34) and np.abs(data).max() <= 0.9 + 1e-9
+    assert refitted.to_dict() == scalers.to_dict()
+
+
 def test_a_generated_trial_touches_the_target(quick):
     """The learned policy, alone in the loop, presses the pad on the target (tactile above the 0.1 N rule)."""
     log = RunLog.read(quick)

@@ -246,12 +246,21 @@ class MtrnnRun:
         }
         return payload, {"loss": losses, "features": features}
 
-    def _train_mtrnn(self):
-        deterministic(TORCH_THREADS)
+    def training_data(self) -> tuple[np.ndarray, Scalers]:
+        """The MTRNNs' training sequences (demonstrations, STEPS, 34), scaled, and the scalers fitted to them.
+
+        Joints and taxels from the logged demonstrations, image features from the CAE stage's
+        telemetry; each modality's ranges are those of the demonstrations (`bootstrap.learned.normalise`).
+        """
         demos = self._demo_arrays()
         features = self.log.load_telemetry(MODELS, 1, "cae")["features"]
         scalers = Scalers(joint_ranges(demos["joints"]), tactile_ranges(demos["tactile"]), feature_ranges(features))
-        data = scalers.scale(demos["joints"], demos["tactile"], features)
+        return scalers.scale(demos["joints"], demos["tactile"], features), scalers
+
+    def _train_mtrnn(self):
+        deterministic(TORCH_THREADS)
+        demos = self._demo_arrays()
+        data, scalers = self.training_data()
         names = list(INPUT_SETS)
         # model r * len(names) + s is restart r of input set s (restart 0 draws the weights one run alone would)
         masks = np.tile([io_mask(INPUT_SETS[name]) for name in names], (self.preset.restarts, 1))
@@ -303,18 +312,30 @@ class MtrnnRun:
         its scene from (target, k, "validation_trial"): disjoint from every experiment's
         keys, so the selection never sees an experiment's trials.
         """
+        return self.success_in_loop(cae, models, scalers, training_ids(self.targets), self.preset.validation_trials, "validation")
+
+    def success_in_loop(
+        self, cae: CAE, models: MTRNN, scalers: Scalers, target_ids: Sequence[str], trials: int, key: str
+    ) -> np.ndarray:
+        """Each model's share of sides wiped (M,), in the loop on ``trials`` placements of each of ``target_ids``.
+
+        Placement k of a target is drawn (within the preset's jitter) from the stage key
+        (target, k, ``key + "_placement"``) and its scene from (target, k, ``key + "_trial"``),
+        so a ``key`` no experiment uses ("validation", or a bench's "holdout1") never meets
+        an experiment's trials.
+        """
         rates = np.zeros(models.n_models)
-        total = models.n_models * len(training_ids(self.targets)) * self.preset.validation_trials
+        total = models.n_models * len(target_ids) * trials
         done = 0
         for m in range(models.n_models):
             one = models.subset([m])
             wiped = []
-            for target in training_ids(self.targets):
-                for k in range(1, self.preset.validation_trials + 1):
+            for target in target_ids:
+                for k in range(1, trials + 1):
                     self._report(stage="mtrnn", object=MODELS, validated=done, total=total)
                     done += 1
-                    offset = placement_jitter(self._rng(target, k, "validation_placement"), self.preset.jitter_m)
-                    with TargetScene(self.targets[target], self.scene, self._rng(target, k, "validation_trial"), offset) as scene:
+                    offset = placement_jitter(self._rng(target, k, f"{key}_placement"), self.preset.jitter_m)
+                    with TargetScene(self.targets[target], self.scene, self._rng(target, k, f"{key}_trial"), offset) as scene:
                         commander = MTRNNPolicy(cae, one, scalers, self.preset.settle_steps)
                         episode = run_episode(scene, home_pose(scene), commander, keep_images=False)
                     wiped += [v for v in self._scores(target, episode)["success"].values() if v is not None]
