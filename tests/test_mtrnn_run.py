@@ -18,7 +18,7 @@ pytest.importorskip("torch")
 
 from bootstrap.learned.results import TABLE_IV_COLUMNS, table_difference_rows, table_iv_rows, table_v_rows  # noqa: E402
 from bootstrap.learned.keys import MODELS  # noqa: E402
-from bootstrap.learned.run import run_mtrnn  # noqa: E402
+from bootstrap.learned.run import MtrnnRun, Preset, run_mtrnn, training_ids  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 from bootstrap.targets import load_targets  # noqa: E402
 from conftest import stage_keys  # noqa: E402
@@ -74,8 +74,6 @@ def test_the_selected_loss_is_the_kept_checkpoints(quick):
 
 def test_the_kept_models_score_again_what_their_selection_recorded(quick):
     """`success_in_loop` on the validation keys gives each kept model the validation share its selection logged."""
-    from bootstrap.learned.run import MtrnnRun, Preset, training_ids
-
     with RunLog.read(quick) as log:
         run = MtrnnRun(log, TARGETS, Preset(**log.config.parameters["preset"]))
         cae, models, scalers = run.models()
