@@ -128,22 +128,19 @@ def _features(features: str) -> str:
 
 
 def _path(option: str, kind: str = "folder") -> Callable[[str], Path]:
-    """The parser of a path option or argument (a ``kind``: folder or file): an empty value would silently mean the current directory."""
+    """The parser of a path option or argument (a ``kind``: folder, run folder or file): an empty value would silently mean the current directory."""
 
     def parse(text: str) -> Path:
         if not text:
-            hint = f" (use {option} . for the current directory)" if kind == "folder" else ""
+            hint = f" (use {option} . for the current directory)" if kind.endswith("folder") else ""
             raise BadInput(f"{option} '': must name a {kind}{hint}")
         return Path(text)
 
     return parse
 
 
-def _run_dir(text: str) -> Path:
-    """``--run``: a folder path; an empty one would silently mean the current directory."""
-    if not text:
-        raise BadInput("--run '': must name a run folder (use --run . for the current directory)")
-    return Path(text)
+_run_dir = _path("--run", "run folder")
+"""``--run``: a folder path; an empty one would silently mean the current directory."""
 
 
 def _existing_run(run_dir: Path) -> Path:
@@ -717,13 +714,6 @@ SWEEP_DIR_HELP = "The sweep's folder (its manifest and one run folder per point)
 BY_HELP = "Comma-separated settings that make a condition (default: the grid's keys other than seed)."
 
 
-def _folder(option: str, text: str) -> Path:
-    """A folder option: a path; an empty one would silently mean the current directory."""
-    if not text:
-        raise BadInput(f"{option} '': must name a folder (use {option} . for the current directory)")
-    return Path(text)
-
-
 def _by(text: Optional[str]) -> Optional[list[str]]:
     if text is None:
         return None
@@ -752,7 +742,7 @@ def sweep_run_command(
     from bootstrap.api import run_sweep
     from bootstrap.report.console import print_sweep_status
 
-    status = run_sweep(spec, _folder("--out", out), engine, workers, address, progress=not as_json).to_dict()
+    status = run_sweep(spec, _path("--out")(out), engine, workers, address, progress=not as_json).to_dict()
     if as_json:
         print(json.dumps(status))
     else:
@@ -771,7 +761,7 @@ def sweep_status_command(
     from bootstrap.api import sweep_status
     from bootstrap.report.console import print_sweep_status
 
-    status = sweep_status(_folder("DIR", sweep_dir)).to_dict()
+    status = sweep_status(_path("DIR")(sweep_dir)).to_dict()
     if as_json:
         print(json.dumps(status))
     else:
@@ -789,7 +779,7 @@ def sweep_table_command(
     from bootstrap.sweep.aggregate import format_sweep_table
 
     _format(fmt)
-    objects, conditions = sweep_tables(_folder("DIR", sweep_dir), _by(by))
+    objects, conditions = sweep_tables(_path("DIR")(sweep_dir), _by(by))
     print(format_sweep_table(objects, conditions, fmt))
 
 
@@ -803,7 +793,7 @@ def sweep_plot_command(
     from bootstrap.api import plot_sweep
     from bootstrap.files import check_output_dir
 
-    folder = _folder("DIR", sweep_dir)
+    folder = _path("DIR")(sweep_dir)
     target = check_output_dir("--out", out if out is not None else folder / "plots")
     for path in plot_sweep(folder, target, _by(by)):
         print(path)

@@ -74,7 +74,6 @@ class CameraConfig:
             raise ValueError(f"target_m = {self.target_m!r}: must differ from eye_m (the camera looks from eye_m at it)")
 
 
-
 @dataclass(frozen=True)
 class Frame:
     """One head-camera image: RGB (H, W, 3) uint8 and the table homography (3, 3)."""

@@ -156,7 +156,7 @@ def seed_values(value: Any, where: str) -> tuple[int, ...]:
 
 def check_objects(value: Any, lists: Mapping[str, tuple[str, ...]], where: str) -> str:
     """An object setting: one of `ORDERS` (``shuffle:K`` with an integer K) or a name of ``lists``."""
-    if isinstance(value, str) and (value in ("paper", "reverse") or _SHUFFLE.fullmatch(value) or value in lists):
+    if isinstance(value, str) and (is_builtin_order(value) or value in lists):
         return value
     named = f"; or a list of [lists]: {', '.join(lists)}" if lists else "; or the name of a list in [lists]"
     raise BadInput(f"{where}: objects = {value!r}: must be {', '.join(ORDERS)} (K an integer >= 0){named}")
