@@ -61,6 +61,16 @@ def test_ik_reaches_the_wiping_area_level(sponge_world):
             assert np.allclose(rotation, LEVEL_FLANGE_MATRIX, atol=1e-4)
 
 
+def test_teleport_from_a_stalling_posture_solves_from_the_initial_one(sponge_world):
+    """place_tcp reaches the park pose from a posture the iteration stalls in (a needle's trial ended there)."""
+    world = sponge_world
+    world.q_command = np.array([-0.561, 0.007, -0.917, -1.7, 0.968, -0.115, -0.539])
+    world.park_arm()
+    cx, cy = world.config.wipe_centre_xy_m
+    target = np.array([cx + 0.18, cy - 0.165, world.config.table_top_z_m + 0.15])
+    assert np.linalg.norm(world.tcp_position() - target) < 1e-4
+
+
 def test_ik_out_of_reach_raises_typed_error(sponge_world):
     """A target far outside the workspace ends in ControlError, not an endless loop."""
     with pytest.raises(ControlError, match="outside the arm's reach"):

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from bootstrap.errors import ControlError
 from bootstrap.records import check_range
 from bootstrap.sim.bullet import connect, pybullet
 
@@ -252,7 +253,15 @@ class World:
     def place_tcp(self, tcp_position: np.ndarray, tool_height_m: float | None = None) -> None:
         """Teleport the arm (no physics) so that the TCP is at ``tcp_position``; used for setup."""
         target = self.flange_target(tcp_position, tool_height_m)
-        q = self.kinematics.solve(self.q_command, target, LEVEL_FLANGE_MATRIX)
+        try:
+            q = self.kinematics.solve(self.q_command, target, LEVEL_FLANGE_MATRIX)
+        except ControlError:
+            if not self.q_command.any():
+                raise
+            # A trial can end in a posture from which the iteration stalls (an object that
+            # gives no contact lets the arm sink to a joint limit); a teleport need not
+            # start there, so solve again from the initial posture.
+            q = self.kinematics.solve(np.zeros(7), target, LEVEL_FLANGE_MATRIX)
         for joint in ARM_JOINTS:
             pybullet.resetJointState(self.arm, joint, float(q[joint]), 0.0, physicsClientId=self._client)
         self._object_state = None
