@@ -15,6 +15,7 @@ Units: the files use mm (as the paper's Table I does) and SI otherwise; the
 
 from __future__ import annotations
 
+import datetime
 import difflib
 import hashlib
 import json
@@ -529,7 +530,10 @@ def _number(where: str, key: str, value: Any) -> float:
     """A finite TOML number as float; ints are accepted, bools are not."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise BadInput(f"{where}: {key} = {_show(value)}: must be a number")
-    number = float(value)
+    try:
+        number = float(value)
+    except OverflowError:  # a TOML integer of hundreds of digits
+        raise BadInput(f"{where}: {key} = {_show(value)}: must be a finite number") from None
     if not math.isfinite(number):
         raise BadInput(f"{where}: {key} = {_show(number)}: must be a finite number")
     return number
@@ -558,6 +562,8 @@ def _render(value: Any) -> str:
         return "[" + ", ".join(_render(item) for item in value) + "]"
     if isinstance(value, dict):
         return "{...}"
+    if isinstance(value, (datetime.date, datetime.time)):  # datetime is a date too
+        return value.isoformat()
     return repr(value)
 
 
