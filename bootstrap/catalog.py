@@ -361,14 +361,25 @@ def load_catalog(directory: str | Path = DEFAULT_CATALOG_DIR, option: str = "--c
 def catalog_files(directory: str | Path, option: str, what: str) -> list[Path]:
     """The ``*.toml`` files of a catalog directory given as ``option``, in ascending stem order.
 
-    ``what`` names the kind of entry in messages ("object", "target").  Raises `BadInput`
-    naming ``option`` and the directory when it is missing or holds no such file.
+    ``what`` names the kind of entry in messages ("object", "target").  Hidden entries
+    (``.name.toml``) are skipped.  Raises `BadInput` naming ``option`` and the directory
+    when it is missing or holds no such file, and naming the entry when a ``*.toml`` is
+    not a file (a directory, a dangling symlink, a FIFO): the user meant it as an entry.
     """
     directory = Path(directory)
     where = f"{option} {_display(directory)}"
     if not directory.is_dir():
         raise BadInput(f"{where}: {'not a directory' if directory.exists() else 'no such directory'}")
-    files = sorted((file for file in directory.glob("*.toml") if file.is_file()), key=lambda file: file.stem)
+    files = []
+    for entry in directory.glob("*.toml"):
+        if entry.name.startswith("."):
+            continue  # hidden, as a shell's * skips it: an editor's lock or a copier's metadata
+        if not entry.is_file():
+            kind = "a dangling symlink" if entry.is_symlink() and not entry.exists() else (
+                "a directory" if entry.is_dir() else "a special file (a FIFO, socket or device)")
+            raise BadInput(f"{_display(entry)}: {kind}, not {_article(what)} {what} file (one TOML file per {what})")
+        files.append(entry)
+    files.sort(key=lambda file: file.stem)
     if not files:
         raise BadInput(f"{where}: the directory holds no *.toml {what} files")
     return files

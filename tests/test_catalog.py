@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 from pathlib import Path
 
@@ -284,6 +285,31 @@ def test_catalog_with_one_bad_file_names_that_file(in_tmp):
     write_object(in_tmp / "objects", {"poisson_ratio": "0.7"}, stem="bad")
     with pytest.raises(BadInput, match=r"^objects/bad\.toml: poisson_ratio = 0\.7"):
         load_catalog("objects")
+
+
+@pytest.mark.parametrize(
+    ("make", "kind"),
+    [
+        (lambda path: path.mkdir(), "a directory"),
+        (lambda path: path.symlink_to(path.parent / "gone.toml"), "a dangling symlink"),
+        (lambda path: os.mkfifo(path), "a special file"),
+    ],
+    ids=["directory", "dangling-symlink", "fifo"],
+)
+def test_a_toml_entry_that_is_not_a_file_is_bad_input_naming_it(in_tmp, make, kind):
+    """A *.toml in a catalog that is a directory, dangling symlink or FIFO is BadInput naming it, not skipped."""
+    write_object(in_tmp / "objects", {}, stem="good")
+    make(in_tmp / "objects" / "mine.toml")
+    with pytest.raises(BadInput, match=rf"^objects/mine\.toml: {kind}\b.*, not an object file"):
+        load_catalog("objects")
+
+
+def test_hidden_toml_files_are_skipped(in_tmp):
+    """A hidden *.toml (an editor's lock, a copier's ._ metadata) is not part of the catalog."""
+    write_object(in_tmp / "objects", {}, stem="good")
+    (in_tmp / "objects" / "._good.toml").write_bytes(b"\x00\x05\x16\x07")
+    (in_tmp / "objects" / ".#good.toml").symlink_to("root@host.123")
+    assert list(load_catalog("objects")) == ["good"]
 
 
 def test_known_id_is_returned(shipped):
