@@ -32,7 +32,7 @@ from bootstrap.errors import BadInput, BootstrapError  # noqa: E402
 from bootstrap.files import atomic_path, make_output_dir, write_atomically  # noqa: E402
 from bootstrap.learned.keys import CAE_FIGURE_STEPS, CS_STEP, EXP1_LEARNED, FORCE_THRESHOLD_N, FULL_MODEL, MODELS  # noqa: E402
 from bootstrap.learned.normalise import Ranges  # noqa: E402
-from bootstrap.report.figures import save_figure  # noqa: E402
+from bootstrap.report.figures import save_figure, short_label  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 
 VIDEO_SCALE = 4
@@ -88,7 +88,7 @@ def _cae(out_dir: Path, reconstructions: list[dict], payload: dict) -> list[Path
             ax = axes[2 * k + row, 0]
             ax.imshow(np.concatenate(list(images), axis=1))
             ax.set_axis_off()
-            title = f"{item['target']} ({item['sequence']}): {what}"
+            title = f"{short_label(item['target'])} ({item['sequence']}): {what}"
             if row == 1:
                 title += f", error {item['error']:.4f} over the sequence"
             ax.set_title(title, fontsize=8)
@@ -134,12 +134,12 @@ def _pca(out_dir: Path, mtrnn: dict, cs: np.ndarray, trials: list[tuple[str, lis
     train = pca.transform(cs)
     for target in dict.fromkeys(names):
         mine = np.array([n == target for n in names])
-        ax.scatter(*train[mine].T, marker="o", color=colours[target], label=target)
+        ax.scatter(*train[mine].T, marker="o", color=colours[target], label=short_label(target))
     if trials:
         points = pca.transform(np.array([c for _, c in trials]))
         for target in dict.fromkeys(t for t, _ in trials):
             mine = np.array([t == target for t, _ in trials])
-            ax.scatter(*points[mine].T, marker="*", s=160, color=colours[target], edgecolor="k", label=target)
+            ax.scatter(*points[mine].T, marker="*", s=160, color=colours[target], edgecolor="k", label=short_label(target))
     ax.set(title=f"Cs at step {CS_STEP}: training (o), untrained (*)", xlabel="PC 1", ylabel="PC 2")
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -155,7 +155,7 @@ def _trajectories(out_dir: Path, target: str, arrays: dict, joints: Ranges, demo
     for j in range(mine.shape[1]):
         ax.plot(steps, mine[:, j], color=f"C{j}", label=f"joint {j + 1}")
         ax.plot(steps, best[:, j], ":", color=f"C{j}")
-    ax.set(title=f"{target}: generated (solid) and nearest training data {best_name} (dotted)", xlabel="step (0.2 s)", ylabel="scaled angle")
+    ax.set(title=f"{short_label(target)}: generated (solid) and nearest training data {short_label(best_name)} (dotted)", xlabel="step (0.2 s)", ylabel="scaled angle")
     ax.legend(fontsize=7, ncol=4)
     fig.tight_layout()
     joint_path = save_figure(fig, out_dir / f"joints_{target}.png", dpi=110)
@@ -164,7 +164,7 @@ def _trajectories(out_dir: Path, target: str, arrays: dict, joints: Ranges, demo
     for module in range(3):
         ax.plot(steps, tactile[:, 4 * module:4 * module + 4].sum(axis=1), label=f"module {module + 1}")
     ax.axhline(FORCE_THRESHOLD_N, color="k", lw=0.7, ls="--", label=f"{FORCE_THRESHOLD_N:g} N (wipe rule)")
-    ax.set(title=f"{target}: tactile modules", xlabel="step (0.2 s)", ylabel="force (N)")
+    ax.set(title=f"{short_label(target)}: tactile modules", xlabel="step (0.2 s)", ylabel="force (N)")
     ax.legend(fontsize=8)
     fig.tight_layout()
     tactile_path = save_figure(fig, out_dir / f"tactile_{target}.png", dpi=110)

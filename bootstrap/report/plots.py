@@ -22,7 +22,7 @@ from bootstrap.cycle.engine import experiment_config  # noqa: E402
 from bootstrap.cycle.results import object_results  # noqa: E402
 from bootstrap.cycle.records import ExecutionRecord, ExperimentRecord, GroundActionRecord, PeriodSummary  # noqa: E402
 from bootstrap.files import make_output_dir  # noqa: E402
-from bootstrap.report.figures import save_figure  # noqa: E402
+from bootstrap.report.figures import save_figure, short_label  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 
 SENSOR_MARKERS = {"camera": "o-", "haptic": "s-"}
@@ -65,6 +65,7 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
             data.append((result.object, arrays, result.experiment, result.execution))
     make_output_dir("--out", out_dir)
     for obj, arrays, experiment, execution in data:
+        shown = short_label(obj)
         fig, (ax_force, ax_dirt) = plt.subplots(1, 2, figsize=(11, 3.8))
         t0 = 0.0
         if learning:
@@ -72,8 +73,8 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
         t0 = _phase(ax_force, ax_dirt, arrays, "main", "adaptation", t0, experiment.main.per_period)
         _phase(ax_force, ax_dirt, arrays, "execution", "execution", t0, execution.execution.per_period)
         ax_force.axhline(force_target_n, color="k", lw=0.6, ls=":")
-        ax_force.set(xlabel="time (s)", ylabel="|f| (N)", title=f"{obj}: force")
-        ax_dirt.set(xlabel="time (s)", ylabel="dirt level", title=f"{obj}: dirt level per period", ylim=(0, 1))
+        ax_force.set(xlabel="time (s)", ylabel="|f| (N)", title=f"{shown}: force")
+        ax_dirt.set(xlabel="time (s)", ylabel="dirt level", title=f"{shown}: dirt level per period", ylim=(0, 1))
         ax_force.legend(fontsize=7)
         ax_dirt.legend(fontsize=7)
         fig.tight_layout()
@@ -82,7 +83,7 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
             fig, axes = plt.subplots(1, 2, figsize=(8, 3.8))
             for ax, key, title in zip(axes, ("main_dirt_before", "main_dirt_after"), ("before", "after")):
                 ax.imshow(arrays[key], origin="lower", cmap="RdPu", vmin=0, vmax=1)
-                ax.set(title=f"{obj}: dirt {title}", xticks=[], yticks=[])
+                ax.set(title=f"{shown}: dirt {title}", xticks=[], yticks=[])
             fig.tight_layout()
             written.append(save_figure(fig, out_dir / f"dirt_{obj}.png", dpi=110))
     fig, (ax_a, ax_d) = plt.subplots(1, 2, figsize=(10, 4.2))
@@ -94,7 +95,7 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
         points = [(x, y, label) for x, y, label in pairs if x is not None and y is not None]
         for x, y, label in points:
             ax.scatter(x, y)
-            ax.annotate(label, (x, y), fontsize=7)
+            ax.annotate(short_label(label), (x, y), fontsize=7)
         values = [v for p in points for v in p[:2]] or [0.0, 1.0]
         lo, hi = min(values), max(values)
         ax.plot([lo, hi], [lo, hi], "k:", lw=0.8)

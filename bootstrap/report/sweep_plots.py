@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from bootstrap.report.figures import save_figure  # noqa: E402
+from bootstrap.report.figures import save_figure, short_label  # noqa: E402
 
 
 def _conditions(frame: pd.DataFrame, by: Sequence[str]) -> list[tuple[str, pd.DataFrame]]:
@@ -46,7 +46,7 @@ def _bars(ax, frame: pd.DataFrame, by: Sequence[str], metrics: Sequence[str], ob
         error = np.vstack([mean - rows[f"{metric}_ci_low"].to_numpy(float), rows[f"{metric}_ci_high"].to_numpy(float) - mean])
         ax.bar(x + (k - (len(series) - 1) / 2) * width, mean, width, yerr=np.nan_to_num(error), capsize=2,
                label=f"{metric} ({label})")
-    ax.set_xticks(x, objects, rotation=45, ha="right", fontsize=8)
+    ax.set_xticks(x, [short_label(o) for o in objects], rotation=45, ha="right", fontsize=8)
     ax.legend(fontsize=7)
 
 
