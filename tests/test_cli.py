@@ -51,6 +51,19 @@ def test_objects_table_is_readable(tmp_path, run):
     assert "styrofoam_ball" in result.stdout and "sphere" in result.stdout
 
 
+def test_objects_table_shows_a_long_id_whole(tmp_path, run):
+    """`objects` wraps a 100-character id over lines instead of cutting it: it is what the user types next."""
+    catalog = tmp_path / "catalog"
+    catalog.mkdir()
+    long_id = "w" * 90 + "_long_id_1"
+    (catalog / f"{long_id}.toml").write_text(GOOD)
+    result = run(["objects", "--catalog", str(catalog)], tmp_path)
+    assert result.returncode == 0, result.stderr
+    cells = [line.split("\u2502")[1].strip() for line in result.stdout.splitlines() if line.count("\u2502") > 2]
+    assert long_id in "".join(cell for cell in cells if cell != "id")
+    assert "\u2026" not in result.stdout
+
+
 def test_unknown_object_suggests_close_names(tmp_path):
     """An unknown object exits 2 and suggests the close ids (as a real process: no traceback)."""
     result = run_process(["wipe", "sponge_x"], tmp_path)

@@ -17,7 +17,11 @@ def print_objects(rows: Sequence[dict[str, Any]]) -> None:
     """Print the catalog as a table: id, name, shape, height (mm); names are shown as written (no Rich markup)."""
     table = Table(title="Object catalog")
     for column in ("id", "name", "shape", "height (mm)"):
-        table.add_column(column, justify="right" if column.startswith("height") else "left")
+        # An id is what the user types next: wrapped when long, never cut with an ellipsis.
+        table.add_column(
+            column, justify="right" if column.startswith("height") else "left",
+            overflow="fold" if column in ("id", "name") else "ellipsis",
+        )
     for row in rows:
         table.add_row(row["id"], escape(row["name"]), row["shape"], f"{row['height_mm']:.0f}")
     Console().print(table)
