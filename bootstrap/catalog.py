@@ -99,6 +99,11 @@ _NUMBER_KEYS: tuple[str, ...] = REQUIRED_KEYS[3:]
 _ID_PATTERN = re.compile(r"[a-z0-9][a-z0-9_]{0,99}")
 """A file's stem: it becomes the object of run-log stage keys (`bootstrap.seeding.NAME_PATTERN`)."""
 
+def is_entry_id(text: Any) -> bool:
+    """Whether ``text`` is a valid catalog id (an object's or a target's file stem)."""
+    return isinstance(text, str) and _ID_PATTERN.fullmatch(text) is not None
+
+
 _CONTROL_CHARACTER = re.compile(r"[\x00-\x1f\x7f-\x9f]")
 """C0 and C1 control characters (newline, tab, the ESC of terminal codes), refused in names."""
 

@@ -164,6 +164,18 @@ def test_a_calibration_file_saved_with_a_byte_order_mark_reads_the_same(tmp_path
             ' "models": {"x": {"mu": 1, "sigma": 1, "f_max_n": 25, "f_norm_n": 25}}}',
             "provenance = 'me': must be an object",
         ),
+        ("[" * 100000 + "]" * 100000, "nested too deeply"),
+        ('{"patch_fill": 1' + "0" * 5000 + "}", "a number of thousands of digits"),
+        (
+            '{"surface": "wood", "medium": "pink_sand", "task": "absorb", "patch_fill": 0.7,'
+            ' "models": {"x": {"mu": 1e308, "sigma": 1, "f_max_n": 25, "f_norm_n": 25}}}',
+            "models.x: contact model: mu = 1e+308: must be within [-100, 100]",
+        ),
+        (
+            '{"surface": "wood", "medium": "pink_sand", "task": "absorb", "patch_fill": 0.7,'
+            ' "models": {"Bad tool\\n": {"mu": 1, "sigma": 1, "f_max_n": 25, "f_norm_n": 25}}}',
+            "models names tool 'Bad tool\\n': must be a catalog id",
+        ),
     ],
 )
 def test_a_bad_calibration_file_is_one_line_of_bad_input(tmp_path, content, fragment):

@@ -39,6 +39,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from bootstrap.catalog import is_entry_id
 from bootstrap.errors import BadInput, BootstrapError
 from bootstrap.geometry import Footprint
 from bootstrap.haptic.contact_model import PAPER_SPONGE, ContactModel
@@ -227,8 +228,13 @@ def load_calibration_file(path: str | Path) -> AbsorbCalibration:
         data = json.loads(Path(path).read_text(encoding="utf-8-sig"))
     except OSError as error:
         raise BadInput(f"{where}: cannot read the file: {error.strerror or error}") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise BadInput(f"{where}: not a JSON calibration file ({str(error).splitlines()[0]})") from None
+    except RecursionError:
+        raise BadInput(f"{where}: not a JSON calibration file (nested too deeply)") from None
+    except ValueError as error:  # not UTF-8, not JSON, or an integer of thousands of digits
+        detail = str(error).splitlines()[0]
+        if "integer string conversion" in detail:
+            detail = "a number of thousands of digits"
+        raise BadInput(f"{where}: not a JSON calibration file ({detail})") from None
     if not isinstance(data, dict):
         raise BadInput(f"{where}: expected a JSON object as bootstrap calibrate-haptic --out writes it")
     for key, value in (("surface", "wood"), ("medium", "pink_sand"), ("task", "absorb")):
@@ -238,6 +244,14 @@ def load_calibration_file(path: str | Path) -> AbsorbCalibration:
     models = data.get("models")
     if not isinstance(models, dict) or not models:
         raise BadInput(f"{where}: models must be an object with at least one tool")
+    for key in ("models", "sphere_indentation_share"):
+        tools = data.get(key)
+        for tool in tools if isinstance(tools, dict) else ():
+            if not is_entry_id(tool):
+                raise BadInput(
+                    f"{where}: {key} names tool {tool!r}: must be a catalog id (1-100 lowercase letters, "
+                    "digits and underscores)"
+                )
     try:
         calibration = AbsorbCalibration.from_dict(data)
     except (KeyError, TypeError, ValueError) as error:

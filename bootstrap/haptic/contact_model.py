@@ -66,6 +66,10 @@ import numpy as np
 from scipy.stats import lognorm
 
 
+MU_LIMIT = 100.0
+"""Largest |mu| of eq. (6) accepted: exp(mu), the median efficacy, must stay a float, and beyond
+about 20 P(effect) is already 0 or 1 at every force the arm exerts (the calibrations fit -3.5 to 1.5)."""
+
 HIGH_CONFIDENCE_BAND = (0.9, 1.0)
 """Eq. (4): normalized forces within 10 % below the desired contact force."""
 
@@ -101,6 +105,8 @@ class ContactModel:
             if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
                 raise ValueError(f"contact model: {item.name} = {value!r}: must be a finite number")
             object.__setattr__(self, item.name, float(value))
+        if abs(self.mu) > MU_LIMIT:
+            raise ValueError(f"contact model: mu = {self.mu}: must be within [-{MU_LIMIT:g}, {MU_LIMIT:g}]")
         for name in ("sigma", "f_norm_n", "f_max_n", "plane_eps_m"):
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"contact model: {name} = {getattr(self, name)}: must be > 0")
