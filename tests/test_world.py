@@ -77,6 +77,15 @@ def test_ik_out_of_reach_raises_typed_error(sponge_world):
         sponge_world.place_tcp(np.array([1.5, 1.5, 0.2]))
 
 
+def test_ik_out_of_reach_names_the_orientation_it_was_asked(sponge_world):
+    """An unreachable pose says "held level" only when the level orientation was asked (the 3D targets' pad turns)."""
+    turned = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+    with pytest.raises(ControlError, match="at the orientation asked$"):
+        sponge_world.kinematics.solve(np.zeros(7), np.array([1.5, 1.5, 0.2]), turned, max_iterations=3)
+    with pytest.raises(ControlError, match="with the object held level$"):
+        sponge_world.kinematics.solve(np.zeros(7), np.array([1.5, 1.5, 0.2]), LEVEL_FLANGE_MATRIX, max_iterations=3)
+
+
 def test_wrist_sensor_reads_zero_in_free_air_after_tare(sponge_world):
     """After taring, the wrist sensor reads only noise while the arm holds still in the air."""
     world = sponge_world

@@ -19,7 +19,7 @@ from scipy.spatial.transform import Rotation
 from bootstrap.sim.bullet import pybullet
 
 from bootstrap.errors import ControlError
-from bootstrap.sim.arm_model import JOINT_LIMITS_DEG, ArmMount
+from bootstrap.sim.arm_model import JOINT_LIMITS_DEG, LEVEL_FLANGE_MATRIX, ArmMount
 
 IK_JOINT_DAMPING = 1e-3  # PyBullet's default 0.1 leaves millimetres of residual per step
 LOWER_RAD = np.radians([lim[0] for lim in JOINT_LIMITS_DEG])
@@ -113,8 +113,10 @@ class KinematicModel:
             if residual < tolerance_m and angle < 1e-5:
                 return q
             q = self.ik_step(q, target_position, target_rotation, iterations=5)
+        level = np.allclose(target_rotation, LEVEL_FLANGE_MATRIX)
+        how = "with the object held level" if level else "at the orientation asked"
         raise ControlError(
             f"inverse kinematics did not reach flange position {np.round(target_position, 4).tolist()} m "
             f"within {max_iterations} iterations (residual {residual * 1000:.2f} mm): "
-            "the target is outside the arm's reach with the object held level"
+            f"the target is outside the arm's reach {how}"
         )
