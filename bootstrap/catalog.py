@@ -302,6 +302,8 @@ def read_toml(path: Path, where: str, what: str) -> dict[str, Any]:
             keep = max(_MAX_PARSE_MESSAGE_CHARS - len(tail) - 3, 20)
             detail = detail[:keep] + "..." + tail
         raise BadInput(f"{where}: not valid TOML: {detail}") from None
+    except ValueError:  # tomllib's int() of a number of more than 4300 digits
+        raise BadInput(f"{where}: a number of more than 4300 digits, more than any {what} file needs") from None
 
 
 def _article(word: str) -> str:

@@ -224,6 +224,8 @@ BAD_CASES = [
     bad("name-newline", {"name": '"can\\nred"'}, "name = ", "control character"),
     bad("modulus-integer-too-large-for-a-float", {"youngs_modulus_pa": "1" + "0" * 400},
         "youngs_modulus_pa = 1000", "must be a finite number"),
+    bad("modulus-of-thousands-of-digits", {"youngs_modulus_pa": "1" + "0" * 5000},
+        "a number of more than 4300 digits"),
     bad("mass-date", {"mass_kg": "1979-05-27"}, "mass_kg = 1979-05-27:", "must be a number"),
     bad("friction-time", {"friction": "07:32:00"}, "friction = 07:32:00:", "must be a number"),
 ]
