@@ -14,6 +14,7 @@ that gained a field still reads older logs; unknown keys are refused.
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import enum
 import math
 import types
@@ -72,6 +73,8 @@ def _hints(cls: type) -> dict[str, Any]:
 
 
 def _describe(value: Any) -> str:
+    if isinstance(value, (datetime.date, datetime.time)):  # as TOML writes it (datetime is a date too)
+        return value.isoformat()
     text = repr(value)
     return text if len(text) <= 40 else text[:37] + "..."
 
@@ -106,7 +109,10 @@ def _convert(kind: Any, data: Any, where: str) -> Any:
     if kind is float:
         if isinstance(data, bool) or not isinstance(data, (int, float)):
             raise RecordError(f"{where}: expected a number, got {_describe(data)}")
-        return float(data)
+        try:
+            return float(data)
+        except OverflowError:  # an integer beyond any float
+            raise RecordError(f"{where}: expected a finite number, got {_describe(data)}") from None
     if kind is str:
         if not isinstance(data, str):
             raise RecordError(f"{where}: expected a string, got {_describe(data)}")

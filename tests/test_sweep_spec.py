@@ -362,6 +362,11 @@ def test_a_catalog_is_read_when_the_spec_is(tmp_path):
         ('[fixed]\nobjects = "one"\n[lists]\none = ["sponge_s", "nope"]\n', "bad.toml [lists].one: unknown object 'nope'"),
         ('[grid]\nseed = "0..100000"\n', "bad.toml [grid]: seed = '0..100000': 100,001 seeds; a sweep has at most 10,000 points"),
         ('[grid]\nseed = "0..999999999999999999"\n', "a sweep has at most 10,000 points"),
+        ('[fixed]\nwipe.force_target_n = 1' + '0' * 400 + '\n', "wipe.force_target_n = 1000"),
+        ('[fixed]\nwipe.force_target_n = 1979-05-27\n', "wipe.force_target_n = 1979-05-27: expected a number, got 1979-05-27"),
+        ('[grid]\nseed = "0..1' + '0' * 5000 + '"\n', "a bound of more than 100 digits"),
+        ('[fixed]\nobjects = "shuffle:1' + '0' * 5000 + '"\n', "must be paper, reverse, shuffle:K"),
+        ('[grid]\nseed = [1' + '0' * 400 + ']\n', "would name a run folder of 406 bytes"),
         ('[grid]\nseed = "0..2999"\nsensor = ["camera", "haptic"]\nfeatures = ["paper", "press"]\n',
          "bad.toml [grid]: 3000 seed x 2 sensor x 2 features make 12,000 points; a sweep has at most 10,000"),
     ],
@@ -372,7 +377,7 @@ def test_a_spec_value_refused_at_load_writes_nothing(tmp_path, run, text, fragme
     result = run(["sweep", "run", "bad.toml", "--out", "out"], tmp_path)
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and fragment in lines[0], result.stderr
+    assert len(lines) == 1 and fragment in lines[0] and len(lines[0]) < 400, result.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
 
 

@@ -21,6 +21,10 @@ from bootstrap.sweep.spec import SweepSpec
 RUNS_DIR_NAME = "runs"
 """Folder of the points' run folders inside a sweep's folder."""
 
+MAX_NAME_BYTES = 200
+"""Longest point name (UTF-8 bytes): a run folder's name, with room beside the file system's 255
+for the hidden temporary names written next to it (`bootstrap.files.temporary_name`)."""
+
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
@@ -70,5 +74,11 @@ def points(spec: SweepSpec) -> list[Point]:
         chosen = dict(zip(keys, combination))
         settings = {**spec.fixed, **chosen}
         name = "__".join(name_part(key, chosen[key]) for key in keys) or "single"
+        if len(name.encode("utf-8")) > MAX_NAME_BYTES:
+            raise BadInput(
+                f"{spec.source} [grid]: the point {name[:60]}... would name a run folder of "
+                f"{len(name.encode('utf-8'))} bytes, more than a file name takes ({MAX_NAME_BYTES}); "
+                "use shorter values (a seed of at most 20 digits, a catalog folder of a short name) or fewer grid keys"
+            )
         found.append(Point(name, settings, object_order(settings["objects"], spec.lists)))
     return found

@@ -20,6 +20,7 @@ which differs from the default config in one setting: the grasp-pose model is on
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import difflib
 import re
 import typing
@@ -51,7 +52,7 @@ ALIASES: dict[str, str] = {"surface": "world.surface"}
 ORDERS: tuple[str, ...] = ("paper", "reverse", "shuffle:K")
 """Object orders over Table I's 12 objects: the paper's, its reverse, a shuffle seeded by K."""
 
-_SHUFFLE = re.compile(r"shuffle:(\d+)")
+_SHUFFLE = re.compile(r"shuffle:(\d{1,100})")
 
 
 @cache
@@ -75,6 +76,15 @@ def config_keys() -> tuple[str, ...]:
 def setting_keys() -> tuple[str, ...]:
     """Every key a sweep accepts: `OWN_KEYS`, the aliases and `config_keys`."""
     return (*OWN_KEYS, *ALIASES, *config_keys())
+
+
+_MAX_SHOWN_CHARS = 80
+
+
+def brief(value: Any) -> str:
+    """A spec's value for a message: its repr (a date or time as TOML writes it), cut at 80 characters."""
+    text = value.isoformat() if isinstance(value, (datetime.date, datetime.time)) else repr(value)
+    return text if len(text) <= _MAX_SHOWN_CHARS else text[: _MAX_SHOWN_CHARS - 3] + "..."
 
 
 def check_key(key: str, where: str) -> str:
@@ -121,7 +131,7 @@ def experiment_for(
             config = ExperimentConfig.from_dict(data, "experiment")
         except RecordError as error:
             reason = str(error).rsplit(": ", 1)[-1]  # the rule, without the record's field path
-            raise BadInput(f"{where}: {key} = {value!r}: {reason}") from None
+            raise BadInput(f"{where}: {key} = {brief(value)}: {reason}") from None
     config = ExperimentConfig.from_dict(data, "experiment")
     get_surface(config.surface, f"{where}: surface =")
     return config
@@ -130,7 +140,7 @@ def experiment_for(
 def check_seed(value: Any, where: str) -> int:
     """A seed: an integer >= 0."""
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise BadInput(f"{where}: seed = {value!r}: must be an integer >= 0")
+        raise BadInput(f"{where}: seed = {brief(value)}: must be an integer >= 0")
     return value
 
 
@@ -140,17 +150,22 @@ MAX_POINTS = 10_000
 
 
 def seed_values(value: Any, where: str) -> tuple[int, ...]:
-    """The seeds of a grid: a list of integers >= 0, or an inclusive range ``"A..B"`` of at most `MAX_POINTS`."""
+    """The seeds of a grid: a list of integers >= 0, or an inclusive range ``"A..B"`` of at most `MAX_POINTS`.
+
+    A range's bounds have at most 100 digits each (more could not even name a run folder).
+    """
     if isinstance(value, str):
-        match = re.fullmatch(r"\s*(\d+)\s*\.\.\s*(\d+)\s*", value)
+        if re.fullmatch(r"\s*\d+\s*\.\.\s*\d+\s*", value) and not re.fullmatch(r"\s*\d{1,100}\s*\.\.\s*\d{1,100}\s*", value):
+            raise BadInput(f"{where}: seed = {brief(value)}: a bound of more than 100 digits")
+        match = re.fullmatch(r"\s*(\d{1,100})\s*\.\.\s*(\d{1,100})\s*", value)
         if match is None or int(match[1]) > int(match[2]):
-            raise BadInput(f"{where}: seed = {value!r}: must be a list of integers >= 0 or a range \"A..B\" with A <= B")
+            raise BadInput(f"{where}: seed = {brief(value)}: must be a list of integers >= 0 or a range \"A..B\" with A <= B")
         count = int(match[2]) - int(match[1]) + 1
         if count > MAX_POINTS:
-            raise BadInput(f"{where}: seed = {value!r}: {count:,} seeds; a sweep has at most {MAX_POINTS:,} points")
+            raise BadInput(f"{where}: seed = {brief(value)}: {count:,} seeds; a sweep has at most {MAX_POINTS:,} points")
         return tuple(range(int(match[1]), int(match[2]) + 1))
     if not isinstance(value, list) or not value:
-        raise BadInput(f"{where}: seed = {value!r}: must be a list of integers >= 0 or a range \"A..B\" with A <= B")
+        raise BadInput(f"{where}: seed = {brief(value)}: must be a list of integers >= 0 or a range \"A..B\" with A <= B")
     return tuple(check_seed(item, where) for item in value)
 
 
@@ -159,7 +174,7 @@ def check_objects(value: Any, lists: Mapping[str, tuple[str, ...]], where: str) 
     if isinstance(value, str) and (is_builtin_order(value) or value in lists):
         return value
     named = f"; or a list of [lists]: {', '.join(lists)}" if lists else "; or the name of a list in [lists]"
-    raise BadInput(f"{where}: objects = {value!r}: must be {', '.join(ORDERS)} (K an integer >= 0){named}")
+    raise BadInput(f"{where}: objects = {brief(value)}: must be {', '.join(ORDERS)} (K an integer >= 0){named}")
 
 
 def is_builtin_order(name: str) -> bool:
@@ -192,6 +207,6 @@ def check_catalog(value: Any, base: Path, where: str) -> str:
     Only its form is checked here; `bootstrap.sweep.spec` reads the directory once the spec's objects are known.
     """
     if not isinstance(value, str) or not value.strip():
-        raise BadInput(f"{where}: catalog = {value!r}: must be a directory path (a string)")
+        raise BadInput(f"{where}: catalog = {brief(value)}: must be a directory path (a string)")
     path = Path(value).expanduser()
     return str(path if path.is_absolute() else (base / path).resolve())

@@ -38,6 +38,7 @@ from bootstrap.records import flatten
 from bootstrap.sweep.settings import (
     MAX_POINTS,
     ORDERS,
+    brief,
     check_catalog,
     check_key,
     check_objects,
@@ -101,9 +102,9 @@ def _lists(table: Any, where: str) -> dict[str, tuple[str, ...]]:
         if is_builtin_order(name):
             raise BadInput(f"{where}.{name}: the name of a built-in order ({', '.join(ORDERS)}); give the list another name")
         if not isinstance(ids, list) or not ids or not all(isinstance(i, str) for i in ids):
-            raise BadInput(f"{where}.{name} = {ids!r}: must be a non-empty list of object ids")
+            raise BadInput(f"{where}.{name} = {brief(ids)}: must be a non-empty list of object ids")
         if len(set(ids)) != len(ids):
-            raise BadInput(f"{where}.{name} = {ids!r}: names an object twice")
+            raise BadInput(f"{where}.{name} = {brief(ids)}: names an object twice")
         lists[name] = tuple(ids)
     return lists
 
@@ -121,7 +122,7 @@ def _check_catalogs(
         check_reference(objects, directory, option)
         known.update(objects)
         for order in orders:
-            given = f"{source} [lists].{order}" if order in lists else f"{source}: objects = {order!r}"
+            given = f"{source} [lists].{order}" if order in lists else f"{source}: objects = {brief(order)}"
             in_catalog = f" (catalog {directory})" if len(catalogs) > 1 else ""
             campaign_objects(objects, object_order(order, lists), given + in_catalog)
     for name, ids in lists.items():
@@ -151,10 +152,10 @@ def parse_spec(data: Mapping[str, Any], source: str, base: Path) -> SweepSpec:
             items = seed_values(values, where)
         else:
             if not isinstance(values, list) or not values:
-                raise BadInput(f"{where}: {key} = {values!r}: a grid key takes a non-empty list of values")
+                raise BadInput(f"{where}: {key} = {brief(values)}: a grid key takes a non-empty list of values")
             items = tuple(_check_value(key, value, lists, base, where) for value in values)
         if len(set(map(repr, items))) != len(items):
-            raise BadInput(f"{where}: {key} = {values!r}: names a value twice")
+            raise BadInput(f"{where}: {key} = {brief(values)}: names a value twice")
         grid[key] = items
     fixed: dict[str, Any] = {}
     for key, value in fixed_table.items():
