@@ -289,7 +289,10 @@ def wipe_command(
     from bootstrap.experiments.wipe import WipeOptions, run_wipe
     from bootstrap.report.console import print_wipe
 
-    calibration = check_calibration(spec.id, _calibration(haptic_calibration), surface, _catalog_option(catalog))
+    from bootstrap.haptic.calibration import for_catalog
+
+    base = for_catalog(_calibration(haptic_calibration), objects)
+    calibration = check_calibration(spec.id, base, surface, _catalog_option(catalog))
 
     options = WipeOptions(
         amplitude_start=1.0 if amplitude is None else amplitude,
@@ -504,7 +507,9 @@ def haptic_command(
     plot_dir = None if plot is None else check_output_dir("--plot", plot)
     objects = _catalog(catalog)
     spec = get_object(objects, tool, "--tool")
-    base = _calibration(haptic_calibration)
+    from bootstrap.haptic.calibration import for_catalog
+
+    base = for_catalog(_calibration(haptic_calibration), objects)
     if plot_dir is not None:
         make_output_dir("--plot", plot_dir)  # a folder that cannot be made fails before the scenario
     calibration = haptic_calibration_for(spec, objects, options, base, _notify, catalog_dir=catalog)

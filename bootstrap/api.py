@@ -114,7 +114,7 @@ def run_campaign(
     from bootstrap.catalog import DEFAULT_CATALOG_DIR, check_reference, load_catalog
     from bootstrap.cycle.engine import campaign_summary, check_objects, open_cycle
     from bootstrap.cycle.results import campaign_objects
-    from bootstrap.haptic.calibration import shipped_with_file
+    from bootstrap.haptic.calibration import for_catalog, shipped_with_file
     from bootstrap.report.console import campaign_progress
     from bootstrap.seeding import check_seed
 
@@ -127,6 +127,7 @@ def run_campaign(
     calibration = haptic_calibration
     if isinstance(calibration, (str, Path)):
         calibration = shipped_with_file(calibration)
+    calibration = for_catalog(calibration, specs)
     check_objects(ids, config, calibration, catalog_option)
     run = Path(run)
     _check_campaign_run(run)

@@ -18,6 +18,7 @@ from bootstrap.haptic.calibration import (
     absorb_calibration,
     combine_calibrations,
     fit_absorb_model,
+    for_catalog,
     load_calibration_file,
 )
 
@@ -186,3 +187,46 @@ def test_a_bad_calibration_file_is_one_line_of_bad_input(tmp_path, content, frag
         load_calibration_file(path)
     message = str(error.value)
     assert "\n" not in message and message.startswith(f"--haptic-calibration {path}") and fragment in message
+
+
+def _catalog_with(tmp_path, edit=None):
+    """The shipped catalog copied to tmp_path, ``edit(text)`` applied to foam.toml."""
+    import shutil
+
+    from bootstrap.catalog import DEFAULT_CATALOG_DIR, load_catalog
+
+    folder = tmp_path / "catalog"
+    shutil.copytree(DEFAULT_CATALOG_DIR, folder, ignore=shutil.ignore_patterns("targets"))
+    if edit is not None:
+        (folder / "foam.toml").write_text(edit((folder / "foam.toml").read_text()))
+    return load_catalog(folder)
+
+
+def test_a_catalog_that_keeps_the_shipped_objects_keeps_the_calibration_itself(tmp_path):
+    """The shipped objects, copied (even renamed in display): the calibration given is returned as it is."""
+    catalog = _catalog_with(tmp_path, lambda text: text.replace('name = "foam"', 'name = "my foam"'))
+    assert for_catalog(None, catalog) is None
+    shipped = absorb_calibration()
+    assert for_catalog(shipped, catalog) is shipped
+
+
+def test_an_edited_shipped_object_loses_the_shipped_model(tmp_path):
+    """foam.toml with another modulus is another tool: no shipped model (it is calibrated as new); the others keep theirs."""
+    import re
+
+    catalog = _catalog_with(tmp_path, lambda text: re.sub(r"(?m)^youngs_modulus_pa = .*$", "youngs_modulus_pa = 1e9", text))
+    calibration = for_catalog(None, catalog)
+    assert not calibration.covers("foam")
+    assert calibration.covers("sponge_s") and calibration.covers("styrofoam_ball")
+    assert calibration.sphere_indentation_share == absorb_calibration().sphere_indentation_share
+    assert calibration.provenance["redefined_by_catalog"] == ["foam"]
+
+
+def test_a_model_from_the_users_file_is_kept_for_an_edited_object(tmp_path):
+    """A --haptic-calibration file's model of foam is the user's own: an edited foam keeps it."""
+    import re
+
+    catalog = _catalog_with(tmp_path, lambda text: re.sub(r"(?m)^friction = .*$", "friction = 1.5", text))
+    mine = AbsorbCalibration({"foam": ContactModel(mu=0.5, sigma=0.8, f_max_n=25.0, f_norm_n=25.0)}, 0.7, {"script": "me"})
+    calibration = absorb_calibration().merged(mine)
+    assert for_catalog(calibration, catalog) is calibration

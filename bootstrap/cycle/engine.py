@@ -31,7 +31,7 @@ from bootstrap.cycle.results import finished_objects, iteration_of
 from bootstrap.cycle.stages import OBJECT_STAGES, CycleContext, GroundActionStage
 from bootstrap.errors import BadInput
 from bootstrap.experiments.haptic_calibration import check_calibration
-from bootstrap.haptic.calibration import AbsorbCalibration, calibration_or_shipped
+from bootstrap.haptic.calibration import AbsorbCalibration, calibration_or_shipped, for_catalog
 from bootstrap.records import RecordError
 from bootstrap.runlog import RunConfig, RunLog
 
@@ -173,6 +173,7 @@ def run_objects(
 
     `check_objects` first; `bootstrap.api.run_campaign` adds a calibration file and the progress display.
     """
-    check_objects(objects, config)
-    with open_cycle(run_dir, catalog, seed, config) as cycle:
+    calibration = for_catalog(None, catalog)
+    check_objects(objects, config, calibration)
+    with open_cycle(run_dir, catalog, seed, config, calibration) as cycle:
         return [cycle.run_object(object_id) for object_id in objects]

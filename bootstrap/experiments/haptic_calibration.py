@@ -216,8 +216,11 @@ def calibration_for(
     if base.covers(spec.id):
         return base
     if notify is not None:
+        redefined = spec.id in base.provenance.get("redefined_by_catalog", ())
+        why = "is not the shipped object of that id, whose haptic contact model it cannot use" if redefined else (
+            "has no haptic contact model")
         notify(
-            f"{spec.id} has no haptic contact model: calibrating one from {len(CALIBRATION_PERIODS)} "
+            f"{spec.id} {why}: calibrating one from {len(CALIBRATION_PERIODS)} "
             f"camera-observed trials on wood first (`bootstrap calibrate-haptic {spec.id}{catalog_option} --out FILE` "
             "keeps one)"
         )

@@ -39,7 +39,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from bootstrap.catalog import is_entry_id
+from bootstrap.catalog import DEFAULT_CATALOG_DIR, ObjectSpec, is_entry_id, load_catalog
 from bootstrap.errors import BadInput, BootstrapError
 from bootstrap.geometry import Footprint
 from bootstrap.haptic.contact_model import PAPER_SPONGE, ContactModel
@@ -198,6 +198,46 @@ def calibration_or_shipped(calibration: AbsorbCalibration | None) -> AbsorbCalib
 def shipped_with_file(path: str | Path) -> AbsorbCalibration:
     """The shipped calibration with the tools of a user's ``--haptic-calibration`` file (`load_calibration_file`) added."""
     return absorb_calibration().merged(load_calibration_file(path))
+
+
+def _material(spec: ObjectSpec) -> tuple[Any, ...]:
+    """What a contact model depends on: the object's geometry, material and hidden efficacy (not its name)."""
+    return (spec.shape, spec.size_mm, spec.mass_kg, spec.youngs_modulus_pa, spec.poisson_ratio, spec.friction,
+            spec.cleaning_efficacy)
+
+
+@lru_cache(maxsize=1)
+def _shipped_materials() -> dict[str, tuple[Any, ...]]:
+    """`_material` of every object of the shipped catalog, on which the shipped models were calibrated."""
+    return {object_id: _material(spec) for object_id, spec in load_catalog(DEFAULT_CATALOG_DIR).items()}
+
+
+def for_catalog(calibration: AbsorbCalibration | None, catalog: Mapping[str, ObjectSpec]) -> AbsorbCalibration | None:
+    """``calibration`` (None: the shipped one) without the shipped models of tools ``catalog`` redefines.
+
+    The shipped models were calibrated on the shipped catalog's objects.  A catalog object
+    that keeps a shipped id but has another geometry, material or efficacy (a copied and
+    edited ``foam.toml``) is another tool: it gets no shipped model and is calibrated
+    like any new one.  Models from the user's ``--haptic-calibration`` file are kept.
+    Returns ``calibration`` itself (None stays None) when the catalog redefines nothing.
+    """
+    base = calibration_or_shipped(calibration)
+    from_file = set(base.provenance.get("tools_from", {}))
+    shipped = _shipped_materials()
+    redefined = sorted(
+        tool for tool in base.models
+        if tool not in from_file and tool in catalog and tool in shipped and _material(catalog[tool]) != shipped[tool]
+    )
+    if not redefined:
+        return calibration
+    return AbsorbCalibration(
+        models={tool: model for tool, model in base.models.items() if tool not in redefined},
+        patch_fill=base.patch_fill,
+        provenance={**base.provenance, "redefined_by_catalog": redefined},
+        sphere_indentation_share={
+            tool: share for tool, share in base.sphere_indentation_share.items() if tool not in redefined
+        },
+    )
 
 
 def contact_model_for(tool_id: str, task: Task | str, calibration: AbsorbCalibration | None = None) -> ContactModel:
