@@ -72,6 +72,14 @@ def test_meshes_stay_small(object_id):
     assert len(mesh_for(CATALOG[object_id], patch=PATCH).nodes) <= 125
 
 
+@pytest.mark.parametrize(("shape", "size_mm"), [("box", (1e-300, 1e-300, 100.0)), ("tube", (1e-300, 5e-301, 100.0))])
+def test_an_object_too_small_to_mesh_is_a_control_error_not_a_crash(shape, size_mm):
+    """Sizes that underflow to tetrahedra of no volume raise ControlError before PyBullet loads them (it segfaulted)."""
+    spec = dataclasses.replace(CATALOG["sponge_s"], id="dust", shape=shape, size_mm=size_mm)
+    with pytest.raises(ControlError, match="too small to mesh"):
+        SoftBodyProbeScene(spec)
+
+
 def test_snap_levels_moves_the_nearest_interior_level():
     """snap_levels puts a level on each target, keeps both ends and the centre, and skips slivers."""
     levels = np.linspace(-30.0, 30.0, 5)

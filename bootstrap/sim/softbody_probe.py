@@ -61,7 +61,7 @@ import numpy as np
 
 from bootstrap.errors import ControlError
 from bootstrap.sim.bullet import connect, pybullet
-from bootstrap.sim.tetmesh import GripPatch, ShapeSpec, TetMesh, boundary_nodes, mesh_for, write_vtk
+from bootstrap.sim.tetmesh import GripPatch, ShapeSpec, TetMesh, boundary_nodes, mesh_for, tetra_volumes, write_vtk
 from bootstrap.surfaces import SURFACES
 
 RIGID_COLLISION_MARGIN_M = 0.001
@@ -260,6 +260,12 @@ class SoftBodyProbeScene:
         self.mu_pa, self.lambda_pa = lame_parameters(spec.youngs_modulus_pa, spec.poisson_ratio)
         self.scale = setup.stiffness_scale(spec.youngs_modulus_pa)
         self.mesh: TetMesh = mesh_for(spec, setup.max_nodes_per_axis, setup.patch)
+        if not np.all(np.abs(tetra_volumes(self.mesh.nodes, self.mesh.tetras)) > 0.0):
+            # Sizes of 1e-300 mm underflow to tetrahedra of no volume, on which loadSoftBody segfaults.
+            raise ControlError(
+                f"probe of {spec.id}: the object is too small to mesh (size_mm = {list(spec.size_mm)}): "
+                "its tetrahedra have no volume"
+            )
         self._client = connect(gui, (0.35, 30, -25, (0.0, 0.0, 0.05)))
         self._pads: int | None = None
         self._grip_force_n = 0.0
