@@ -80,6 +80,15 @@ def test_an_object_too_small_to_mesh_is_a_control_error_not_a_crash(shape, size_
         SoftBodyProbeScene(spec)
 
 
+def test_a_nearly_incompressible_body_says_so_when_it_collapses():
+    """An 80 mm cube at 1e5 Pa with poisson_ratio 0.499 fails naming the Poisson ratio and the bound, not only softness."""
+    spec = dataclasses.replace(
+        CATALOG["sponge_s"], id="rubberlike", size_mm=(80.0, 80.0, 80.0), youngs_modulus_pa=1e5, poisson_ratio=0.499
+    )
+    with pytest.raises(ControlError, match=r"too nearly incompressible \(poisson_ratio = 0\.499; .* about 0\.49\)"):
+        probe_object(spec)
+
+
 def test_snap_levels_moves_the_nearest_interior_level():
     """snap_levels puts a level on each target, keeps both ends and the centre, and skips slivers."""
     levels = np.linspace(-30.0, 30.0, 5)

@@ -80,6 +80,19 @@ def _measurable_range() -> str:
     low, high = (_sci(e) for e in PROBE_MODULUS_RANGE_PA)
     return f"the probe measures bodies from about {low} Pa (spheres and thin walls from about {_sci(SPHERE_MIN_MODULUS_PA)} Pa) to {high} Pa"
 
+NEARLY_INCOMPRESSIBLE_POISSON = 0.49
+"""Poisson ratios above this make the Neo-Hookean body's lambda so large that the probe's FEM
+collapses (an 80 mm cube at 1e5 Pa: measured at 0.49, collapsed at 0.499)."""
+
+
+def _poisson_note(poisson_ratio: float) -> str:
+    """What a failed squeeze says of a Poisson ratio above `NEARLY_INCOMPRESSIBLE_POISSON` (empty below it)."""
+    if poisson_ratio <= NEARLY_INCOMPRESSIBLE_POISSON:
+        return ""
+    return (f" or too nearly incompressible (poisson_ratio = {poisson_ratio:g}; the probe's FEM holds up to about "
+            f"{NEARLY_INCOMPRESSIBLE_POISSON:g})")
+
+
 TOUCH_LATENCY_STEPS = 2
 """Steps between the palm crossing the contact distance and ``getContactPoints``
 reporting the contact (measured: the reading is low by exactly two steps of travel at
@@ -536,7 +549,8 @@ class SoftBodyProbeScene:
             if not math.isfinite(distance) or distance <= 0.0:
                 raise ControlError(
                     f"probe of {self.spec.id}: the soft body (E = {self.spec.youngs_modulus_pa:.3g} Pa) collapsed "
-                    f"under {grip_force_n:g} N (pad distance {distance:.3g} m), too soft for its size: {_measurable_range()}"
+                    f"under {grip_force_n:g} N (pad distance {distance:.3g} m), too soft for its size"
+                    f"{_poisson_note(self.spec.poisson_ratio)}: {_measurable_range()}"
                 )
             history.append(distance)
             # Stopped: the mean distance over the last window moved less than the
@@ -549,7 +563,8 @@ class SoftBodyProbeScene:
                     return latest
         raise ControlError(
             f"probe of {self.spec.id}: the pads still move after {setup.max_squeeze_steps} steps at {grip_force_n:g} N "
-            f"(E = {self.spec.youngs_modulus_pa:.3g} Pa): the body keeps yielding, too soft or too thin to hold; "
+            f"(E = {self.spec.youngs_modulus_pa:.3g} Pa): the body keeps yielding, too soft or too thin to hold"
+            f"{_poisson_note(self.spec.poisson_ratio)}; "
             f"{_measurable_range()}"
         )
 
