@@ -19,7 +19,7 @@ import numpy as np
 
 from bootstrap.files import make_output_dir
 from bootstrap.haptic import SampleLabel
-from bootstrap.report.figures import save_figure
+from bootstrap.report.figures import save_figure, short_label
 
 GREEN, RED, GREY = "#2ca02c", "#d62728", "#9a9a9a"
 
@@ -83,7 +83,7 @@ def plot_force_height(result: Any, path: Path) -> Path:
     ax_height.set_ylabel("TCP height above surface (mm)")
     ax_height.set_xlabel("time (s); shaded: pushed (truth)")
     ax_force.set_title(
-        f"{result.task} with {result.tool}, {result.pushes} push(es): precision "
+        f"{result.task} with {short_label(result.tool)}, {result.pushes} push(es): precision "
         f"{_fmt(result.disturbed_precision)}, recall {_fmt(result.disturbed_recall)}"
     )
     fig.tight_layout()
