@@ -275,18 +275,28 @@ def test_shipped_file_is_the_seeded_demonstration(demo):
 
 
 def test_stored_segmentation_is_the_shipped_demonstrations(demo, segmentation):
-    """The shipped segmentation record holds the shipped demonstration's key and equals a fresh segmentation bit for bit."""
+    """The shipped segmentation record holds the shipped demonstration's key and equals a fresh segmentation.
+
+    Equal to round-off: another numpy or scipy release may reorder a sum (period 1.971465049913 s
+    stored, 1.971465049894 s fresh with numpy 2.4.6 and scipy 1.17.1). The run uses the record, so
+    its results do not move with the libraries.
+    """
     record = json.loads(shipped_data_path(segmentation_module.RECORD_FILE).read_text())
     regenerate = "stale record: run python -m bootstrap.primitives.make_demonstration"
     assert record["key"] == segmentation_key(demo), regenerate
-    assert Segmentation.from_dict(record["segmentation"]) == segmentation, regenerate
+    stored = Segmentation.from_dict(record["segmentation"])
+    assert stored.transient_end_index == segmentation.transient_end_index, regenerate
+    assert stored.transient_end_s == segmentation.transient_end_s, regenerate
+    assert stored.period_s == pytest.approx(segmentation.period_s, rel=1e-9), regenerate
+    assert stored.tolerance_m == pytest.approx(segmentation.tolerance_m, rel=1e-9), regenerate
 
 
-def test_segmentation_of_segments_only_data_without_a_record(demo, segmentation, monkeypatch):
+def test_segmentation_of_segments_only_data_without_a_record(demo, monkeypatch):
     """segmentation_of returns the record for the shipped demonstration and segments anything else."""
     calls = []
     monkeypatch.setattr(segmentation_module, "segment_demonstration", lambda t, xy: calls.append(t.size) or "fresh")
-    assert segmentation_of(demo) == segmentation and calls == []
+    stored = Segmentation.from_dict(json.loads(shipped_data_path(segmentation_module.RECORD_FILE).read_text())["segmentation"])
+    assert segmentation_of(demo) == stored and calls == []
     nudged = Demonstration(t_s=demo.t_s, xy_m=demo.xy_m + np.array([1e-12, 0.0]))
     assert segmentation_of(nudged) == "fresh" and calls == [demo.t_s.size]
 
