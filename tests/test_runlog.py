@@ -262,6 +262,28 @@ def test_sigkill_mid_stage_loses_only_that_stage(run_dir: Path) -> None:
         assert [r.seq for r in log.stages()] == [1, 2]
 
 
+def test_a_writer_killed_as_it_creates_the_run_leaves_a_run_that_resumes(run_dir: Path) -> None:
+    """SIGKILL right after the new log is renamed into place: the log already holds its config, so readers and the resume accept it."""
+    code = """
+        import os, signal, sys
+        from bootstrap.runlog import RunConfig, RunLog, lease
+        lease._write_row = lambda connection: os.kill(os.getpid(), signal.SIGKILL)
+        RunLog.open(sys.argv[1], RunConfig.from_json(sys.argv[2]))
+        print("not reached")
+    """
+    child = run_python(code, str(run_dir), make_config().to_json())
+    assert child.returncode == -signal.SIGKILL, child.stderr
+    assert (run_dir / "log.sqlite").is_file()
+    with RunLog.read_existing(run_dir) as existing:
+        assert existing.config == make_config() and existing.stages() == []
+    with pytest.raises(BadInput, match="was started with seed 0; you asked for seed 1"):
+        RunLog.open(run_dir, make_config(seed=1))
+    with RunLog.open(run_dir, make_config()) as log:
+        log.record_stage("sponge_s", 1, "ground", {"a": 1.0})
+    with RunLog.read(run_dir) as log:
+        assert [record.key for record in log.stages()] == [("sponge_s", 1, "ground")]
+
+
 def test_live_lease_is_refused_with_its_pid(run_dir: Path, live_holder: subprocess.Popen) -> None:
     """A run whose lease another live process holds is refused: "run DIR is in use by pid N"."""
     expected = f"run {run_dir} is in use by pid {live_holder.pid}"

@@ -19,8 +19,9 @@ A folder is either a run (its ``log.sqlite`` is a regular file holding this sche
 or new (empty, or holding only the temporaries of a creation that crashed), and
 `prepare_folder` refuses anything else with `BadInput` naming what it found: a 0-byte
 or foreign ``log.sqlite``, a symlink, telemetry without its log, unrelated files.  A
-new run's database is written whole under a temporary name and renamed into place,
-so ``log.sqlite`` never exists without its schema.  Readers open it read-only
+new run's database is written whole, schema and config, under a temporary name and
+renamed into place, so ``log.sqlite`` never exists without them (a writer killed as
+it creates the run leaves a run that resumes).  Readers open it read-only
 (`connect_read_only`).  Nothing here ever deletes or rewrites an existing file (but
 for SQLite's own journal files, which it deletes when the writer closes).
 """
@@ -31,6 +32,7 @@ import os
 import re
 import sqlite3
 import stat
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -200,15 +202,17 @@ _CREATION_TEMPORARY = re.compile(rf"\.{re.escape(DATABASE_NAME)}\.[0-9a-f]+\.tmp
 """A new run's database while it is written (`_create`); left behind only by a crash then."""
 
 
-def prepare_folder(folder: Path) -> None:
+def prepare_folder(folder: Path, config_json: str | None = None) -> None:
     """Make ``folder`` ready for its writer: check the run it holds, or create a new run's database.
 
     Call it holding the run's lease.  An existing ``log.sqlite`` must be a regular,
     non-empty file with the run-log schema, and ``telemetry/`` (if present) a real
     folder.  A folder without ``log.sqlite`` must be empty (but for crashed creations'
-    temporaries): then the schema is written to a temporary file, fsynced and renamed
-    to ``log.sqlite``.  Either way the log is then switched to the WAL journal, for
-    the time the writer has it open (`leave_wal` switches it back).
+    temporaries): then the schema and ``config_json`` (the new run's config, if given)
+    are written to a temporary file, fsynced and renamed to ``log.sqlite``, so that a
+    writer killed at any moment leaves no log without its config.  Either way the log
+    is then switched to the WAL journal, for the time the writer has it open
+    (`leave_wal` switches it back).
 
     Raises
     ------
@@ -225,7 +229,7 @@ def prepare_folder(folder: Path) -> None:
                 f"run {folder}: holds no {DATABASE_NAME} but is not empty ({shown}); refusing to "
                 "adopt it as a run, nothing was changed: give a new or empty --run DIR"
             )
-        _create(db_path)
+        _create(db_path, config_json)
     else:
         _check_existing(folder, db_path)
     connection = connect(db_path)
@@ -273,8 +277,8 @@ def leave_wal(connection: sqlite3.Connection) -> bool:
     return str(mode).lower() == "delete"
 
 
-def _create(db_path: Path) -> None:
-    """Write a new run database under a fresh temporary name, fsync it, rename it to ``db_path``."""
+def _create(db_path: Path, config_json: str | None) -> None:
+    """Write a new run database (with its config row, if given) under a fresh temporary name, fsync it, rename it to ``db_path``."""
     temporary = db_path.with_name(temporary_name(db_path.name))
     os.close(os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o666))
     try:
@@ -286,6 +290,10 @@ def _create(db_path: Path) -> None:
             connection.execute(
                 "INSERT INTO meta (key, value) VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),)
             )
+            if config_json is not None:
+                connection.execute(
+                    "INSERT INTO config (id, json, created_at) VALUES (1, ?, ?)", (config_json, time.time())
+                )
             connection.execute("COMMIT")
         finally:
             connection.close()

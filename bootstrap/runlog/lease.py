@@ -143,13 +143,16 @@ class Lease:
         self.release()
 
 
-def acquire(run_dir: Path | str) -> Lease:
+def acquire(run_dir: Path | str, config_json: str | None = None) -> Lease:
     """Take the run's writer lease; check the run, or create a new run's database.
 
     Parameters
     ----------
     run_dir
         The run folder (must exist); named as given in the refusal message.
+    config_json
+        The config a new run's database is created with (`prepare_folder`); unused
+        when the run exists.
 
     Raises
     ------
@@ -167,7 +170,7 @@ def acquire(run_dir: Path | str) -> Lease:
             fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             raise _in_use(run_dir, _holder_for_message(folder)) from None
-        prepare_folder(folder)
+        prepare_folder(folder, config_json)
         db_path = database_path(folder)
         connection = connect(db_path)
         try:

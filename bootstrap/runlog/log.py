@@ -254,7 +254,7 @@ class RunLog:
             )
         if existing is not None:
             _refuse_other_settings(folder, db_path, config)  # before the lease, whose row is a write
-        lease = acquire(folder)
+        lease = acquire(folder, config.to_json())
         connection: sqlite3.Connection | None = None
         try:
             connection = connect(db_path)
