@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import signal
+
 import numpy as np
 import pytest
 
@@ -215,3 +217,44 @@ def test_render_server_draws_the_pixels_the_world_would():
             assert np.array_equal(remote.table_mask, local.table_mask)
             assert np.array_equal(remote.image_from_table, homography)
         assert world.camera.pending == 0
+
+
+def test_the_render_server_leaves_ctrl_c_to_its_client():
+    """The server process has SIGINT blocked from its start, even as a fresh process's first child (a terminal's Ctrl-C reaches the whole group: the client alone handles it, no traceback)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = (
+        "import signal\n"
+        "from bootstrap.sim.render_server import RenderServer\n"
+        "server = RenderServer()\n"
+        "status = open(f'/proc/{server._process.pid}/status').read()\n"
+        "print(next(line for line in status.splitlines() if line.startswith('SigBlk:')).split()[1])\n"
+        "print(signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, set()))\n"
+        "server.close()\n"
+    )
+    root = Path(__file__).resolve().parent.parent
+    child = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+        env={**os.environ, "PYTHONPATH": str(root)},
+    )
+    assert child.returncode == 0, child.stderr
+    blocked, client_blocks = child.stdout.split()
+    assert int(blocked, 16) & (1 << (signal.SIGINT - 1))
+    assert client_blocks == "False"  # the client's own mask is restored
+
+
+def test_the_render_server_ends_quietly_when_its_client_is_gone():
+    """A client killed while a frame is drawn: the reply meets a broken pipe and the server returns, without a traceback."""
+    from bootstrap.sim.render_server import _serve
+
+    class DeadClient:
+        def recv(self):
+            return ("frame", 1, np.zeros(7), np.zeros((4, 4), np.float32), (8, 6), np.eye(3))  # scene 1 was never loaded
+
+        def send(self, message):
+            raise BrokenPipeError(32, "Broken pipe")
+
+    _serve(DeadClient())

@@ -18,8 +18,10 @@ from __future__ import annotations
 import atexit
 import multiprocessing
 import os
+import signal
 import tempfile
 from dataclasses import dataclass
+from multiprocessing import resource_tracker
 from pathlib import Path
 from typing import Any
 
@@ -56,7 +58,16 @@ class RenderServer:
         context = multiprocessing.get_context("spawn")
         self._conn, child = context.Pipe()
         self._process = context.Process(target=_serve, args=(child,), name="wipe-bootstrap-render", daemon=True)
-        self._process.start()
+        # A terminal's Ctrl-C goes to the whole process group; the server inherits SIGINT
+        # blocked (from its first instruction on, through its imports), so only the client
+        # sees it, unwinds and closes the server: no second traceback on the terminal.
+        # The resource tracker first: starting it unblocks SIGINT in this thread.
+        resource_tracker.ensure_running()
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            self._process.start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         child.close()
         self._scene_id = 0
         self._in_flight = 0
@@ -116,7 +127,11 @@ def render_server() -> RenderServer | None:
 
 
 def _serve(conn: Any) -> None:
-    """The server's loop (in the child process): build scenes, render frames, until the pipe closes."""
+    """The server's loop (in the child process): build scenes, render frames, until the pipe closes.
+
+    A client that died (SIGKILL) while a frame was drawn leaves a broken pipe for the
+    reply: the server then ends quietly, as at the end of its requests.
+    """
     from bootstrap.sim.bullet import pybullet
     from bootstrap.sim.camera import paint_dirt
 
@@ -162,7 +177,12 @@ def _serve(conn: Any) -> None:
                 rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
                 table_mask = np.asarray(segmentation).reshape(height, width) == table
                 painted = paint_dirt(rgb, table_mask, mass, image_from_grid, opacity=scene.dirt_opacity)
-                conn.send(("frame", painted, table_mask))
+                reply = ("frame", painted, table_mask)
             except Exception as error:  # reported to the caller, who raises it
-                if kind == "frame":
-                    conn.send(("error", f"{type(error).__name__}: {error}"))
+                if kind != "frame":
+                    continue
+                reply = ("error", f"{type(error).__name__}: {error}")
+            try:
+                conn.send(reply)
+            except OSError:  # the client is gone
+                return
