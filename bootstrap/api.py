@@ -129,7 +129,7 @@ def run_campaign(
         calibration = shipped_with_file(calibration)
     check_objects(ids, config, calibration, catalog_option)
     run = Path(run)
-    _check_campaign_run(run)
+    _check_campaign_run(run, ids)
     started = time.perf_counter()
     with open_cycle(run, specs, seed, config, calibration) as cycle:
         with campaign_progress(len(ids), enabled=progress) as report:
@@ -138,8 +138,13 @@ def run_campaign(
     return campaign_summary(run, rows, time.perf_counter() - started)
 
 
-def _check_campaign_run(run: Path) -> None:
-    """`BadInput` in one line when ``run`` holds a run a campaign cannot resume: a paper-3 (mtrnn) one, an unreadable one."""
+def _check_campaign_run(run: Path, objects: Sequence[str]) -> None:
+    """`BadInput` in one line when ``run`` holds a run a campaign of ``objects`` cannot resume.
+
+    A paper-3 (mtrnn) run, an unreadable one, or one with an unfinished object that
+    ``objects`` would not resume first (`bootstrap.cycle.results.check_order`).
+    """
+    from bootstrap.cycle.results import check_order
     from bootstrap.learned.keys import check_run_kind
     from bootstrap.runlog import RunLog
 
@@ -147,6 +152,7 @@ def _check_campaign_run(run: Path) -> None:
     if existing is not None:
         with existing:
             check_run_kind(run, existing.config.sensor, paper3=False, writer=True)
+            check_order(existing, objects)
 
 
 def run_sweep(

@@ -71,3 +71,46 @@ def test_reading_a_run_loads_no_simulator_and_no_scientific_stack():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True).stdout
     assert out.strip() == "[]"
+
+
+def _run_with_an_unfinished_object(run: Path) -> None:
+    """A default-settings run (seed 0) where sponge_s is done and foam (iteration 2) was killed after its explore stage."""
+    from bootstrap.catalog import load_catalog
+    from bootstrap.cycle.engine import run_config
+    from bootstrap.runlog import RunLog
+
+    with RunLog.open(run, run_config(load_catalog(), 0, ExperimentConfig())) as log:
+        for stage in ("ground_action", "explore", "experiment", "ground", "model", "execution"):
+            log.record_stage("sponge_s", 1, stage, {})
+        log.record_stage("foam", 2, "explore", {})
+
+
+@pytest.mark.parametrize("objects", [["metal_can"], ["sponge_s", "metal_can", "foam"]], ids=["cycle", "campaign"])
+def test_a_resume_that_would_start_an_object_before_the_unfinished_one_is_refused_and_writes_nothing(tmp_path, objects):
+    """Resuming in another order (a new object before the one killed mid-way) is one line naming both and the way out; the run is left byte for byte."""
+    run = tmp_path / "run"
+    _run_with_an_unfinished_object(run)
+    before = {path.name: path.read_bytes() for path in run.rglob("*") if path.is_file()}
+    expected = (
+        f"run {run}: foam (iteration 2) is unfinished; finish it before starting metal_can "
+        f"(bootstrap cycle foam --run {run}, or foam first in --objects)"
+    )
+    with pytest.raises(BadInput, match=expected.replace("(", r"\(").replace(")", r"\)")):
+        api.run_campaign(run, objects=objects)
+    assert {path.name: path.read_bytes() for path in run.rglob("*") if path.is_file()} == before
+
+
+def test_the_learning_cycle_itself_never_starts_an_object_before_the_unfinished_one(tmp_path):
+    """Under the lease too (the API's engine, not only the CLI's check): the unfinished object or a done one may go, a new one may not."""
+    from bootstrap.catalog import load_catalog
+    from bootstrap.cycle.engine import open_cycle
+    from bootstrap.cycle.results import check_order
+
+    run = tmp_path / "run"
+    _run_with_an_unfinished_object(run)
+    with open_cycle(run, load_catalog(), 0) as cycle:
+        for allowed in (["sponge_s"], ["foam"], ["sponge_s", "foam", "metal_can"], ["foam", "metal_can"]):
+            check_order(cycle.ctx.log, allowed)
+        with pytest.raises(BadInput, match="foam \\(iteration 2\\) is unfinished; finish it before starting metal_can"):
+            cycle.run_object("metal_can")
+        assert not cycle.ctx.log.stages(object="metal_can")

@@ -27,7 +27,7 @@ from bootstrap.cycle.records import (
     HapticCalibrationRecord,
     ObjectResult,
 )
-from bootstrap.cycle.results import finished_objects, iteration_of
+from bootstrap.cycle.results import check_order, finished_objects, iteration_of
 from bootstrap.cycle.stages import OBJECT_STAGES, CycleContext, GroundActionStage
 from bootstrap.errors import BadInput
 from bootstrap.experiments.haptic_calibration import check_calibration
@@ -99,6 +99,7 @@ class LearningCycle:
     def run_object(self, object_id: str) -> dict[str, Any]:
         """Run (or resume) every stage of one object; returns its table row."""
         log = self.ctx.log
+        check_order(log, [object_id])
         if not log.has_stage(REFERENCE_OBJECT, 1, GroundActionStage.name):
             self._run(GroundActionStage(), REFERENCE_OBJECT, 1)
         iteration = self.iteration_of(object_id)

@@ -37,6 +37,35 @@ def finished_objects(log: RunLog) -> list[str]:
     return log.objects_done(ExecutionRecord.STAGE)
 
 
+def check_order(log: RunLog, objects: Sequence[str]) -> None:
+    """`BadInput` when taking ``objects`` in order would start an object while an earlier one is unfinished.
+
+    An object is started once its explore stage is logged and finished once its execution
+    is.  Every stage learns from all the samples logged so far, so a started object
+    resumed after a later one would learn from a later iteration, and the later one
+    without it: the run would equal no uninterrupted run.  The first of ``objects`` that
+    is not done must therefore be the unfinished one, if there is one.
+    """
+    done = set(finished_objects(log))
+    started: list[str] = []
+    for record in log.stages(stage=ExploreRecord.STAGE):
+        if record.object not in started:
+            started.append(record.object)
+    unfinished = [object_id for object_id in started if object_id not in done]
+    if not unfinished:
+        return
+    first = unfinished[0]
+    following = next((object_id for object_id in objects if object_id not in done), None)
+    if following is None or following == first:
+        return
+    run = log.run_dir
+    raise BadInput(
+        f"run {run}: {first} (iteration {started.index(first) + 1}) is unfinished; finish it before "
+        f"starting {following} (bootstrap cycle {first} --run {run}, or {first} first in --objects), "
+        "so that every iteration learns only from the ones before it"
+    )
+
+
 def object_results(log: RunLog) -> list[ObjectResult]:
     """Every finished object's records, in run order."""
     return [ObjectResult.load(log, obj, iteration_of(log, obj)) for obj in finished_objects(log)]
