@@ -515,6 +515,26 @@ def test_damaged_database_is_bad_input_and_kept(run_dir: Path, contents: bytes |
     assert sorted(p.name for p in run_dir.iterdir()) == ["log.sqlite"]
 
 
+def test_a_log_damaged_inside_is_bad_input_for_writer_and_readers_and_kept(run_dir: Path) -> None:
+    """A run log with a garbled page (not a kill's doing: a disk, a copy) is refused before anything writes to it, by readers too."""
+    with RunLog.open(run_dir, make_config()) as log:
+        for index in range(12):
+            log.record_stage("sponge_s", index + 1, "experiment", {"note": "x" * 3000, "index": index})
+    db_path = run_dir / "log.sqlite"
+    data = bytearray(db_path.read_bytes())
+    page = 4096
+    assert len(data) >= 8 * page
+    data[len(data) - 2 * page : len(data) - 2 * page + 512] = b"\xff" * 512  # one page of the stages' payloads
+    db_path.write_bytes(bytes(data))
+    for open_log in (lambda: RunLog.open(run_dir, make_config()), lambda: RunLog.read(run_dir)):
+        with pytest.raises(BadInput) as error:
+            open_log().close()
+        assert str(error.value).startswith(f"{db_path}: not a usable run log")
+        assert "nothing was deleted" in str(error.value)
+        assert db_path.read_bytes() == bytes(data)
+    assert sorted(p.name for p in run_dir.iterdir()) == ["log.sqlite", "telemetry"]
+
+
 def test_missing_run_without_create_is_bad_input(run_dir: Path) -> None:
     """Opening a run that does not exist with create=False fails and creates nothing."""
     with pytest.raises(BadInput, match="does not exist"):

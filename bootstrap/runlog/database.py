@@ -235,7 +235,7 @@ def prepare_folder(folder: Path, config_json: str | None = None) -> None:
     connection = connect(db_path)
     try:
         with reported_as_damage(db_path):
-            _check_tables(connection, db_path, _tables(connection))
+            check_schema(connection, db_path)
             mode = connection.execute("PRAGMA journal_mode=WAL").fetchone()[0]
         if str(mode).lower() != "wal":
             raise damaged(db_path, f"journal mode {mode!r} could not be set to WAL")
@@ -348,9 +348,22 @@ def connect_read_only(db_path: Path) -> sqlite3.Connection:
 
 
 def check_schema(connection: sqlite3.Connection, db_path: Path) -> None:
-    """Check, without writing, that the database holds a run log's schema."""
+    """Check, without writing, that the database holds a run log's schema, every page of it intact."""
     with reported_as_damage(db_path):
         _check_tables(connection, db_path, _tables(connection))
+        _check_pages(connection, db_path)
+
+
+def _check_pages(connection: sqlite3.Connection, db_path: Path) -> None:
+    """`damaged` unless SQLite's ``quick_check`` finds every page well formed (a run log is small: milliseconds).
+
+    A garbled or truncated page is not something a kill leaves (SQLite's journal covers
+    that); it is found here, before a writer changes anything, not when a query meets it.
+    """
+    problems = [row[0] for row in connection.execute("PRAGMA quick_check").fetchall()]
+    if problems != ["ok"]:
+        shown = "; ".join(problems[:2]) + (f" and {len(problems) - 2} more" if len(problems) > 2 else "")
+        raise damaged(db_path, f"integrity check: {shown}")
 
 
 def _check_tables(connection: sqlite3.Connection, db_path: Path, tables: set[str]) -> None:
