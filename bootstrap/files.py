@@ -15,6 +15,7 @@ itself is refused.  A reader sees the old file or the new one, never half of one
 from __future__ import annotations
 
 import os
+import re
 import secrets
 import shutil
 import stat
@@ -71,6 +72,11 @@ def make_output_dir(option: str, path: Path) -> Path:
 def temporary_name(name: str) -> str:
     """A fresh unguessable name beside ``name`` (hidden, ``.tmp``)."""
     return f".{name}.{secrets.token_hex(8)}.tmp"
+
+
+def is_temporary_of(entry: str, name: str) -> bool:
+    """Whether ``entry`` is a `temporary_name` of ``name`` (one a kill left before its rename)."""
+    return re.fullmatch(rf"\.{re.escape(name)}\.[0-9a-f]{{16}}\.tmp", entry) is not None
 
 
 def _open_folder(folder: Path, follow_link: bool) -> int:

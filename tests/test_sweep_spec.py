@@ -156,6 +156,23 @@ def test_only_added_seeds_are_accepted_on_the_same_folder(tmp_path):
     assert spec_differences(first.spec, first.spec) == []
 
 
+def test_a_sweep_killed_as_it_wrote_its_first_manifest_starts_again_in_its_folder(tmp_path):
+    """The temporary a kill leaves beside a manifest not yet renamed into place does not make the folder foreign; other hidden files still do."""
+    from bootstrap.files import temporary_name
+
+    spec = spec_of('[grid]\nseed = [0]')
+    (tmp_path / "killed").mkdir()
+    (tmp_path / "killed" / temporary_name(MANIFEST_NAME)).write_text('{"half": ')
+    open_sweep(tmp_path / "killed", spec, points(spec))
+    assert read_manifest(tmp_path / "killed").points[0]["run"] == "runs/seed-0"
+    for planted in (".sweep.json.tmp", ".sweep.json.0123456789abcdef.tmp.x", ".log.sqlite.0123456789abcdef.tmp"):
+        folder = tmp_path / planted.replace(".", "_")
+        folder.mkdir()
+        (folder / planted).write_text("")
+        with pytest.raises(BadInput, match="not empty"):
+            open_sweep(folder, spec, points(spec))
+
+
 def test_a_new_folder_must_be_empty_and_the_manifest_is_json(tmp_path):
     """A sweep starts only in a new or empty folder; its manifest records the spec and each point's run folder."""
     (tmp_path / "busy").mkdir()

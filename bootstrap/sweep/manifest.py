@@ -31,7 +31,7 @@ from typing import Any
 from bootstrap import __version__
 from bootstrap.cycle.results import finished_objects
 from bootstrap.errors import BadInput
-from bootstrap.files import write_atomically
+from bootstrap.files import is_temporary_of, write_atomically
 from bootstrap.records import RecordError, from_jsonable
 from bootstrap.runlog import DATABASE_NAME, RunLog
 from bootstrap.runlog.database import connect_read_only
@@ -186,7 +186,8 @@ def open_sweep(sweep_dir: Path, spec: SweepSpec, points: list[Point]) -> Manifes
         known = {entry["name"] for entry in manifest.points}
         manifest.points += [entry for entry in entries if entry["name"] not in known]
     else:
-        if any(sweep_dir.iterdir() if sweep_dir.is_dir() else ()):
+        left = [entry for entry in (os.listdir(sweep_dir) if sweep_dir.is_dir() else ()) if not is_temporary_of(entry, MANIFEST_NAME)]
+        if left:  # a first manifest's temporary, left by a kill before its rename, is no one else's file
             raise BadInput(f"--out {sweep_dir}: exists, is not empty and holds no {MANIFEST_NAME}: choose an empty or new folder")
         sweep_dir.mkdir(parents=True, exist_ok=True)
         manifest = Manifest(uuid.uuid4().hex, requested, spec.source, __version__, entries, {}, time.time())
