@@ -402,3 +402,33 @@ def test_the_period_bound_is_the_same_for_wipe_and_a_sweep(tmp_path, run):
         spec_of(f"[fixed]\ncycle.max_periods = {MAX_PERIODS + 1}")
     result = run(["wipe", "sponge_s", "--periods", str(MAX_PERIODS + 1)], tmp_path)
     assert result.returncode == 2 and f"<= {MAX_PERIODS}" in result.stderr, result.stderr
+
+
+def test_a_worker_orphaned_mid_task_leaves_once_its_task_has_unwound():
+    """The driver SIGKILLed while a worker runs a point: the watchdog interrupts the task and, once it has unwound, ends the worker (it used to wait for a next task forever)."""
+    import subprocess
+    import sys
+    import textwrap
+
+    code = textwrap.dedent(
+        """
+        import os, threading, time
+        from bootstrap.sweep import local
+        local._worker.update(busy=True)
+        local._start_worker(threading.Event(), os.getppid() + 1_000_000)  # a parent that is not ours: orphaned at once
+        try:
+            for _ in range(300):
+                time.sleep(0.1)  # the task: a campaign, which returns to Python between its simulation steps
+        except KeyboardInterrupt:
+            local._worker["busy"] = False  # its run log rolled back and released
+            print("interrupted", flush=True)
+        time.sleep(30)  # the pool's worker loop, waiting for a next task that never comes
+        print("still here")
+        """
+    )
+    root = Path(__file__).resolve().parent.parent
+    child = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=20,
+        env={**__import__("os").environ, "PYTHONPATH": str(root)},
+    )
+    assert child.stdout.split() == ["interrupted"] and child.returncode == 0, (child.stdout, child.stderr)

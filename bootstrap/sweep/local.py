@@ -17,6 +17,7 @@ import multiprocessing
 import os
 import signal
 import threading
+import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Callable, Sequence
@@ -33,14 +34,20 @@ _worker: dict[str, object] = {}
 
 
 def _watch_parent(stop, parent_pid: int) -> None:
-    """Interrupt this worker's task when the sweep stops or its parent is gone; leave when idle and orphaned."""
+    """Interrupt this worker's task when the sweep stops or its parent is gone; leave when idle and orphaned.
+
+    An orphan whose task was interrupted leaves once the task has unwound (its run log
+    rolled back and released): no parent will ever send it another task.
+    """
     while not stop.wait(POLL_S):
         if os.getppid() != parent_pid:
             break
     if _worker.get("busy"):
         _thread.interrupt_main(signal.SIGTERM)
-    elif os.getppid() != parent_pid:
-        os._exit(0)
+    while os.getppid() != parent_pid:
+        if not _worker.get("busy"):
+            os._exit(0)
+        time.sleep(POLL_S)
 
 
 def _interrupted(signum, frame) -> None:
