@@ -99,6 +99,7 @@ _NUMBER_KEYS: tuple[str, ...] = REQUIRED_KEYS[3:]
 _ID_PATTERN = re.compile(r"[a-z0-9][a-z0-9_]{0,99}")
 """A file's stem: it becomes the object of run-log stage keys (`bootstrap.seeding.NAME_PATTERN`)."""
 
+
 def is_entry_id(text: Any) -> bool:
     """Whether ``text`` is a valid catalog id (an object's or a target's file stem)."""
     return isinstance(text, str) and _ID_PATTERN.fullmatch(text) is not None

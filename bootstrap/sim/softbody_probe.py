@@ -80,6 +80,7 @@ def _measurable_range() -> str:
     low, high = (_sci(e) for e in PROBE_MODULUS_RANGE_PA)
     return f"the probe measures bodies from about {low} Pa (spheres and thin walls from about {_sci(SPHERE_MIN_MODULUS_PA)} Pa) to {high} Pa"
 
+
 NEARLY_INCOMPRESSIBLE_POISSON = 0.49
 """Poisson ratios above this make the Neo-Hookean body's lambda so large that the probe's FEM
 collapses (an 80 mm cube at 1e5 Pa: measured at 0.49, collapsed at 0.499)."""
