@@ -72,11 +72,12 @@ def _hints(cls: type) -> dict[str, Any]:
     return typing.get_type_hints(cls)
 
 
-def _describe(value: Any) -> str:
-    if isinstance(value, (datetime.date, datetime.time)):  # as TOML writes it (datetime is a date too)
-        return value.isoformat()
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
+def describe(value: Any, limit: int = 40) -> str:
+    """``value`` for a message: its repr (a date or time as TOML writes it), cut to ``limit`` characters."""
+    dated = isinstance(value, (datetime.date, datetime.time))  # a datetime is a date too
+    text = value.isoformat() if dated else repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
 
 
 def _convert(kind: Any, data: Any, where: str) -> Any:
@@ -85,7 +86,7 @@ def _convert(kind: Any, data: Any, where: str) -> Any:
         return data
     if kind is type(None):
         if data is not None:
-            raise RecordError(f"{where}: expected null, got {_describe(data)}")
+            raise RecordError(f"{where}: expected null, got {describe(data)}")
         return None
     if origin in (Union, types.UnionType):
         options = typing.get_args(kind)
@@ -97,36 +98,36 @@ def _convert(kind: Any, data: Any, where: str) -> Any:
                 return _convert(option, data, where)
             except RecordError as error:
                 errors.append(str(error))
-        raise RecordError(errors[0] if len(errors) == 1 else f"{where}: {_describe(data)} fits none of {kind}")
+        raise RecordError(errors[0] if len(errors) == 1 else f"{where}: {describe(data)} fits none of {kind}")
     if kind is bool:
         if not isinstance(data, bool):
-            raise RecordError(f"{where}: expected true or false, got {_describe(data)}")
+            raise RecordError(f"{where}: expected true or false, got {describe(data)}")
         return data
     if kind is int:
         if isinstance(data, bool) or not isinstance(data, int):
-            raise RecordError(f"{where}: expected an integer, got {_describe(data)}")
+            raise RecordError(f"{where}: expected an integer, got {describe(data)}")
         return data
     if kind is float:
         if isinstance(data, bool) or not isinstance(data, (int, float)):
-            raise RecordError(f"{where}: expected a number, got {_describe(data)}")
+            raise RecordError(f"{where}: expected a number, got {describe(data)}")
         try:
             return float(data)
         except OverflowError:  # an integer beyond any float
-            raise RecordError(f"{where}: expected a finite number, got {_describe(data)}") from None
+            raise RecordError(f"{where}: expected a finite number, got {describe(data)}") from None
     if kind is str:
         if not isinstance(data, str):
-            raise RecordError(f"{where}: expected a string, got {_describe(data)}")
+            raise RecordError(f"{where}: expected a string, got {describe(data)}")
         return data
     if isinstance(kind, type) and issubclass(kind, enum.Enum):
         try:
             return kind(data)
         except ValueError:
             allowed = ", ".join(str(member.value) for member in kind)
-            raise RecordError(f"{where}: {_describe(data)} is not one of {allowed}") from None
+            raise RecordError(f"{where}: {describe(data)} is not one of {allowed}") from None
     if origin is tuple:
         args = typing.get_args(kind)
         if not isinstance(data, (list, tuple)):
-            raise RecordError(f"{where}: expected an array, got {_describe(data)}")
+            raise RecordError(f"{where}: expected an array, got {describe(data)}")
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_convert(args[0], item, f"{where}[{i}]") for i, item in enumerate(data))
         if len(data) != len(args):
@@ -135,26 +136,26 @@ def _convert(kind: Any, data: Any, where: str) -> Any:
     if origin is list:
         (arg,) = typing.get_args(kind)
         if not isinstance(data, list):
-            raise RecordError(f"{where}: expected an array, got {_describe(data)}")
+            raise RecordError(f"{where}: expected an array, got {describe(data)}")
         return [_convert(arg, item, f"{where}[{i}]") for i, item in enumerate(data)]
     if origin is dict:
         key_kind, value_kind = typing.get_args(kind)
         if not isinstance(data, dict):
-            raise RecordError(f"{where}: expected an object, got {_describe(data)}")
+            raise RecordError(f"{where}: expected an object, got {describe(data)}")
         return {
             _convert(key_kind, key, f"{where} key"): _convert(value_kind, value, f"{where}.{key}")
             for key, value in data.items()
         }
     if isinstance(kind, type) and hasattr(kind, "from_dict") and not issubclass(kind, Record):
         if not isinstance(data, dict):
-            raise RecordError(f"{where}: expected an object, got {_describe(data)}")
+            raise RecordError(f"{where}: expected an object, got {describe(data)}")
         try:
             return kind.from_dict(data)
         except (TypeError, ValueError, KeyError, BootstrapError) as error:
             raise RecordError(f"{where}: {error}") from None
     if dataclasses.is_dataclass(kind):
         if not isinstance(data, dict):
-            raise RecordError(f"{where}: expected an object, got {_describe(data)}")
+            raise RecordError(f"{where}: expected an object, got {describe(data)}")
         fields = {f.name: f for f in dataclasses.fields(kind) if f.init}
         unknown = sorted(set(data) - set(fields))
         if unknown:

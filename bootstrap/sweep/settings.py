@@ -20,7 +20,6 @@ which differs from the default config in one setting: the grasp-pose model is on
 from __future__ import annotations
 
 import dataclasses
-import datetime
 import difflib
 import re
 import typing
@@ -35,7 +34,7 @@ from bootstrap.catalog import TABLE_I_ORDER
 from bootstrap.cycle.config import ExperimentConfig
 from bootstrap.errors import BadInput
 from bootstrap.models.features import FEATURES
-from bootstrap.records import RecordError
+from bootstrap.records import RecordError, describe
 from bootstrap.seeding import stage_rng
 from bootstrap.sim.grasp import GraspPoseModel
 from bootstrap.surfaces import get_surface
@@ -78,13 +77,9 @@ def setting_keys() -> tuple[str, ...]:
     return (*OWN_KEYS, *ALIASES, *config_keys())
 
 
-_MAX_SHOWN_CHARS = 80
-
-
 def brief(value: Any) -> str:
-    """A spec's value for a message: its repr (a date or time as TOML writes it), cut at 80 characters."""
-    text = value.isoformat() if isinstance(value, (datetime.date, datetime.time)) else repr(value)
-    return text if len(text) <= _MAX_SHOWN_CHARS else text[: _MAX_SHOWN_CHARS - 3] + "..."
+    """A spec's value for a message: `bootstrap.records.describe`, cut at 80 characters."""
+    return describe(value, 80)
 
 
 def check_key(key: str, where: str) -> str:
@@ -155,9 +150,9 @@ def seed_values(value: Any, where: str) -> tuple[int, ...]:
     A range's bounds have at most 100 digits each (more could not even name a run folder).
     """
     if isinstance(value, str):
-        if re.fullmatch(r"\s*\d+\s*\.\.\s*\d+\s*", value) and not re.fullmatch(r"\s*\d{1,100}\s*\.\.\s*\d{1,100}\s*", value):
+        match = re.fullmatch(r"\s*(\d+)\s*\.\.\s*(\d+)\s*", value)
+        if match is not None and max(len(match[1]), len(match[2])) > 100:
             raise BadInput(f"{where}: seed = {brief(value)}: a bound of more than 100 digits")
-        match = re.fullmatch(r"\s*(\d{1,100})\s*\.\.\s*(\d{1,100})\s*", value)
         if match is None or int(match[1]) > int(match[2]):
             raise BadInput(f"{where}: seed = {brief(value)}: must be a list of integers >= 0 or a range \"A..B\" with A <= B")
         count = int(match[2]) - int(match[1]) + 1
