@@ -27,6 +27,13 @@ from bootstrap.records import Record
 TRUNCATION_SD = 2.0
 """Each component is a normal draw truncated at this many standard deviations."""
 
+MAX_OFFSET_SD_MM = 20.0
+"""The largest lateral and vertical spread a grasp may be given (mm): a sanity bound, as the
+other settings have; truncated at `TRUNCATION_SD`, 40 mm is about half a held object's width."""
+
+MAX_TILT_SD_DEG = 10.0
+"""The largest tilt spread a grasp may be given (degrees): a sanity bound, 20 degrees truncated."""
+
 
 @dataclass(frozen=True)
 class GraspOffset(Record):
@@ -74,10 +81,12 @@ class GraspPoseModel(Record):
     tilt_sd_deg: float = 0.75
 
     def __post_init__(self) -> None:
-        for name in ("lateral_sd_mm", "slip_sd_mm", "tilt_sd_deg"):
+        for name, most in (("lateral_sd_mm", MAX_OFFSET_SD_MM), ("slip_sd_mm", MAX_OFFSET_SD_MM),
+                           ("tilt_sd_deg", MAX_TILT_SD_DEG)):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ValueError(f"{name} = {value!r}: must be a finite number >= 0")
+            if (isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
+                    or not 0 <= value <= most):
+                raise ValueError(f"{name} = {value!r}: must be a finite number >= 0 and <= {most:g}")
 
     def draw(self, rng: np.random.Generator) -> GraspOffset:
         """One grasp: five truncated-normal components, in the order x, y, z, tilt x, tilt y."""

@@ -142,6 +142,9 @@ def parse_spec(data: Mapping[str, Any], source: str, base: Path) -> SweepSpec:
     # TOML reads a dotted key (cycle.max_periods = 4) as nested tables: back to dotted names.
     grid_table = flatten(data.get("grid", {}))
     fixed_table = flatten(data.get("fixed", {}))
+    if not grid_table and not fixed_table:  # an empty file would run the default campaign as a "sweep"
+        raise BadInput(f"{source}: no settings: give [grid] (for one, seed = \"0..4\") or [fixed] "
+                       "(write an example with `bootstrap sweep init FILE`)")
     grid: dict[str, tuple[Any, ...]] = {}
     for key, values in grid_table.items():
         where = f"{source} [grid]"
