@@ -29,18 +29,22 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator, Optional
 
-import typer
+try:  # the imports take about 0.2 s; a Ctrl-C in them has nothing to release and nothing written
+    import typer
 
-from typer import Abort
+    from typer import Abort
 
-try:  # Typer >= 0.25 vendors Click; its exceptions are not the installed click's
-    from typer._click.exceptions import NoArgsIsHelpError, UsageError
-except ImportError:  # pragma: no cover - older Typer on plain Click
-    from click.exceptions import NoArgsIsHelpError, UsageError
+    try:  # Typer >= 0.25 vendors Click; its exceptions are not the installed click's
+        from typer._click.exceptions import NoArgsIsHelpError, UsageError
+    except ImportError:  # pragma: no cover - older Typer on plain Click
+        from click.exceptions import NoArgsIsHelpError, UsageError
 
-from bootstrap.catalog import REFERENCE_OBJECT
-from bootstrap.errors import BadInput, BootstrapError
-from bootstrap.skills.limits import MAX_AMPLITUDE, MAX_PERIODS
+    from bootstrap.catalog import REFERENCE_OBJECT
+    from bootstrap.errors import BadInput, BootstrapError
+    from bootstrap.skills.limits import MAX_AMPLITUDE, MAX_PERIODS
+except KeyboardInterrupt:
+    print("bootstrap: interrupted", file=sys.stderr)
+    raise SystemExit(130) from None
 
 app = typer.Typer(
     name="bootstrap",

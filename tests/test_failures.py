@@ -195,6 +195,28 @@ def test_an_interrupt_of_a_command_without_a_run_exits_130(tmp_path):
     assert one_line(err) == "bootstrap: interrupted"
 
 
+def test_an_interrupt_while_the_command_starts_exits_130_in_one_line():
+    """Ctrl-C during the command's imports (its first 0.2 s): exit 130, one line, no traceback.
+
+    The interrupt is raised where the first heavy import would run, so the test does not race the clock.
+    """
+    starter = (
+        "import builtins, runpy, sys\n"
+        "real = builtins.__import__\n"
+        "def interrupted(name, *args, **kwargs):\n"
+        "    if name == 'typer':\n"
+        "        raise KeyboardInterrupt\n"
+        "    return real(name, *args, **kwargs)\n"
+        "builtins.__import__ = interrupted\n"
+        f"sys.argv = [{str(ROOT / 'cli.py')!r}, 'objects']\n"
+        f"runpy.run_path({str(ROOT / 'cli.py')!r}, run_name='__main__')\n"
+    )
+    result = subprocess.run([sys.executable, "-c", starter], env=ENV, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 130, result.stderr
+    assert one_line(result.stderr) == "bootstrap: interrupted"
+    assert result.stdout == ""
+
+
 # -- defect 2: a crashed holder in a pid namespace ------------------------------------
 
 
