@@ -105,8 +105,9 @@ def is_entry_id(text: Any) -> bool:
     return isinstance(text, str) and _ID_PATTERN.fullmatch(text) is not None
 
 
-_CONTROL_CHARACTER = re.compile(r"[\x00-\x1f\x7f-\x9f]")
-"""C0 and C1 control characters (newline, tab, the ESC of terminal codes), refused in names."""
+_CONTROL_CHARACTER = re.compile(r"[\x00-\x1f\x7f-\x9f\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+"""C0 and C1 control characters (newline, tab, the ESC of terminal codes) and Unicode's
+bidirectional marks and overrides (which reorder a table's text on screen), refused in names."""
 
 _MAX_PARSE_MESSAGE_CHARS = 120
 
@@ -540,7 +541,7 @@ def check_name(where: str, name: Any) -> str:
     if _CONTROL_CHARACTER.search(name):
         raise BadInput(
             f"{where}: name = {_show(name)}: must not hold a control character (newline, tab, "
-            "terminal escape code)"
+            "terminal escape code, bidirectional override)"
         )
     return name
 

@@ -222,6 +222,7 @@ BAD_CASES = [
     bad("size-wider-than-the-hand", {"shape": BOX, "size_mm": "[400, 60, 79]"}, "size_mm[0] = 400.0", "<= 300.0 mm"),
     bad("name-escape-code", {"name": '"can\\u001b[31m"'}, "name = ", "control character"),
     bad("name-newline", {"name": '"can\\nred"'}, "name = ", "control character"),
+    bad("name-bidi-override", {"name": '"can\\u202eder"'}, "name = ", "bidirectional override"),
     bad("modulus-integer-too-large-for-a-float", {"youngs_modulus_pa": "1" + "0" * 400},
         "youngs_modulus_pa = 1000", "must be a finite number"),
     bad("modulus-of-thousands-of-digits", {"youngs_modulus_pa": "1" + "0" * 5000},
