@@ -241,3 +241,22 @@ def test_cli_bad_input_in_a_fresh_process_has_no_traceback(tmp_path):
     )
     assert result.returncode == 2
     assert result.stderr.strip().splitlines() == ["bootstrap: TASK 'mop': must be one of absorb, collect, skim"]
+
+
+@pytest.mark.parametrize("tool", ["styrofoam_ball", "styrofoam_cube_s"])
+def test_a_stiff_tool_stays_on_the_table_while_it_slides(tool):
+    """Eq. (2) on the period-mean wrist force must not bounce a stiff tool at half the control rate.
+
+    With the paper's k_f the styrofoam tools' slides alternated +43 / -5 N every control
+    step, off the table every other sample (docs/decisions.md, "Haptic estimator").
+    """
+    world = World(CATALOG[tool], CONFIG, np.random.default_rng(0))
+    try:
+        stroke = Stroke(((CX - 0.06, CY - 0.03), (CX + 0.06, CY - 0.03)))
+        motion = execute_strokes(world, [stroke], CONFIG.table_top_z_m)
+    finally:
+        world.close()
+    slide = np.flatnonzero(motion.phase == 2)[10:]  # after the landing
+    normal = -motion.force_n[slide, 2]
+    assert np.mean(normal < 5.0) < 0.02
+    assert np.all(np.abs(normal - 25.0) < 10.0)

@@ -39,7 +39,19 @@ class StrokeParameters:
     Attributes
     ----------
     force_target_n : f0 of eq. (2), the paper's 25 N.
-    surface_gain_m_s_n : k_f of eq. (2) (as `bootstrap.skills.wiping.WipeParameters`).
+    surface_gain_m_s_n : k_f of eq. (2) (as `bootstrap.skills.wiping.WipeParameters`), for
+        tools whose contact damping c keeps k_f c <= ``max_damping_gain``; a stiffer tool
+        slides with k_f = max_damping_gain / c (see `_Vertical`).
+    max_damping_gain : bound on k_f c.  The wrist force is read as its mean over each
+        control period, and eq. (2)'s own step dz moves the tool at dz / dt on average
+        over the next one, so that reading carries a damping force c dz / dt = k_f c
+        (|f| - f0) against the correction.  With the paper's k_f (0.004) the tools of
+        k_f c >= 0.361 bounced at half the control rate (+43 / -5 N on alternate samples,
+        off the table every other one: the toilet roll, the cardboard box, the styrofoam
+        ball and cubes), those of <= 0.335 (the metal can and every softer tool) did not.
+        The bound is that measured onset with some margin, not a derived limit (a linear
+        loop would ring only near 1; the tool leaving the table breaks it sooner): a third
+        lowers the can's k_f by 0.3 % and keeps every softer tool's.
     contact_force_n : touch: the guarded approach stops at this normal force, and below
         it (for a few steps) the force counts as lost; the estimator's f_contact.
     approach_speed_m_s, lift_speed_m_s : vertical speeds of the guarded approach (and
@@ -60,6 +72,7 @@ class StrokeParameters:
     force_target_n: float = WipeParameters.force_target_n
     surface_gain_m_s_n: float = WipeParameters.surface_gain_m_s_n
     contact_force_n: float = WipeParameters.contact_threshold_n
+    max_damping_gain: float = 1.0 / 3.0
     approach_speed_m_s: float = 0.7
     lift_speed_m_s: float = 0.5
     slide_speed_m_s: float = 0.08
@@ -166,7 +179,8 @@ class _Vertical:
       the transit through light contact (pressing, but well above the contact plane)
       short;
     * regulate: eq. (2) of learn-to-wipe on the wrist force's norm, as there: up while
-      the force exceeds f0 (a push saturates it and lifts the tool off), down while below;
+      the force exceeds f0 (a push saturates it and lifts the tool off), down while below,
+      with k_f lowered for a stiff tool (`StrokeParameters.max_damping_gain`);
       back to approach once the force has been lost for ``lost_steps`` control steps
       (one low sample is the rebound of a landing, not a loss);
     * hold: the tool's centre is past the surface's edge (skim, ``over_surface`` False):
@@ -176,9 +190,15 @@ class _Vertical:
 
     lost_steps = 3
 
-    def __init__(self, params: StrokeParameters, dt_s: float, tool_stiffness_n_m: float, z_top_m: float) -> None:
+    def __init__(
+        self, params: StrokeParameters, dt_s: float, tool_stiffness_n_m: float, z_top_m: float,
+        tool_damping_n_s_m: float = 0.0,
+    ) -> None:
         self.params, self.dt, self.k_tool, self.z_top = params, dt_s, tool_stiffness_n_m, z_top_m
         self.mode, self.speed, self.press_to, self.lost = "approach", 0.0, 0.0, 0
+        self.gain = params.surface_gain_m_s_n
+        if self.gain * tool_damping_n_s_m > params.max_damping_gain:
+            self.gain = params.max_damping_gain / tool_damping_n_s_m
 
     def update(self, z_m: float, force_n: np.ndarray, over_surface: bool = True) -> float:
         """The next z command (m) after a step that read ``force_n`` (3,)."""
@@ -195,7 +215,7 @@ class _Vertical:
             self.mode = "regulate" if self.lost == 0 else "approach"
         if self.mode == "hold":
             # Eq. (2) may only lift the tool here (a push, or more force than f0).
-            z_m += max(params.surface_gain_m_s_n * (float(np.linalg.norm(force_n)) - f0), 0.0) * dt
+            z_m += max(self.gain * (float(np.linalg.norm(force_n)) - f0), 0.0) * dt
         elif self.mode == "approach":
             self.speed = min(params.approach_speed_m_s, self.speed + params.acceleration_m_s2 * dt)
             z_m -= self.speed * dt
@@ -208,7 +228,7 @@ class _Vertical:
             if z_m <= self.press_to + 1e-9:
                 self.mode = "regulate"
         elif self.mode == "regulate":
-            z_m += params.surface_gain_m_s_n * (float(np.linalg.norm(force_n)) - f0) * dt
+            z_m += self.gain * (float(np.linalg.norm(force_n)) - f0) * dt
         return min(z_m, self.z_top)
 
 
@@ -238,7 +258,8 @@ def execute_strokes(
     (`bootstrap.sim.world.World.filtered_wrist_force`).  ``surface_z_m`` is the height
     of the surface the robot was told to wipe (travel height = surface + clearance); the
     contact itself is found by the guarded approach (`_Vertical`), whose press depth
-    uses the tool's contact stiffness (the robot knows its tool's compliance).  With
+    uses the tool's contact stiffness and eq. (2)'s gain its damping (the robot knows
+    its tool's compliance).  With
     ``surface_region`` (skim) the tool never moves down once its centre has passed the
     region's edge (`_Vertical`'s hold).
     """
@@ -274,7 +295,7 @@ def execute_strokes(
 
     for index, stroke in enumerate(strokes):
         straight(np.array([*stroke.path_xy_m[0], z_air]), params.travel_speed_m_s, PHASE_TRAVEL, index)
-        vertical = _Vertical(params, dt, stiffness, z_air)
+        vertical = _Vertical(params, dt, stiffness, z_air, world.compliance.damping_n_s_m)
         while vertical.mode != "regulate":
             command[2] = vertical.update(command[2], step(PHASE_APPROACH, index, False))
             if command[2] < z_air - params.max_descent_m:
