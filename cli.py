@@ -439,13 +439,16 @@ def table_command(
 ) -> None:
     """Print the results table (Table I and more) of a run from its log."""
     run_dir = _run_dir(run)
-    from bootstrap.cycle.results import TABLE_COLUMNS, table_rows
+    from bootstrap.cycle.results import TABLE_COLUMNS, missing_note, table_rows
     from bootstrap.report.table import format_table
 
     _format(fmt)
     with _read_run(run_dir, paper3=False) as log, log.decoding():
         rows = table_rows(log)
+        note = missing_note(log)
     print(format_table(rows, TABLE_COLUMNS, fmt))
+    if note:
+        _notify(note)
 
 
 @app.command("plot")
@@ -455,13 +458,18 @@ def plot_command(
 ) -> None:
     """Write the run's figures: force and dirt per phase (Fig. 5), predictions against measurements, dirt fields."""
     run_dir = _run_dir(run)
-    _read_run(run_dir, paper3=False).close()
+    from bootstrap.cycle.results import missing_note
+
+    with _read_run(run_dir, paper3=False) as log:
+        note = missing_note(log)
     from bootstrap.files import check_output_dir
     from bootstrap.report.plots import plot_run
 
     target = check_output_dir("--out", out if out is not None else run_dir / "plots")
     for path in plot_run(run_dir, target):
         print(path)
+    if note:
+        _notify(note)
 
 
 @app.command("evaluate")
@@ -477,11 +485,15 @@ def evaluate_command(
     if features is not None:
         _features(features)
     from bootstrap.cycle.evaluation import evaluate_run
+    from bootstrap.cycle.results import missing_note
     from bootstrap.report.evaluation import evaluation_text
 
     with _read_run(run_dir, paper3=False) as log, log.decoding():
         evaluation = evaluate_run(log, features)
+        note = missing_note(log)
     print(json.dumps(evaluation.to_dict()) if as_json else evaluation_text(evaluation))
+    if note:
+        _notify(note)
 
 
 @app.command("haptic")

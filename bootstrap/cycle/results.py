@@ -23,10 +23,7 @@ TABLE_COLUMNS = ("object", "h_mm", "s", "a_hat", "a", "d_hat", "d", "d_truth", "
 
 def iteration_of(log: RunLog, object_id: str) -> int:
     """The object's iteration in a run: its place in the run's order (from 1; the next one if not started)."""
-    started: list[str] = []
-    for record in log.stages(stage=ExploreRecord.STAGE):
-        if record.object not in started:
-            started.append(record.object)
+    started = started_objects(log)
     if object_id in started:
         return started.index(object_id) + 1
     return len(started) + 1
@@ -35,6 +32,44 @@ def iteration_of(log: RunLog, object_id: str) -> int:
 def finished_objects(log: RunLog) -> list[str]:
     """Objects whose last stage is logged, in the order they were run."""
     return log.objects_done(ExecutionRecord.STAGE)
+
+
+def started_objects(log: RunLog) -> list[str]:
+    """Objects whose explore stage is logged, in the order they were started."""
+    started: list[str] = []
+    for record in log.stages(stage=ExploreRecord.STAGE):
+        if record.object not in started:
+            started.append(record.object)
+    return started
+
+
+def unfinished_objects(log: RunLog) -> list[str]:
+    """Objects started (explore logged) but not finished (no execution), in run order: a run stopped part-way, or one still running."""
+    done = set(finished_objects(log))
+    return [object_id for object_id in started_objects(log) if object_id not in done]
+
+
+def missing_note(log: RunLog) -> str | None:
+    """One line for a reader of a run whose output leaves something out (None when every started object is finished).
+
+    The results table, the evaluation and the figures hold finished objects only; a run
+    killed part-way (or still running) has a started object that is in none of them, and
+    a run with nothing started yet has no row at all.  The line says which, so that a
+    short table is never silently short.
+    """
+    started = started_objects(log)
+    unfinished = unfinished_objects(log)
+    run = log.run_dir
+    if not started:
+        return f"run {run}: no object started yet, nothing to show"
+    if not unfinished:
+        return None
+    names = ", ".join(f"{o} (iteration {started.index(o) + 1})" for o in unfinished)
+    finished = len(started) - len(unfinished)
+    return (
+        f"run {run}: {names} started but not finished, left out ({finished} finished object"
+        f"{'' if finished == 1 else 's'} shown); the campaign is still running or was stopped: running it again resumes"
+    )
 
 
 def check_order(log: RunLog, objects: Sequence[str]) -> None:
@@ -47,10 +82,7 @@ def check_order(log: RunLog, objects: Sequence[str]) -> None:
     is not done must therefore be the unfinished one, if there is one.
     """
     done = set(finished_objects(log))
-    started: list[str] = []
-    for record in log.stages(stage=ExploreRecord.STAGE):
-        if record.object not in started:
-            started.append(record.object)
+    started = started_objects(log)
     unfinished = [object_id for object_id in started if object_id not in done]
     if not unfinished:
         return

@@ -21,6 +21,7 @@ from bootstrap.catalog import REFERENCE_OBJECT  # noqa: E402
 from bootstrap.cycle.engine import experiment_config  # noqa: E402
 from bootstrap.cycle.results import object_results  # noqa: E402
 from bootstrap.cycle.records import ExecutionRecord, ExperimentRecord, GroundActionRecord, PeriodSummary  # noqa: E402
+from bootstrap.errors import BadInput  # noqa: E402
 from bootstrap.files import make_output_dir  # noqa: E402
 from bootstrap.report.figures import save_figure, short_label  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
@@ -57,6 +58,8 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
     with RunLog.read(run_dir) as log, log.decoding():
         force_target_n = experiment_config(log).wipe.force_target_n
         results = object_results(log)
+        if not results:
+            raise BadInput(f"run {run_dir}: no object finished yet; nothing to plot")
         learning = log.load_telemetry(REFERENCE_OBJECT, 1, GroundActionRecord.STAGE) or {}
         data = []
         for result in results:
