@@ -75,3 +75,48 @@ def test_plot_of_a_run_with_nothing_finished_is_refused_and_writes_nothing(tmp_p
     assert result.returncode == 2
     assert result.stderr == f"bootstrap: run {folder}: no object finished yet; nothing to plot\n"
     assert not (tmp_path / "plots").exists()
+
+
+def test_the_prediction_panel_says_why_it_is_empty_and_keeps_a_lone_point_off_its_frame():
+    """No a_hat (a run of one or two objects): a text says why; one point: strictly inside equal limits, the diagonal y = x across them."""
+    import matplotlib.pyplot as plt
+
+    from bootstrap.report.plots import _prediction_panel
+
+    fig, (empty, single) = plt.subplots(1, 2)
+    _prediction_panel(empty, [(None, 0.97, "sponge_s"), (None, 0.86, "foam")], "a_hat", "a", "amplitude")
+    assert any("no a_hat yet" in text.get_text() for text in empty.texts) and not empty.collections
+    _prediction_panel(single, [(0.897, 0.858, "foam")], "a_hat", "a", "amplitude")
+    (x_lo, x_hi), (y_lo, y_hi) = single.get_xlim(), single.get_ylim()
+    assert (x_lo, x_hi) == (y_lo, y_hi)
+    assert x_lo < 0.858 < 0.897 < x_hi
+    diagonal = single.lines[0]
+    assert list(diagonal.get_xdata()) == list(diagonal.get_ydata()) == [x_lo, x_hi]
+    plt.close(fig)
+
+
+def test_a_phase_has_one_colour_in_the_force_and_the_dirt_panel():
+    """As `plot` draws them (learning, which has no dirt readings, first): a phase's force curve and its sensors' dirt curves share one colour; the phases differ."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from bootstrap.cycle.records import PeriodSummary
+    from bootstrap.report.plots import _phase
+
+    periods = tuple(PeriodSummary(1.0, 25.0, 1.0, 0.5 - 0.1 * i, dirt_camera=None, dirt_haptic=0.4 - 0.1 * i) for i in range(3))
+    arrays = {}
+    for prefix in ("learning", "main", "execution"):
+        arrays.update({f"{prefix}_t_s": np.arange(30) * 0.1, f"{prefix}_force_n": np.ones((30, 3)), f"{prefix}_period": np.repeat(np.arange(3), 10)})
+    fig, (ax_force, ax_dirt) = plt.subplots(1, 2)
+    t0 = _phase(ax_force, ax_dirt, arrays, "learning", "learning", 0.0, None)
+    t0 = _phase(ax_force, ax_dirt, arrays, "main", "adaptation", t0, periods)
+    _phase(ax_force, ax_dirt, arrays, "execution", "execution", t0, periods)
+    colours = {}
+    for ax in (ax_force, ax_dirt):
+        for line in ax.lines:
+            phase, _, what = line.get_label().partition(" ")
+            if what != "(truth)":
+                colours.setdefault(phase, set()).add(line.get_color())
+    assert set(colours) == {"learning", "adaptation", "execution"}
+    assert all(len(c) == 1 for c in colours.values()) and len(set.union(*colours.values())) == 3
+    plt.close(fig)

@@ -26,8 +26,11 @@ from bootstrap.files import make_output_dir  # noqa: E402
 from bootstrap.report.figures import save_figure, short_label  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 
-SENSOR_MARKERS = {"camera": "o-", "haptic": "s-"}
-"""The effect sensors whose per-period readings the dirt panel draws (whichever a trial has)."""
+SENSOR_MARKERS = {"camera": "o-", "haptic": "s--"}
+"""The effect sensors whose per-period readings the dirt panel draws (whichever a trial has): marker and line style."""
+
+PHASE_COLOURS = {"learning": "C0", "adaptation": "C1", "execution": "C2"}
+"""One colour per phase, the same in the force and the dirt panel (the sensors differ by marker and line style)."""
 
 
 def _phase(
@@ -36,7 +39,8 @@ def _phase(
 ) -> float:
     t = arrays[f"{prefix}_t_s"] + t0
     force = np.linalg.norm(arrays[f"{prefix}_force_n"], axis=1)
-    ax_force.plot(t, force, lw=0.8, label=label)
+    colour = PHASE_COLOURS[label]
+    ax_force.plot(t, force, lw=0.8, color=colour, label=label)
     if periods:
         period = arrays[f"{prefix}_period"]
         ends = [t[np.flatnonzero(period == i)[-1]] for i in range(len(periods)) if np.any(period == i)]
@@ -44,7 +48,7 @@ def _phase(
             readings = [p.reading(sensor) for p in periods][: len(ends)]
             if any(r is not None for r in readings):
                 values = [np.nan if r is None else r for r in readings]
-                ax_dirt.plot(ends, values, marker, label=f"{label} ({sensor})")
+                ax_dirt.plot(ends, values, marker, color=colour, label=f"{label} ({sensor})")
         truth = [p.dirt_truth for p in periods][: len(ends)]
         ax_dirt.plot(ends, truth, "x--", color="grey", lw=0.8, label=f"{label} (truth)")
     return float(t[-1]) + 1.0
@@ -90,19 +94,33 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
             fig.tight_layout()
             written.append(save_figure(fig, out_dir / f"dirt_{obj}.png", dpi=110))
     fig, (ax_a, ax_d) = plt.subplots(1, 2, figsize=(10, 4.2))
-    amplitudes = [(e.amplitude_hat, e.main.amplitude, obj) for obj, _, e, _ in data]
-    dirt = [(e.dirt_level_hat, e.main.dirt_level, obj) for obj, _, e, _ in data]
-    for ax, pairs, hat, actual, name in (
-        (ax_a, amplitudes, "a_hat", "a", "amplitude"), (ax_d, dirt, "d_hat", "d", "dirt level")
-    ):
-        points = [(x, y, label) for x, y, label in pairs if x is not None and y is not None]
-        for x, y, label in points:
-            ax.scatter(x, y)
-            ax.annotate(short_label(label), (x, y), fontsize=7)
-        values = [v for p in points for v in p[:2]] or [0.0, 1.0]
-        lo, hi = min(values), max(values)
-        ax.plot([lo, hi], [lo, hi], "k:", lw=0.8)
-        ax.set(xlabel=f"predicted {name} ({hat})", ylabel=f"measured {name} ({actual})", title=f"{hat} against {actual}")
+    _prediction_panel(ax_a, [(e.amplitude_hat, e.main.amplitude, obj) for obj, _, e, _ in data], "a_hat", "a", "amplitude")
+    _prediction_panel(ax_d, [(e.dirt_level_hat, e.main.dirt_level, obj) for obj, _, e, _ in data], "d_hat", "d", "dirt level")
     fig.tight_layout()
     written.append(save_figure(fig, out_dir / "predictions.png", dpi=110))
     return written
+
+
+def _prediction_panel(ax, pairs: list[tuple[float | None, float | None, str]], hat: str, actual: str, name: str) -> None:
+    """Predicted against measured (x, y, object) with the diagonal, on equal padded limits; says so when nothing was predicted.
+
+    The first objects of a run have no prediction (the models need two samples), so a run
+    of one or two objects draws no point: the panel then says why instead of an empty
+    diagonal.
+    """
+    points = [(x, y, label) for x, y, label in pairs if x is not None and y is not None]
+    ax.set(xlabel=f"predicted {name} ({hat})", ylabel=f"measured {name} ({actual})", title=f"{hat} against {actual}")
+    if not points:
+        ax.text(0.5, 0.5, f"no {hat} yet: the models predict\nfrom the third object on", transform=ax.transAxes,
+                ha="center", va="center", fontsize=9, color="grey")
+        ax.set(xticks=[], yticks=[])
+        return
+    for x, y, label in points:
+        ax.scatter(x, y)
+        ax.annotate(short_label(label), (x, y), xytext=(3, 3), textcoords="offset points", fontsize=7)
+    values = [v for p in points for v in p[:2]]
+    lo, hi = min(values), max(values)
+    margin = 0.08 * (hi - lo) if hi > lo else 0.05 * max(abs(hi), 1.0)
+    lo, hi = lo - margin, hi + margin
+    ax.plot([lo, hi], [lo, hi], "k:", lw=0.8)
+    ax.set(xlim=(lo, hi), ylim=(lo, hi))
