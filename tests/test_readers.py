@@ -120,3 +120,17 @@ def test_a_phase_has_one_colour_in_the_force_and_the_dirt_panel():
     assert set(colours) == {"learning", "adaptation", "execution"}
     assert all(len(c) == 1 for c in colours.values()) and len(set.union(*colours.values())) == 3
     plt.close(fig)
+
+
+def test_load_run_of_a_paper3_run_says_which_kind_it_is(tmp_path):
+    """load_run on a learned-policy (mtrnn) run: BadInput naming the kind and the commands that read it, not a version complaint."""
+    import bootstrap
+    from bootstrap import api
+    from bootstrap.learned.keys import RUN_KIND
+    from bootstrap.runlog import RunConfig, RunLog
+
+    run = tmp_path / "m"
+    with RunLog.open(run, RunConfig(seed=0, catalog_hash="0" * 64, sensor=RUN_KIND, parameters={}, package_version=bootstrap.__version__)):
+        pass
+    with pytest.raises(BadInput, match=f"--run {run}: a paper-3 \\(mtrnn\\) run, not a learning-cycle run; read it with `bootstrap mtrnn table`"):
+        api.load_run(run)

@@ -20,6 +20,7 @@ from bootstrap.cycle.config import ExperimentConfig
 from bootstrap.cycle.engine import experiment_config
 from bootstrap.cycle.results import object_results
 from bootstrap.cycle.records import ObjectResult, TrialSummary
+from bootstrap.learned.keys import check_run_kind
 from bootstrap.records import flatten
 from bootstrap.runlog import RunLog
 
@@ -79,9 +80,10 @@ def _period_rows(result: ObjectResult) -> list[dict[str, Any]]:
 
 
 def run_frame(run_dir: Path | str, per_period: bool = False) -> pd.DataFrame:
-    """The run's finished objects as a DataFrame (see the module docstring); `BadInput` for no run log."""
+    """The run's finished objects as a DataFrame (see the module docstring); `BadInput` for no run log or a paper-3 run."""
     log = RunLog.read(run_dir)
     try:
+        check_run_kind(run_dir, log.config.sensor, paper3=False)
         settings = run_settings(log)
         results = object_results(log)
     finally:
