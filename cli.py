@@ -796,12 +796,16 @@ def sweep_table_command(
     fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
 ) -> None:
     """Per condition and object: n, mean, sd and 95 % t-interval of a, a_hat, d, d_hat, d_truth; per condition: summaries."""
-    from bootstrap.api import sweep_tables
+    from bootstrap.api import sweep_status, sweep_tables
     from bootstrap.sweep.aggregate import format_sweep_table
 
     _format(fmt)
-    objects, conditions = sweep_tables(_path("DIR")(sweep_dir), _by(by))
+    folder = _path("DIR")(sweep_dir)
+    objects, conditions = sweep_tables(folder, _by(by))
     print(format_sweep_table(objects, conditions, fmt))
+    note = sweep_status(folder).incomplete_note()
+    if note:
+        _notify(note)
 
 
 @sweep_app.command("plot")
@@ -811,13 +815,16 @@ def sweep_plot_command(
     out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out"), help="Directory for the PNGs (default: DIR/plots)."),
 ) -> None:
     """Write the sweep's figures with error bars: amplitude and dirt per object per condition, the learning curve."""
-    from bootstrap.api import plot_sweep
+    from bootstrap.api import plot_sweep, sweep_status
     from bootstrap.files import check_output_dir
 
     folder = _path("DIR")(sweep_dir)
     target = check_output_dir("--out", out if out is not None else folder / "plots")
     for path in plot_sweep(folder, target, _by(by)):
         print(path)
+    note = sweep_status(folder).incomplete_note()
+    if note:
+        _notify(note)
 
 
 def _offending_value(args: list[str], param: object) -> Optional[str]:

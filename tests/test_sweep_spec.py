@@ -441,3 +441,21 @@ def test_a_worker_orphaned_mid_task_leaves_once_its_task_has_unwound():
         env={**__import__("os").environ, "PYTHONPATH": str(root)},
     )
     assert child.stdout.split() == ["interrupted"] and child.returncode == 0, (child.stdout, child.stderr)
+
+
+def test_sweep_table_of_a_sweep_with_points_not_done_says_which_in_one_line(tmp_path, run):
+    """`sweep table` aggregates only finished objects: with a failed and a pending point, one line on stderr names both and their progress."""
+    from bootstrap.sweep.manifest import write_manifest
+
+    spec = spec_of('[grid]\nseed = [0, 1]')
+    manifest = open_sweep(tmp_path / "sw", spec, points(spec))
+    manifest.failures["seed-1"] = {"reason": "probe of x: too soft", "host": "h", "at": 0.0}
+    write_manifest(tmp_path / "sw", manifest)
+    result = run(["sweep", "table", str(tmp_path / "sw"), "--format", "json"], tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout) == {"objects": [], "conditions": []}
+    assert result.stderr == (
+        f"bootstrap: sweep {tmp_path / 'sw'}: 2 of 2 points not done, only their finished objects are in: "
+        f"seed-0 pending (0/12 objects), seed-1 failed (0/12 objects); see `bootstrap sweep status {tmp_path / 'sw'}`\n"
+    )
+    assert sweep_status(tmp_path / "sw").incomplete_note(shown=1).endswith("seed-0 pending (0/12 objects) and 1 more; see `bootstrap sweep status " + str(tmp_path / "sw") + "`")

@@ -304,6 +304,23 @@ class SweepStatus:
         """Points per status, in `STATUSES` order."""
         return {status: sum(1 for p in self.points if p.status == status) for status in STATUSES}
 
+    def incomplete_note(self, shown: int = 5) -> str | None:
+        """One line for a reader of the sweep's results when points are not done (None when all are).
+
+        `sweep table` and `sweep plot` aggregate every finished object of every point, so
+        a failed, running or pending point contributes the objects it finished and lacks
+        the others: the line names such points (the first ``shown``) with their state.
+        """
+        waiting = [p for p in self.points if p.status != "done"]
+        if not waiting:
+            return None
+        names = ", ".join(f"{p.name} {p.status} ({p.objects_done}/{p.objects_total} objects)" for p in waiting[:shown])
+        more = f" and {len(waiting) - shown} more" if len(waiting) > shown else ""
+        return (
+            f"sweep {self.sweep_dir}: {len(waiting)} of {len(self.points)} points not done, only their finished objects "
+            f"are in: {names}{more}; see `bootstrap sweep status {self.sweep_dir}`"
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """JSON form (`sweep status --json`): sweep, counts, points."""
         return {"sweep": self.sweep_dir, "counts": self.counts, "points": [p.to_dict() for p in self.points]}
