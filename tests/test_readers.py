@@ -134,3 +134,33 @@ def test_load_run_of_a_paper3_run_says_which_kind_it_is(tmp_path):
         pass
     with pytest.raises(BadInput, match=f"--run {run}: a paper-3 \\(mtrnn\\) run, not a learning-cycle run; read it with `bootstrap mtrnn table`"):
         api.load_run(run)
+
+
+def test_sweep_figures_draw_no_legend_entry_for_a_metric_no_run_has_and_count_objects_in_whole_numbers():
+    """A sweep of two objects has no a_hat: amplitude.png shows a alone; the learning curve's index axis has integer ticks only."""
+    import math
+
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    from bootstrap.report.sweep_plots import _bars, _draw_learning_curve
+
+    nan = math.nan
+    stats = pd.DataFrame({
+        "sensor": ["camera", "camera"], "object": ["sponge_s", "foam"],
+        "a_mean": [0.98, 0.88], "a_ci_low": [0.97, 0.87], "a_ci_high": [0.99, 0.89],
+        "a_hat_mean": [nan, nan], "a_hat_ci_low": [nan, nan], "a_hat_ci_high": [nan, nan],
+    })
+    fig, (bars, curve) = plt.subplots(1, 2)
+    _bars(bars, stats, ["sensor"], ("a", "a_hat"), ["sponge_s", "foam"])
+    assert [t.get_text() for t in bars.get_legend().get_texts()] == ["a (sensor=camera)"]
+    steps = pd.DataFrame({
+        "sensor": ["camera", "camera"], "iteration": [1, 2], "n": [1, 1],
+        "execution_mean": [76.0, nan], "execution_ci_low": [nan, nan], "execution_ci_high": [nan, nan],
+        "adaptation_mean": [76.0, 121.0], "adaptation_ci_low": [nan, nan], "adaptation_ci_high": [nan, nan],
+    })
+    _draw_learning_curve(curve, steps, ["sensor"])
+    fig.canvas.draw()
+    ticks = [t for t in curve.get_xticks() if curve.get_xlim()[0] <= t <= curve.get_xlim()[1]]
+    assert ticks and all(float(t).is_integer() for t in ticks)
+    plt.close(fig)

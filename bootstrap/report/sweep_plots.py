@@ -22,6 +22,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from bootstrap.report.figures import save_figure, short_label  # noqa: E402
@@ -37,7 +38,8 @@ def _conditions(frame: pd.DataFrame, by: Sequence[str]) -> list[tuple[str, pd.Da
 
 def _bars(ax, frame: pd.DataFrame, by: Sequence[str], metrics: Sequence[str], objects: list[str]) -> None:
     conditions = _conditions(frame, by)
-    series = [(label, rows, metric) for label, rows in conditions for metric in metrics]
+    # A metric no run of a condition has (a_hat of a sweep of two objects) gets no bar and no legend entry.
+    series = [(label, rows, metric) for label, rows in conditions for metric in metrics if rows[f"{metric}_mean"].notna().any()]
     width = 0.8 / max(1, len(series))
     x = np.arange(len(objects))
     for k, (label, rows, metric) in enumerate(series):
@@ -66,6 +68,13 @@ def plot_object_stats(stats: pd.DataFrame, by: Sequence[str], out_dir: Path) -> 
 def plot_learning_curve(curve: pd.DataFrame, by: Sequence[str], out_dir: Path) -> Path:
     """``learning_curve.png`` from `learning_curve`: steps to band against the object index."""
     fig, ax = plt.subplots(figsize=(7, 4))
+    _draw_learning_curve(ax, curve, by)
+    fig.tight_layout()
+    return save_figure(fig, out_dir / "learning_curve.png", 110)
+
+
+def _draw_learning_curve(ax, curve: pd.DataFrame, by: Sequence[str]) -> None:
+    """Steps to band per object index, one line per condition and trial; the index axis in whole objects."""
     for label, rows in _conditions(curve, by):
         for trial, style in (("execution", "o-"), ("adaptation", "s--")):
             mean = rows[f"{trial}_mean"].to_numpy(float)
@@ -73,6 +82,5 @@ def plot_learning_curve(curve: pd.DataFrame, by: Sequence[str], out_dir: Path) -
             ax.errorbar(rows["iteration"], mean, yerr=np.nan_to_num(error), fmt=style, capsize=2, label=f"{trial} ({label})")
     ax.set(xlabel="object index (iteration)", ylabel="control steps to band",
            title="learning curve: execution with a_hat against adaptation from a0 = 1")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    return save_figure(fig, out_dir / "learning_curve.png", 110)
