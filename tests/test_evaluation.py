@@ -83,3 +83,23 @@ def test_press_features_need_a_press_measurement():
     """A percept without a press stiffness cannot feed the press feature set (ValueError naming the feature)."""
     with pytest.raises(ValueError, match="press_log10_stiffness"):
         Percept(0.02, 90.0, None).vector(("softness_m", "height_mm", "press_log10_stiffness"))
+
+
+def test_the_summary_lines_say_how_many_objects_each_median_is_over():
+    """`evaluate`'s text: each median names its object count (rows with that prediction, soft ones where it says so), so a median of one object reads as one."""
+    from bootstrap.report.evaluation import SUMMARY_LABELS, evaluation_text
+
+    results, grounds = _objects()
+    evaluation = evaluate_results(results, grounds, "paper", SETTINGS)
+    rows, s = evaluation.rows, evaluation.softness_m
+    expected = {
+        "a_pred_median_rel": sum(1 for r, si in zip(rows, s) if r.a_pred is not None and si >= 0.02),
+        "a_pred_median_rel_all": sum(1 for r in rows if r.a_pred is not None),
+        "a_re_median_rel_all": sum(1 for r in rows if r.a_re is not None),
+        "d_loo_median_abs": len(rows),
+    }
+    assert expected["a_pred_median_rel_all"] == len(rows) - 2
+    lines = evaluation_text(evaluation).splitlines()
+    for key, n in expected.items():
+        line = next(line for line in lines if line.startswith(SUMMARY_LABELS[key] + ":"))
+        assert line.endswith(f" ({n} object{'' if n == 1 else 's'})"), line
