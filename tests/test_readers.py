@@ -164,3 +164,21 @@ def test_sweep_figures_draw_no_legend_entry_for_a_metric_no_run_has_and_count_ob
     ticks = [t for t in curve.get_xticks() if curve.get_xlim()[0] <= t <= curve.get_xlim()[1]]
     assert ticks and all(float(t).is_integer() for t in ticks)
     plt.close(fig)
+
+
+@pytest.mark.parametrize("fmt", ["csv", "latex"])
+def test_csv_and_latex_output_ends_with_one_newline(tmp_path, run, fmt):
+    """`table --format csv` read by the csv module has no empty last record; LaTeX ends at its \\end{tabular} line."""
+    import csv
+    import io
+
+    from bootstrap.cycle.results import TABLE_COLUMNS
+    from bootstrap.report.table import format_table
+
+    row = {"object": "sponge_s", "h_mm": 79.0, "s": 0.034, "a": 0.98, "d": 0.05, "d_truth": 0.052, "periods": 5, "trials": 3}
+    assert not format_table([row], TABLE_COLUMNS, fmt).endswith("\n")
+    folder = _run(tmp_path / "run", {})
+    out = run(["table", "--run", str(folder), "--format", fmt], tmp_path).stdout
+    assert out.endswith("\n") and not out.endswith("\n\n")
+    if fmt == "csv":
+        assert list(csv.reader(io.StringIO(out))) == [list(TABLE_COLUMNS)]

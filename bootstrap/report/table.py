@@ -36,6 +36,7 @@ def format_table(rows: Sequence[dict[str, Any]], columns: Sequence[str], fmt: st
     import pandas as pd
 
     frame = pd.DataFrame([{column: row.get(column) for column in columns} for row in rows], columns=list(columns))
+    # Without pandas' final newline: the caller prints one, and a CSV must not end in an empty record.
     if fmt == "csv":
-        return frame.to_csv(index=False)
-    return frame.to_latex(index=False, float_format="%.4g", na_rep="")
+        return frame.to_csv(index=False).rstrip("\n")
+    return frame.to_latex(index=False, float_format="%.4g", na_rep="").rstrip("\n")

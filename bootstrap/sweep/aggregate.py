@@ -193,7 +193,7 @@ def format_sweep_table(objects: pd.DataFrame, conditions: pd.DataFrame, fmt: str
             cells = frame.astype(object).where(frame.notna(), "")
             parts.append(f"### {title}\n\n{cells.to_markdown(index=False, floatfmt='.4g')}")
         elif fmt == "csv":
-            parts.append(f"# {title}\n{frame.to_csv(index=False)}")
+            parts.append(f"# {title}\n{frame.to_csv(index=False).rstrip()}")
         else:
-            parts.append(f"% {title}\n{frame.to_latex(index=False, float_format='%.4g', na_rep='')}")
+            parts.append(f"% {title}\n{frame.to_latex(index=False, float_format='%.4g', na_rep='').rstrip()}")
     return "\n\n".join(parts)
