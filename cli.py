@@ -647,12 +647,15 @@ def mtrnn_table_command(
     ),
 ) -> None:
     """Print Table IV (experiment 1) and Table V (experiment 2): success rates per side, beside the paper's; then the paired differences."""
-    from bootstrap.report.mtrnn_report import check_table, mtrnn_tables
+    from bootstrap.report.mtrnn_report import check_table, mtrnn_tables, tables_note
 
     _format(fmt)
     check_table(table)
     with _pooled_runs(run) as logs, logs[0].decoding():
         print(mtrnn_tables(logs, fmt, table))
+        note = tables_note(logs, run)
+    if note:
+        _notify(note)
 
 
 @mtrnn_app.command("plot")

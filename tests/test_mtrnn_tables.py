@@ -306,3 +306,26 @@ def test_plot_reads_the_whole_run_before_it_writes_a_figure(run, tmp_path):
     result = run(["mtrnn", "plot", "--run", str(damaged), "--out", str(tmp_path / "none")], ROOT)
     assert result.returncode == 2 and result.stderr.count("\n") == 1 and "truncated or damaged" in result.stderr, result.stderr
     assert not (tmp_path / "none").exists()
+
+
+def test_a_run_stopped_in_experiment_2_pairs_its_differences_on_the_targets_both_methods_met_and_says_what_is_missing(run, tmp_path):
+    """Killed after the full model wiped cube and bowl but the replay only cube (cup demonstrated, never met): the difference is over cube alone, one line names the gaps."""
+    from bootstrap.learned.results import table_difference_rows
+
+    folder = tmp_path / "stopped"
+    wiped = {("cube", "image_tactile_joint"): 1, ("bowl", "image_tactile_joint"): 3, ("cube", "replay"): 2}
+    with RunLog.open(folder, RunConfig(0, "targets", "mtrnn", SETTINGS, "test")) as log:
+        for target in ("cube", "bowl", "cup"):
+            log.record_stage(target, 1, "demonstration", {})
+        for (target, method), n in wiped.items():
+            log.record_stage(target, 1, f"exp2_{method}", {"success": dict(zip(("left", "upper", "right"), [True] * n + [False] * (3 - n)))})
+    with RunLog.read(folder) as log:
+        (row,) = table_difference_rows(log)
+    assert (row["minus"], row["runs"]) == ("replay", 1)
+    assert np.isclose(row["difference"], 100 * (1 / 3 - 2 / 3))
+    result = run(["mtrnn", "table", "--run", str(folder), "--table", "diff", "--format", "json"], ROOT)
+    assert result.returncode == 0, result.stderr
+    assert result.stderr == (
+        f"bootstrap: run {folder}: experiment 2 unfinished (bowl: no replay trial; cup: no trial): the rates and means are over "
+        "the trials logged, the paired differences over the targets both methods met; `bootstrap mtrnn run` on the run resumes it\n"
+    )

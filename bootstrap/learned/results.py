@@ -192,14 +192,55 @@ def difference_rows(per_run: Sequence[dict[str, float | None]], targets: str) ->
 
 
 def table_difference_rows(logs: RunLog | Sequence[RunLog]) -> list[dict[str, Any]]:
-    """Paired differences of experiment 1 (untrained targets) and experiment 2 (training targets): `difference_rows`."""
+    """Paired differences of experiment 1 (untrained targets) and experiment 2 (training targets): `difference_rows`.
+
+    Each pair (the full model and another method) is compared within a run on the targets
+    both met there: in a finished run every target, in one stopped part-way those logged
+    for both, so that the difference stays paired on the same placements.
+    """
     rows = []
     for experiment, label in (("exp1", "untrained (experiment 1)"), ("exp2", "training (experiment 2)")):
         per_run = [_trials(log, experiment) for log in _logs(logs)]
         targets = sorted({target for run in per_run for target, _ in run}, key=_target_order)
         methods = sorted({method for run in per_run for _, method in run}, key=_method_order)
-        rows += difference_rows(_run_means(per_run, targets, methods), label)
+        if FULL_MODEL not in methods:
+            continue
+        for method in methods:
+            if method == FULL_MODEL:
+                continue
+            pairs = []
+            for run_trials in per_run:
+                met = [t for t in targets if (t, FULL_MODEL) in run_trials and (t, method) in run_trials]
+                pairs.append(_run_means([run_trials], met, (FULL_MODEL, method))[0] if met else {})
+            rows += difference_rows(pairs, label) if any(pairs) else []
     return rows
+
+
+def missing_trials(log: RunLog) -> list[str]:
+    """What a run's experiments lack for its tables to be whole, one phrase per experiment (empty when nothing is missing).
+
+    Experiment 2 should have every method on every training target (those demonstrated);
+    experiment 1 every method on every untrained target it started.  A run stopped
+    part-way lacks some: its rates and means are then over what was logged.
+    """
+    demonstrated = {record.object for record in log.stages(stage="demonstration")}
+    found = []
+    for experiment, label, expected in (("exp1", "experiment 1", set()), ("exp2", "experiment 2", demonstrated)):
+        trials = _trials(log, experiment)
+        if not trials:
+            continue
+        targets = sorted(expected | {target for target, _ in trials}, key=_target_order)
+        methods = sorted({method for _, method in trials}, key=_method_order)
+        gaps = []
+        for target in targets:
+            absent = [method for method in methods if (target, method) not in trials]
+            if len(absent) == len(methods):
+                gaps.append(f"{target}: no trial")
+            elif absent:
+                gaps.append(f"{target}: no {', '.join(absent)} trial")
+        if gaps:
+            found.append(f"{label} unfinished ({'; '.join(gaps)})")
+    return found
 
 
 def _side_rates(trials: dict[tuple[str, str], list[dict[str, Any]]], targets: list[str], method: str) -> dict[str, Any]:

@@ -10,7 +10,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from bootstrap.errors import BadInput
 from bootstrap.learned.results import (
-    DIFFERENCE_COLUMNS, TABLE_IV_COLUMNS, evaluation_difference_rows, evaluation_rows, table_difference_rows, table_iv_rows,
+    DIFFERENCE_COLUMNS, TABLE_IV_COLUMNS, evaluation_difference_rows, evaluation_rows, missing_trials, table_difference_rows, table_iv_rows,
     table_v_rows,
 )
 from bootstrap.report.table import format_table
@@ -95,6 +95,17 @@ def mtrnn_tables(logs: RunLog | Sequence[RunLog], fmt: str, table: str = "all") 
     if fmt in _COMMENT:
         return "\n\n".join(f"{_COMMENT[fmt]}{_TITLES[name]}\n{text}" for name, text in parts.items())
     return "\n\n".join(f"{_TITLES[name]}\n\n{text}" for name, text in parts.items())
+
+
+def tables_note(logs: Sequence[RunLog], names: Sequence[str]) -> str | None:
+    """One line when a run's experiments are unfinished (`missing_trials`): what is missing, and what the tables are then over."""
+    parts = [f"run {name}: {'; '.join(gaps)}" for log, name in zip(logs, names) if (gaps := missing_trials(log))]
+    if not parts:
+        return None
+    return (
+        f"{'; '.join(parts)}: the rates and means are over the trials logged, the paired differences over the targets "
+        "both methods met; `bootstrap mtrnn run` on the run resumes it"
+    )
 
 
 def _table_or_note(rows: Sequence[dict[str, Any]], columns: Sequence[str], fmt: str, note: str) -> str:
