@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 
 import numpy as np
@@ -194,12 +195,14 @@ def test_capture_at_another_size_keeps_the_view(world):
         world.camera.capture(size_px=(100, 100))
 
 
-def test_render_server_draws_the_pixels_the_world_would():
+def test_render_server_draws_the_pixels_the_world_would(monkeypatch):
     """Frames requested from the render server (a mirror in a second process) equal the world's own, pose for pose."""
-    from bootstrap.sim.render_server import render_server
+    from bootstrap.sim.render_server import DISABLE_ENV, render_server
 
-    if render_server() is None:
-        pytest.skip("no render server on this machine (one core, or disabled)")
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("no render server on a one-core machine")
+    monkeypatch.delenv(DISABLE_ENV, raising=False)  # whatever an earlier test in this process set
+    assert render_server() is not None
     with World(CATALOG["metal_can"], WorldConfig(), np.random.default_rng(3)) as world:
         frames = []
         for target in ([0.10, 0.36, 0.86], [0.14, 0.40, 0.81], [0.06, 0.33, 0.83]):

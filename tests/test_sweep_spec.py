@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import tomllib
 from pathlib import Path
@@ -213,6 +214,7 @@ def test_a_worker_that_cannot_see_the_folder_fails_its_point_clearly(tmp_path):
     outcome = run_point(task)
     assert outcome.status == "failed" and "every node mounts at the same path" in outcome.reason
     assert not (tmp_path / "elsewhere").exists()
+    assert "WIPE_BOOTSTRAP_RENDER_SERVER" not in os.environ  # the point's own setting ends with it
 
 
 @pytest.mark.parametrize(

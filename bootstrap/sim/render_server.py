@@ -112,9 +112,11 @@ _UNAVAILABLE = False
 def render_server() -> RenderServer | None:
     """This process's render server, started on first call; None where it cannot or should not run."""
     global _SERVER, _UNAVAILABLE
+    if os.environ.get(DISABLE_ENV, "1") == "0":  # read on every call: a sweep point sets it for its own time
+        return None
     if _SERVER is not None or _UNAVAILABLE:
         return _SERVER
-    if os.environ.get(DISABLE_ENV, "1") == "0" or (os.cpu_count() or 1) < 2:
+    if (os.cpu_count() or 1) < 2:
         _UNAVAILABLE = True
         return None
     try:

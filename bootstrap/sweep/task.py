@@ -92,7 +92,9 @@ def run_point(task: PointTask) -> PointOutcome:
 
     # One core per campaign: the head camera renders in the worker itself, not in a render
     # server beside it (the pool already fills every core; a server per worker would
-    # oversubscribe them), unless the user asked otherwise.
+    # oversubscribe them), unless the user asked otherwise.  Set for the point only, so that
+    # a point run in the caller's own process leaves its setting as it was.
+    asked = os.environ.get(RENDER_SERVER_ENV)
     os.environ.setdefault(RENDER_SERVER_ENV, "0")
     try:
         with threadpool_limits(1):
@@ -105,4 +107,7 @@ def run_point(task: PointTask) -> PointOutcome:
         return outcome("interrupted")
     except Exception as error:  # one point's failure, reported as a line, never a crash of the sweep
         return outcome("failed", one_line(error))
+    finally:
+        if asked is None:
+            os.environ.pop(RENDER_SERVER_ENV, None)
     return outcome("done")
