@@ -182,7 +182,7 @@ def _describe(name: str, value: Any) -> str:
     if value is ABSENT:
         return f"no {name}"
     if name == "catalog" and isinstance(value, str):
-        return f"catalog {value[:12]}"
+        return f"a catalog whose object files hash to {value[:12]}"
     if isinstance(value, str):
         return f"{name} {value}"
     return f"{name} {json.dumps(value, sort_keys=True)}"
