@@ -250,7 +250,7 @@ def wipe_command(
         6, "--periods",
         help=f"Number of wiping periods, 1 to {MAX_PERIODS}; with the camera, the most: eq. (1) may stop earlier.",
     ),
-    seed: int = typer.Option(0, "--seed", help="Seed of everything random (dirt patch, sensor noise)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of everything random (dirt patch, sensor noise), an integer >= 0."),
     gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
     frames: Optional[Path] = typer.Option(
         None, "--frames", parser=_path("--frames"), help="Directory to save the head camera's PNG into, once per period (created if needed)."
@@ -378,7 +378,7 @@ def cycle_command(
     sensor: str = typer.Option("camera", "--sensor", help=SENSOR_HELP),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
-    seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
     grasp_pose: bool = typer.Option(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
     catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
     haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
@@ -411,7 +411,7 @@ def campaign_command(
     sensor: str = typer.Option("camera", "--sensor", help=SENSOR_HELP),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
-    seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
     grasp_pose: bool = typer.Option(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
     catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
     haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
@@ -501,7 +501,7 @@ def haptic_command(
     task: str = typer.Argument(..., metavar="TASK", help="absorb, collect or skim."),
     tool: str = typer.Option(REFERENCE_OBJECT, "--tool", help="Catalog id of the tool the arm holds."),
     push: int = typer.Option(0, "--push", help="External pushes on the arm during the motion, like a person's (0-6)."),
-    seed: int = typer.Option(0, "--seed", help="Seed of everything random (chippings, pushes, particles, sensor noise)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of everything random (chippings, pushes, particles, sensor noise), an integer >= 0."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the figures."),
     plot: Optional[Path] = typer.Option(
         None, "--plot", parser=_path("--plot"), help="Directory for the force/height trace and the particle maps (created if needed)."
@@ -540,8 +540,8 @@ def haptic_command(
 @app.command("calibrate-haptic")
 def calibrate_haptic_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the tool to calibrate."),
-    out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out", "file"), help="Write the calibration to FILE (JSON) for --haptic-calibration."),
-    seed: int = typer.Option(1000, "--seed", help="Seed of the calibration trials (the shipped calibration's is 1000)."),
+    out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out", "file"), help="Write the calibration to FILE (JSON) for --haptic-calibration (default: only print it)."),
+    seed: int = typer.Option(1000, "--seed", help="Seed of the calibration trials, an integer >= 0 (the shipped calibration's is 1000)."),
     catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print the calibration as one JSON object."),
 ) -> None:
@@ -620,8 +620,8 @@ def _need_torch(what: str = "mtrnn") -> None:
 def mtrnn_run_command(
     run: str = typer.Option(..., "--run", help=RUN_HELP),
     targets: Optional[Path] = typer.Option(None, "--targets", parser=_path("--targets"), help=TARGETS_HELP),
-    seed: int = typer.Option(0, "--seed", help="Seed of the run (fixed when the run is created)."),
-    preset: str = typer.Option("paper", "--preset", help="paper (8 demonstrations per object, 3 and 6 trials) or quick."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
+    preset: str = typer.Option("paper", "--preset", help="paper (8 demonstrations per object, 3 restarts of 2,000 iterations, 3 and 6 trials per target in experiments 1 and 2; about 15 min) or quick (2 demonstrations per object, one restart of 250 iterations, one trial per target: a check that the run works, about a minute)."),
     as_json: bool = typer.Option(False, "--json", help="Print stage times, peak memory, Tables IV and V and the paired differences as one JSON object."),
 ) -> None:
     """Collect demonstrations, train the CAE and the three MTRNNs, run experiments 1 and 2; running it again resumes."""

@@ -241,6 +241,28 @@ def test_every_help_paragraph_is_one_line_so_the_terminal_wraps_it():
     assert found == []
 
 
+def test_help_states_what_the_options_accept():
+    """Every --seed help says the integer range the CLI enforces, each preset is described, and an optional output
+    file says what happens without it."""
+    import typer
+
+    sys.path.insert(0, str(ROOT))
+    import cli
+    from bootstrap.learned.run import PRESETS
+
+    options = {
+        (" ".join(path), name): parameter.help or ""
+        for path, command in _commands(typer.main.get_command(cli.app))
+        for parameter in command.params
+        for name in getattr(parameter, "opts", [])
+    }
+    seeds = {command: text for (command, name), text in options.items() if name == "--seed"}
+    assert len(seeds) == 6 and all(">= 0" in text for text in seeds.values()), seeds
+    preset = options[("mtrnn run", "--preset")]
+    assert all(f"{name} (" in preset for name in PRESETS), preset
+    assert "default" in options[("calibrate-haptic", "--out")]
+
+
 @pytest.mark.parametrize(
     "args, fragments",
     [
