@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
-from bootstrap.errors import BadInput
+from bootstrap.errors import BadInput, shown
 
 if TYPE_CHECKING:  # the simulator and pandas load on first use, so that a bad option fails fast
     import pandas as pd
@@ -51,7 +51,7 @@ def check_features(features: str) -> str:
     from bootstrap.models.features import FEATURES
 
     if features not in FEATURES:
-        raise BadInput(f"--features {features}: must be one of {', '.join(FEATURES)}")
+        raise BadInput(f"--features {shown(features)}: must be one of {', '.join(FEATURES)}")
     return features
 
 
@@ -64,7 +64,7 @@ def check_campaign_options(sensor: str, surface: str, features: str) -> None:
     from bootstrap.surfaces import get_surface
 
     if sensor not in SENSORS:
-        raise BadInput(f"--sensor {sensor}: must be one of {', '.join(SENSORS)}")
+        raise BadInput(f"--sensor {shown(sensor)}: must be one of {', '.join(SENSORS)}")
     get_surface(surface)
     check_features(features)
 

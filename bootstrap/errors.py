@@ -8,6 +8,12 @@ written.  Everything else that goes wrong is a `BootstrapError` (exit code 1).
 from __future__ import annotations
 
 
+def shown(value: str) -> str:
+    """An option's value as a one-line message shows it: as given, or quoted when it is empty or starts or ends
+    with white space, so that the line still shows what was given (``--format '': must be one of ...``)."""
+    return value if value and value.strip() == value else repr(value)
+
+
 class BootstrapError(Exception):
     """Base class of the package's own failures."""
 

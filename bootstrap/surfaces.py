@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from bootstrap.errors import BadInput
+from bootstrap.errors import BadInput, shown
 
 DIRT_RGB: tuple[int, int, int] = (232, 116, 170)
 """8-bit RGB of the pink sand at full mass, as the head camera paints it (the robot knows its colour)."""
@@ -74,5 +74,5 @@ def get_surface(name: str, option: str = "--surface") -> Surface:
     """The surface called ``name``; `BadInput` naming ``option`` and the allowed names otherwise."""
     surface = SURFACES.get(name)
     if surface is None:
-        raise BadInput(f"{option} {name}: must be one of {', '.join(SURFACE_NAMES)}")
+        raise BadInput(f"{option} {shown(name)}: must be one of {', '.join(SURFACE_NAMES)}")
     return surface

@@ -312,6 +312,25 @@ def test_every_failure_is_one_line_and_debug_shows_the_traceback(tmp_path, run, 
     assert "Traceback" in debug.stderr and debug.stderr.strip().splitlines()[-1] == lines[0]
 
 
+@pytest.mark.parametrize(
+    "args, option",
+    [
+        (["table", "--run", "r", "--format", ""], "--format"),
+        (["mtrnn", "table", "--run", "r", "--table", ""], "--table"),
+        (["evaluate", "--run", "r", "--features", ""], "--features"),
+        (["campaign", "--run", "r", "--sensor", ""], "--sensor"),
+        (["campaign", "--run", "r", "--surface", ""], "--surface"),
+        (["mtrnn", "run", "--run", "r", "--preset", ""], "--preset"),
+        (["sweep", "run", "spec.toml", "--out", "r", "--engine", ""], "--engine"),
+    ],
+)
+def test_an_empty_option_value_is_shown_quoted(tmp_path, run, args, option):
+    """An empty value of a choice option is named as '' in its one line, not as nothing after the option."""
+    (tmp_path / "spec.toml").write_text('[grid]\nseed = [0]\n')
+    assert_bad_input(run(args, tmp_path), f"{option} '': must be one of")
+    assert not (tmp_path / "r").exists()
+
+
 def test_names_with_markup_are_printed_as_written(tmp_path, run):
     """An object name holding Rich markup ("[/]", "[bold]") is printed literally, not interpreted."""
     catalog = _catalog_with(tmp_path, GOOD.replace('"test can"', '"[/] [bold]can[/bold]"'))

@@ -32,7 +32,7 @@ import numpy as np
 import torch
 
 from bootstrap import __version__
-from bootstrap.errors import BadInput, ControlError
+from bootstrap.errors import BadInput, ControlError, shown
 from bootstrap.learned.cae import CAE, encode, reconstruct, reconstruction_error
 from bootstrap.learned.episode import Episode, ReplayCommander, run_episode
 from bootstrap.learned.keys import (
@@ -112,7 +112,7 @@ DEMONSTRATION_DRAWS = 20
 def preset(name: str) -> Preset:
     """The preset named ``name`` (BadInput for another)."""
     if name not in PRESETS:
-        raise BadInput(f"--preset {name}: must be one of {', '.join(PRESETS)}")
+        raise BadInput(f"--preset {shown(name)}: must be one of {', '.join(PRESETS)}")
     return PRESETS[name]
 
 
@@ -509,7 +509,7 @@ def prepare_evaluation(
 ) -> Evaluation:
     """Every check of `evaluate_run`'s inputs (BadInput) and its placements, before any trial."""
     if only is not None and only not in TARGET_SETS:
-        raise BadInput(f"--only {only}: must be one of {', '.join(TARGET_SETS)} (default: both)")
+        raise BadInput(f"--only {shown(only)}: must be one of {', '.join(TARGET_SETS)} (default: both)")
     check_run_targets(log, targets)
     untrained_from = None
     if untrained is not None:

@@ -8,7 +8,7 @@ from typing import Any, Callable, Iterator, Sequence
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-from bootstrap.errors import BadInput
+from bootstrap.errors import BadInput, shown
 from bootstrap.learned.results import (
     DIFFERENCE_COLUMNS, TABLE_IV_COLUMNS, evaluation_difference_rows, evaluation_rows, missing_trials, table_difference_rows, table_iv_rows,
     table_v_rows,
@@ -67,7 +67,7 @@ _COMMENT = {"csv": "# ", "latex": "% "}
 def check_table(table: str) -> str:
     """``--table`` checked (BadInput naming the allowed values)."""
     if table not in TABLES:
-        raise BadInput(f"--table {table}: must be one of {', '.join(TABLES)}")
+        raise BadInput(f"--table {shown(table)}: must be one of {', '.join(TABLES)}")
     return table
 
 

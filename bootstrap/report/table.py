@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 from typing import Any, Sequence
 
-from bootstrap.errors import BadInput
+from bootstrap.errors import BadInput, shown
 
 FORMATS = ("markdown", "csv", "latex", "json")
 
@@ -18,7 +18,7 @@ FORMATS = ("markdown", "csv", "latex", "json")
 def check_format(fmt: str) -> str:
     """``fmt`` (``--format``) if it is one of `FORMATS`, else `BadInput` listing them."""
     if fmt not in FORMATS:
-        raise BadInput(f"--format {fmt}: must be one of {', '.join(FORMATS)}")
+        raise BadInput(f"--format {shown(fmt)}: must be one of {', '.join(FORMATS)}")
     return fmt
 
 

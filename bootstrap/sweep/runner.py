@@ -16,7 +16,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
 
-from bootstrap.errors import BadInput
+from bootstrap.errors import BadInput, shown
 from bootstrap.files import make_output_dir
 from bootstrap.sweep.grid import points
 from bootstrap.sweep.manifest import STATUSES, SweepStatus, open_sweep, running_holder, sweep_status, write_manifest
@@ -41,7 +41,7 @@ def default_workers() -> int:
 def check_engine(engine: str, workers: int | None, address: str | None) -> int:
     """The number of workers for ``engine``; `BadInput` for an unknown engine, one not installed, or an option that does not fit."""
     if engine not in ENGINES:
-        raise BadInput(f"--engine {engine}: must be one of {', '.join(ENGINES)}")
+        raise BadInput(f"--engine {shown(engine)}: must be one of {', '.join(ENGINES)}")
     if address is not None and engine != "ray":
         raise BadInput(f"--address {address}: only with --engine ray")
     if address is not None and workers is not None:
