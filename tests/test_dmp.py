@@ -381,3 +381,15 @@ def test_fit_dimension_from_logged_canonical_state(learned):
     replayed = np.array([player.step(dt)[0][2] for _ in t])
     settled = slice(int(0.5 / dt), None)
     assert np.sqrt(np.mean((replayed[settled] - np.array(z)[settled]) ** 2)) < 0.01 * 0.027
+
+
+@pytest.mark.parametrize("args, code", [(["--help"], 0), (["-h"], 0), (["--out", "x.csv"], 2), (["a.csv", "b.csv"], 2)])
+def test_make_demonstration_reads_no_option_as_a_file_name(tmp_path, monkeypatch, capsys, args, code):
+    """`make_demonstration --help` prints its usage and a stray option is refused; neither writes a file."""
+    from bootstrap.primitives import make_demonstration
+
+    monkeypatch.chdir(tmp_path)
+    assert make_demonstration.main(args) == code
+    out, err = capsys.readouterr()
+    assert "make_demonstration [output.csv]" in (out if code == 0 else err)
+    assert list(tmp_path.iterdir()) == []

@@ -24,9 +24,19 @@ from bootstrap.primitives.demonstration import (
 from bootstrap.primitives.segmentation import RECORD_FILE, save_segmentation_record, segment_demonstration
 
 
+USAGE = "python -m bootstrap.primitives.make_demonstration [output.csv]"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Write the demonstration file and its segmentation record; returns the exit code."""
     args = sys.argv[1:] if argv is None else argv
+    if args[:1] in (["-h"], ["--help"]):
+        print(__doc__.strip())
+        return 0
+    if len(args) > 1 or (args and args[0].startswith("-")):
+        # An option is not a file name: "--help" would otherwise be written as a demonstration.
+        print(f"make_demonstration: {' '.join(args)}: give at most one output .csv path (usage: {USAGE})", file=sys.stderr)
+        return 2
     path = Path(args[0]) if args else shipped_demonstration_path()
     record_path = path.with_name(RECORD_FILE if not args else f"{path.stem}_segmentation.json")
     demo = generate_demonstration(DEMONSTRATION_SEED)
