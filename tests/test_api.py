@@ -93,7 +93,8 @@ def test_a_resume_that_would_start_an_object_before_the_unfinished_one_is_refuse
     before = {path.name: path.read_bytes() for path in run.rglob("*") if path.is_file()}
     expected = (
         f"run {run}: foam (iteration 2) is unfinished; finish it before starting metal_can "
-        f"(bootstrap cycle foam --run {run}, or foam first in --objects)"
+        f"(bootstrap cycle foam --run {run} with the run's own --catalog and --haptic-calibration if it was "
+        f"given them, or foam first in --objects)"
     )
     with pytest.raises(BadInput, match=expected.replace("(", r"\(").replace(")", r"\)")):
         api.run_campaign(run, objects=objects)

@@ -93,7 +93,8 @@ def check_order(log: RunLog, objects: Sequence[str]) -> None:
     run = log.run_dir
     raise BadInput(
         f"run {run}: {first} (iteration {started.index(first) + 1}) is unfinished; finish it before "
-        f"starting {following} (bootstrap cycle {first} --run {run}, or {first} first in --objects), "
+        f"starting {following} (bootstrap cycle {first} --run {run} with the run's own --catalog and "
+        f"--haptic-calibration if it was given them, or {first} first in --objects), "
         "so that every iteration learns only from the ones before it"
     )
 
