@@ -1,13 +1,20 @@
 """The Ray engine: each point a Ray task, on a local Ray instance or on a cluster.
 
 The only module that imports ``ray``, and only when ``--engine ray`` is asked for
-(`run_ray` imports it).  A task asks for one CPU and its worker process is recycled
-after it (``max_calls=1``), so native PyBullet state never outlives a campaign; it runs
-`bootstrap.sweep.task.run_point`, the same job as a local worker's.  Without an address
-a local instance is started for this machine (``num_cpus`` = workers, no dashboard, a
-small object store: tasks pass a few hundred bytes each way) and shut down afterwards;
-with ``address`` the sweep joins that cluster and leaves it running; when Ray is
-already initialised in this process (a notebook, a test) it is used as it is.
+(`ray_cluster` imports it).  `ray_cluster` joins the cluster (or starts the local
+instance) before the sweep writes anything, so a wrong or dead ``--address`` is one
+line and an untouched ``--out``; an address where nothing answers is refused within
+`JOIN_PROBE_S` instead of after Ray's own retries (minutes).  A task asks for one CPU
+and its worker process is recycled after it (``max_calls=1``), so native PyBullet state
+never outlives a campaign; it runs `bootstrap.sweep.task.run_point`, the same job as a
+local worker's.  Without an address a local instance is started for this machine
+(``num_cpus`` = workers, no dashboard, a small object store: tasks pass a few hundred
+bytes each way) and shut down afterwards; with ``address`` the sweep joins that cluster
+and leaves it running; when Ray is already initialised in this process (a notebook, a
+test) it is used as it is.  A task whose worker or node dies is retried by Ray (its
+point resumes through its run log); a cluster whose head stops answering for
+`CLUSTER_LOST_S` ends the sweep with one line (`BootstrapError`), before Ray's own
+driver gives up and exits the process.
 
 Every node must have the same version of wipe-bootstrap installed and see the sweep's
 folder at the same path (shared storage); a worker that does not fails its point
@@ -17,15 +24,26 @@ with that message (`bootstrap.sweep.task.check_sweep_visible`).
 from __future__ import annotations
 
 import importlib.util
-from typing import Callable, Sequence
+import socket
+import time
+from contextlib import contextmanager
+from typing import Callable, Iterator, Sequence
 
-from bootstrap.errors import BadInput
+from bootstrap.errors import BadInput, BootstrapError
 from bootstrap.sweep.task import PointOutcome, PointTask, one_line, run_point
 
 POLL_S = 0.5
 OBJECT_STORE_BYTES = 100 * 1024 * 1024
 """Object store of a local Ray instance (Ray's minimum is 75 MB)."""
 
+JOIN_PROBE_S = 5.0
+"""How long `ray_cluster` waits for a TCP answer at ``--address`` before refusing it (s)."""
+
+CLUSTER_LOST_S = 10.0
+"""How long the head may refuse connections before the sweep ends (s; Ray's driver exits the process after 60)."""
+
+HEAD_PROBE_S = 1.0
+"""How often `run_ray` checks that the head still answers (s)."""
 
 RAY_MISSING = "--engine ray: Ray is not installed; install the extra: pip install -e '.[cluster]'"
 
@@ -44,34 +62,92 @@ def _import_ray():
     return ray
 
 
+def head_endpoint(address: str) -> tuple[str, int] | None:
+    """``(host, port)`` of an address ``HOST:PORT`` (or ``ray://HOST:PORT``); None for Ray's others ("auto", ...)."""
+    host, colon, port = address.removeprefix("ray://").rpartition(":")
+    host = host.strip("[]")
+    if not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        return None
+    return host, int(port)
+
+
+def unreachable(endpoint: tuple[str, int], timeout_s: float) -> str | None:
+    """Why nothing accepts a TCP connection at ``endpoint`` within ``timeout_s`` (None: something does)."""
+    try:
+        socket.create_connection(endpoint, timeout=timeout_s).close()
+    except socket.timeout:
+        return f"no answer within {timeout_s:g} s"
+    except OSError as error:
+        return error.strerror or type(error).__name__
+    return None
+
+
+@contextmanager
+def ray_cluster(workers: int, address: str | None = None) -> Iterator[None]:
+    """Join the Ray cluster at ``address``, or start a local instance of ``workers`` CPUs, for the block.
+
+    `BadInput` when the address is malformed, nothing answers there, or Ray cannot join
+    it.  What was started here is shut down at the end; a cluster joined is left running.
+    """
+    ray = _import_ray()
+    if ray.is_initialized():
+        yield
+        return
+    if address is None:
+        ray.init(num_cpus=workers, include_dashboard=False, object_store_memory=OBJECT_STORE_BYTES,
+                 log_to_driver=False, configure_logging=False)
+    else:
+        endpoint = head_endpoint(address)
+        reason = None if endpoint is None else unreachable(endpoint, JOIN_PROBE_S)
+        if reason is not None:
+            raise BadInput(
+                f"--address {address}: no Ray cluster there ({reason}); start one with "
+                f"`ray start --head --port {endpoint[1]}` or give the head's HOST:PORT"
+            )
+        try:
+            ray.init(address=address, log_to_driver=False, configure_logging=False)
+        except (ConnectionError, RuntimeError, ValueError) as error:
+            raise BadInput(f"--address {address}: cannot join the Ray cluster: {one_line(error)}") from None
+    try:
+        yield
+    finally:
+        ray.shutdown()
+
+
 def run_ray(
     tasks: Sequence[PointTask],
-    workers: int,
     on_outcome: Callable[[PointOutcome], None],
     on_tick: Callable[[], None] = lambda: None,
-    address: str | None = None,
 ) -> None:
-    """Run ``tasks`` as Ray tasks; ``on_outcome`` gets each result as it comes (see the module docstring)."""
+    """Run ``tasks`` as Ray tasks inside `ray_cluster`; ``on_outcome`` gets each result as it comes.
+
+    Raises `BootstrapError` when the cluster's head stops answering (module docstring).
+    """
     ray = _import_ray()
-    started_here = not ray.is_initialized()
-    if started_here:
-        if address is None:
-            ray.init(num_cpus=workers, include_dashboard=False, object_store_memory=OBJECT_STORE_BYTES,
-                     log_to_driver=False, configure_logging=False)
-        else:
-            try:
-                ray.init(address=address, log_to_driver=False, configure_logging=False)
-            except (ConnectionError, RuntimeError, ValueError) as error:
-                raise BadInput(f"--address {address}: cannot join the Ray cluster: {one_line(error)}") from None
+    head = head_endpoint(ray.get_runtime_context().gcs_address)
     remote = ray.remote(num_cpus=1, max_calls=1)(run_point)
     refs = {remote.remote(task): task for task in tasks}
     pending = list(refs)
+    probed, lost_since = 0.0, None
     try:
         while pending:
             ready, pending = ray.wait(pending, num_returns=1, timeout=POLL_S)
             for ref in ready:
                 on_outcome(_outcome(ray, ref, refs[ref]))
             on_tick()
+            now = time.monotonic()
+            if head is not None and pending and now - probed >= HEAD_PROBE_S:
+                probed = now
+                if unreachable(head, HEAD_PROBE_S) is None:
+                    lost_since = None
+                elif lost_since is None:
+                    lost_since = now
+                elif now - lost_since >= CLUSTER_LOST_S:
+                    raise BootstrapError(
+                        f"the Ray cluster is gone (its head {head[0]}:{head[1]} refuses connections for "
+                        f"{CLUSTER_LOST_S:g} s); the run logs keep every finished stage: restart the cluster "
+                        "(or use --engine local) and run `sweep run` again to resume"
+                    )
     except KeyboardInterrupt:
         for ref in pending:
             ray.cancel(ref)  # raises KeyboardInterrupt in a running task: its run log rolls back and unlocks
@@ -81,9 +157,6 @@ def run_ray(
             except KeyboardInterrupt:
                 break
         raise
-    finally:
-        if started_here:
-            ray.shutdown()
 
 
 def _outcome(ray, ref, task: PointTask) -> PointOutcome:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import fcntl
 import os
 import time
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
 
@@ -66,7 +66,8 @@ def run_sweep(
     """Run (or resume) every point of ``spec`` in ``sweep_dir``; returns the final status.
 
     Raises `BadInput` before any work for a spec that differs from the folder's (more
-    seeds aside), an unknown engine, or a folder another process is running.  A point
+    seeds aside), an unknown engine, a Ray cluster that cannot be joined (checked before
+    anything is written), or a folder another process is running.  A point
     whose run another process holds fails with that reason (its run log refuses it).
     KeyboardInterrupt stops the workers cleanly and propagates (the next call resumes).
     """
@@ -75,8 +76,13 @@ def run_sweep(
     grid = points(spec)
     for point in grid:  # every point's config is valid before anything starts
         experiment_for(point.settings, spec.source)
-    make_output_dir("--out", sweep_dir)
-    with _sweep_lock(sweep_dir):
+    with ExitStack() as stack:
+        if engine == "ray":  # joined (or started) before anything is written: a wrong --address leaves --out alone
+            from bootstrap.sweep.ray_engine import ray_cluster
+
+            stack.enter_context(ray_cluster(count, address))
+        make_output_dir("--out", sweep_dir)
+        stack.enter_context(_sweep_lock(sweep_dir))
         manifest = open_sweep(sweep_dir, spec, grid)
         return _run_points(spec, sweep_dir, grid, manifest, engine, count, address, progress)
 
@@ -150,5 +156,5 @@ def _run_points(spec, sweep_dir, grid, manifest, engine, count, address, progres
         else:
             from bootstrap.sweep.ray_engine import run_ray
 
-            run_ray(tasks, count, record, report, address)
+            run_ray(tasks, record, report)
     return sweep_status(sweep_dir)

@@ -1,0 +1,90 @@
+"""The Ray engine without a cluster: joining an address, and a cluster that goes away mid-sweep."""
+
+from __future__ import annotations
+
+import socket
+import time
+from types import SimpleNamespace
+
+import pytest
+
+from bootstrap.errors import BootstrapError
+from bootstrap.sweep import ray_engine
+from bootstrap.sweep.ray_engine import head_endpoint, run_ray, unreachable
+from bootstrap.sweep.settings import SWEEP_BASE
+from bootstrap.sweep.task import PointTask
+
+
+def dead_port() -> int:
+    """A local TCP port nothing listens on (bound, then closed)."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@pytest.mark.parametrize(
+    "address, endpoint",
+    [
+        ("10.0.0.5:6379", ("10.0.0.5", 6379)),
+        ("head.cluster:6390", ("head.cluster", 6390)),
+        ("ray://head:10001", ("head", 10001)),
+        ("[fd00::2]:6379", ("fd00::2", 6379)),
+        ("auto", None),
+        ("head", None),
+        ("head:port", None),
+        ("head:0", None),
+        (":6379", None),
+    ],
+)
+def test_an_address_gives_the_head_to_probe_or_none_for_rays_other_forms(address, endpoint):
+    """HOST:PORT (and ray://HOST:PORT) give the endpoint to probe; other forms are left to Ray."""
+    assert head_endpoint(address) == endpoint
+
+
+def test_a_dead_address_is_refused_at_once_in_one_line_and_nothing_is_written(tmp_path, run):
+    """--address where nothing listens: exit 2 within seconds, one line naming it, no --out folder (Ray's own retries take minutes)."""
+    pytest.importorskip("ray")
+    (tmp_path / "good.toml").write_text('[grid]\nseed = [0]\n')
+    port = dead_port()
+    started = time.monotonic()
+    result = run(["sweep", "run", "good.toml", "--out", "out", "--engine", "ray", "--address", f"127.0.0.1:{port}"], tmp_path)
+    assert time.monotonic() - started < 30
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"bootstrap: --address 127.0.0.1:{port}: no Ray cluster there"), result.stderr
+    assert not (tmp_path / "out").exists()
+
+
+class _ClusterThatVanished:
+    """The part of the ``ray`` module `run_ray` uses, for a cluster whose head no longer answers and whose tasks never end."""
+
+    exceptions = SimpleNamespace(TaskCancelledError=type("TaskCancelledError", (Exception,), {}),
+                                 RayError=type("RayError", (Exception,), {}))
+
+    def __init__(self, head: str):
+        self.head = head
+
+    def get_runtime_context(self):
+        return SimpleNamespace(gcs_address=self.head)
+
+    def remote(self, **options):
+        return lambda function: SimpleNamespace(remote=lambda task: object())
+
+    def wait(self, pending, num_returns, timeout):
+        time.sleep(0.01)
+        return [], pending
+
+
+def test_a_cluster_whose_head_stops_answering_ends_the_sweep_in_one_line(tmp_path, monkeypatch):
+    """Tasks that never return while the head refuses connections: `BootstrapError` saying so and how to resume, not a hang."""
+    head = f"127.0.0.1:{dead_port()}"
+    assert unreachable(head_endpoint(head), 1.0) is not None
+    monkeypatch.setattr(ray_engine, "_import_ray", lambda: _ClusterThatVanished(head))
+    monkeypatch.setattr(ray_engine, "HEAD_PROBE_S", 0.05)
+    monkeypatch.setattr(ray_engine, "CLUSTER_LOST_S", 0.3)
+    task = PointTask(str(tmp_path), "abc", "seed-0", str(tmp_path / "runs/seed-0"), str(tmp_path), ("sponge_s",), 0, SWEEP_BASE)
+    outcomes = []
+    started = time.monotonic()
+    with pytest.raises(BootstrapError, match=r"the Ray cluster is gone .*run `sweep run` again to resume"):
+        run_ray([task], outcomes.append)
+    assert time.monotonic() - started < 10 and outcomes == []
