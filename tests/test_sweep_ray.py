@@ -12,7 +12,7 @@ from bootstrap.errors import BootstrapError
 from bootstrap.sweep import ray_engine
 from bootstrap.sweep.ray_engine import head_endpoint, run_ray, unreachable
 from bootstrap.sweep.settings import SWEEP_BASE
-from bootstrap.sweep.task import PointTask
+from bootstrap.sweep.task import PointTask, run_point
 
 
 def dead_port() -> int:
@@ -88,3 +88,29 @@ def test_a_cluster_whose_head_stops_answering_ends_the_sweep_in_one_line(tmp_pat
     with pytest.raises(BootstrapError, match=r"the Ray cluster is gone .*run `sweep run` again to resume"):
         run_ray([task], outcomes.append)
     assert time.monotonic() - started < 10 and outcomes == []
+
+
+def test_a_point_on_the_shipped_catalog_reads_the_workers_own_installation(tmp_path, monkeypatch):
+    """The driver's path to the shipped catalog is not every node's: such a task reads the worker's own copy; a spec's catalog is read where it says."""
+    import json
+
+    import bootstrap
+    from bootstrap.sweep import local
+
+    submitted = []
+    monkeypatch.setattr(local, "run_local", lambda tasks, *args: submitted.extend(tasks))
+    (tmp_path / "own").mkdir()
+    (tmp_path / "shipped.toml").write_text('[grid]\nseed = [0]\n[fixed]\nobjects = "one"\n[lists]\none = ["sponge_s"]\n')
+    bootstrap.run_sweep(tmp_path / "shipped.toml", tmp_path / "out", workers=1)
+    assert [task.shipped_catalog for task in submitted] == [True]
+
+    (tmp_path / "sweep" / "runs").mkdir(parents=True)
+    (tmp_path / "sweep" / "sweep.json").write_text(json.dumps({"sweep_id": "abc"}))
+    def outcome(catalog: str, shipped: bool):
+        task = PointTask(str(tmp_path / "sweep"), "abc", "seed-0", str(tmp_path / "sweep/runs/seed-0"), catalog,
+                         ("no_such_object",), 0, SWEEP_BASE, shipped)
+        return run_point(task)
+
+    driver_path = "/home/elsewhere/wipe-bootstrap/objects"  # the shipped catalog where the driver installed it
+    assert "no_such_object" in outcome(driver_path, True).reason  # the catalog was read; only the object is unknown
+    assert "no such directory" in outcome(driver_path, False).reason

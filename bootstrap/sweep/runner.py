@@ -16,6 +16,7 @@ from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
 
+from bootstrap.catalog import DEFAULT_CATALOG_DIR
 from bootstrap.errors import BadInput, shown
 from bootstrap.files import make_output_dir
 from bootstrap.sweep.grid import points
@@ -114,6 +115,7 @@ def _run_points(spec, sweep_dir, grid, manifest, engine, count, address, progres
         PointTask(
             str(sweep_dir), manifest.sweep_id, point.name, str(sweep_dir / point.run), point.settings["catalog"],
             point.objects, point.seed, experiment_for(point.settings, spec.source),
+            Path(point.settings["catalog"]) == DEFAULT_CATALOG_DIR,
         )
         for point in todo
     ]

@@ -19,7 +19,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from bootstrap.catalog import check_reference, load_catalog
+from bootstrap.catalog import DEFAULT_CATALOG_DIR, check_reference, load_catalog
 from bootstrap.cycle.config import ExperimentConfig
 from bootstrap.cycle.engine import run_objects
 from bootstrap.cycle.results import campaign_objects
@@ -42,6 +42,14 @@ class PointTask:
     objects: tuple[str, ...]
     seed: int
     config: ExperimentConfig
+    shipped_catalog: bool = False
+    """The point uses the shipped catalog: each worker reads its own installation's (``catalog`` is the driver's
+    path to it, which a node that installed the package elsewhere does not have; the run log checks its hash)."""
+
+    @property
+    def catalog_dir(self) -> str:
+        """The catalog this worker reads."""
+        return str(DEFAULT_CATALOG_DIR) if self.shipped_catalog else self.catalog
 
 
 @dataclass(frozen=True)
@@ -99,8 +107,8 @@ def run_point(task: PointTask) -> PointOutcome:
     try:
         with threadpool_limits(1):
             check_sweep_visible(Path(task.sweep_dir), task.sweep_id)
-            catalog = load_catalog(task.catalog)
-            check_reference(catalog, task.catalog)
+            catalog = load_catalog(task.catalog_dir)
+            check_reference(catalog, task.catalog_dir)
             objects = campaign_objects(catalog, task.objects, f"objects of point {task.name}")
             run_objects(Path(task.run_dir), catalog, objects, task.seed, task.config)
     except KeyboardInterrupt:
