@@ -114,3 +114,17 @@ def test_a_point_on_the_shipped_catalog_reads_the_workers_own_installation(tmp_p
     driver_path = "/home/elsewhere/wipe-bootstrap/objects"  # the shipped catalog where the driver installed it
     assert "no_such_object" in outcome(driver_path, True).reason  # the catalog was read; only the object is unknown
     assert "no such directory" in outcome(driver_path, False).reason
+
+
+def test_what_ray_prints_while_the_sweep_holds_it_goes_to_stderr(monkeypatch, capsys):
+    """Ray prints a dead worker's or node's message on stdout; inside `ray_cluster` it reaches stderr, leaving stdout to the result."""
+    calls = []
+    fake = SimpleNamespace(is_initialized=lambda: False, init=lambda **options: calls.append("init"),
+                           shutdown=lambda: calls.append("shutdown"))
+    monkeypatch.setattr(ray_engine, "_import_ray", lambda: fake)
+    with ray_engine.ray_cluster(1):
+        print("(raylet) A worker died or was killed while executing a task")
+    print("the status")
+    out, err = capsys.readouterr()
+    assert out == "the status\n" and "(raylet) A worker died" in err
+    assert calls == ["init", "shutdown"]

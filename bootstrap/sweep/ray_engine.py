@@ -25,8 +25,9 @@ from __future__ import annotations
 
 import importlib.util
 import socket
+import sys
 import time
-from contextlib import contextmanager
+from contextlib import contextmanager, redirect_stdout
 from typing import Callable, Iterator, Sequence
 
 from bootstrap.errors import BadInput, BootstrapError
@@ -88,30 +89,34 @@ def ray_cluster(workers: int, address: str | None = None) -> Iterator[None]:
 
     `BadInput` when the address is malformed, nothing answers there, or Ray cannot join
     it.  What was started here is shut down at the end; a cluster joined is left running.
+    Whatever is printed on stdout meanwhile goes to stderr.
     """
     ray = _import_ray()
     if ray.is_initialized():
         yield
         return
-    if address is None:
-        ray.init(num_cpus=workers, include_dashboard=False, object_store_memory=OBJECT_STORE_BYTES,
-                 log_to_driver=False, configure_logging=False)
-    else:
-        endpoint = head_endpoint(address)
-        reason = None if endpoint is None else unreachable(endpoint, JOIN_PROBE_S)
-        if reason is not None:
-            raise BadInput(
-                f"--address {address}: no Ray cluster there ({reason}); start one with "
-                f"`ray start --head --port {endpoint[1]}` or give the head's HOST:PORT"
-            )
+    # Ray prints the cluster's error messages (a dead worker, a dead node) on stdout,
+    # which is the sweep's result (`sweep run --json`): they go to stderr while we hold Ray.
+    with redirect_stdout(sys.stderr):
+        if address is None:
+            ray.init(num_cpus=workers, include_dashboard=False, object_store_memory=OBJECT_STORE_BYTES,
+                     log_to_driver=False, configure_logging=False)
+        else:
+            endpoint = head_endpoint(address)
+            reason = None if endpoint is None else unreachable(endpoint, JOIN_PROBE_S)
+            if reason is not None:
+                raise BadInput(
+                    f"--address {address}: no Ray cluster there ({reason}); start one with "
+                    f"`ray start --head --port {endpoint[1]}` or give the head's HOST:PORT"
+                )
+            try:
+                ray.init(address=address, log_to_driver=False, configure_logging=False)
+            except (ConnectionError, RuntimeError, ValueError) as error:
+                raise BadInput(f"--address {address}: cannot join the Ray cluster: {one_line(error)}") from None
         try:
-            ray.init(address=address, log_to_driver=False, configure_logging=False)
-        except (ConnectionError, RuntimeError, ValueError) as error:
-            raise BadInput(f"--address {address}: cannot join the Ray cluster: {one_line(error)}") from None
-    try:
-        yield
-    finally:
-        ray.shutdown()
+            yield
+        finally:
+            ray.shutdown()
 
 
 def run_ray(
