@@ -128,3 +128,14 @@ def test_what_ray_prints_while_the_sweep_holds_it_goes_to_stderr(monkeypatch, ca
     out, err = capsys.readouterr()
     assert out == "the status\n" and "(raylet) A worker died" in err
     assert calls == ["init", "shutdown"]
+
+
+def test_without_an_address_a_new_local_instance_is_started_even_beside_a_running_cluster(monkeypatch):
+    """No --address: a fresh instance of --workers CPUs (address "local"); Ray's default would join a cluster
+    already running on this machine and refuse num_cpus ("internal error: ValueError")."""
+    options = {}
+    fake = SimpleNamespace(is_initialized=lambda: False, init=lambda **given: options.update(given), shutdown=lambda: None)
+    monkeypatch.setattr(ray_engine, "_import_ray", lambda: fake)
+    with ray_engine.ray_cluster(2):
+        pass
+    assert options["address"] == "local" and options["num_cpus"] == 2

@@ -99,7 +99,7 @@ def ray_cluster(workers: int, address: str | None = None) -> Iterator[None]:
     # which is the sweep's result (`sweep run --json`): they go to stderr while we hold Ray.
     with redirect_stdout(sys.stderr):
         if address is None:
-            ray.init(num_cpus=workers, include_dashboard=False, object_store_memory=OBJECT_STORE_BYTES,
+            ray.init(address="local", num_cpus=workers, include_dashboard=False, object_store_memory=OBJECT_STORE_BYTES,
                      log_to_driver=False, configure_logging=False)
         else:
             endpoint = head_endpoint(address)
