@@ -81,18 +81,17 @@ def check_order(log: RunLog, objects: Sequence[str]) -> None:
     without it: the run would equal no uninterrupted run.  The first of ``objects`` that
     is not done must therefore be the unfinished one, if there is one.
     """
-    done = set(finished_objects(log))
-    started = started_objects(log)
-    unfinished = [object_id for object_id in started if object_id not in done]
+    unfinished = unfinished_objects(log)
     if not unfinished:
         return
     first = unfinished[0]
+    done = set(finished_objects(log))
     following = next((object_id for object_id in objects if object_id not in done), None)
     if following is None or following == first:
         return
     run = log.run_dir
     raise BadInput(
-        f"run {run}: {first} (iteration {started.index(first) + 1}) is unfinished; finish it before "
+        f"run {run}: {first} (iteration {iteration_of(log, first)}) is unfinished; finish it before "
         f"starting {following} (bootstrap cycle {first} --run {run} with the run's own --catalog and "
         f"--haptic-calibration if it was given them, or {first} first in --objects), "
         "so that every iteration learns only from the ones before it"

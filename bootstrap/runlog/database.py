@@ -29,7 +29,6 @@ for SQLite's own journal files, which it deletes when the writer closes).
 from __future__ import annotations
 
 import os
-import re
 import sqlite3
 import stat
 import time
@@ -38,7 +37,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from bootstrap.errors import BadInput
-from bootstrap.files import temporary_name
+from bootstrap.files import is_temporary_of, temporary_name
 
 DATABASE_NAME: str = "log.sqlite"
 """File name of a run's database inside its folder."""
@@ -198,8 +197,9 @@ def _tables(connection: sqlite3.Connection) -> set[str]:
     }
 
 
-_CREATION_TEMPORARY = re.compile(rf"\.{re.escape(DATABASE_NAME)}\.[0-9a-f]+\.tmp(-journal)?")
-"""A new run's database while it is written (`_create`); left behind only by a crash then."""
+def _is_creation_temporary(name: str) -> bool:
+    """Whether ``name`` is a new run's database while it is written (`_create`), or its journal: left only by a crash."""
+    return is_temporary_of(name.removesuffix("-journal"), DATABASE_NAME)
 
 
 def prepare_folder(folder: Path, config_json: str | None = None) -> None:
@@ -222,7 +222,7 @@ def prepare_folder(folder: Path, config_json: str | None = None) -> None:
     db_path = database_path(folder)
     entries = sorted(os.listdir(folder))
     if DATABASE_NAME not in entries:
-        foreign = [name for name in entries if not _CREATION_TEMPORARY.fullmatch(name)]
+        foreign = [name for name in entries if not _is_creation_temporary(name)]
         if foreign:
             shown = ", ".join(foreign[:4]) + (f" and {len(foreign) - 4} more" if len(foreign) > 4 else "")
             raise BadInput(
