@@ -103,6 +103,46 @@ def test_models_side_by_side_equal_models_alone():
     torch.testing.assert_close(together.bias[1:2], alone.bias, rtol=1e-5, atol=1e-6)
 
 
+def test_step_weights_leave_outputs_out_of_the_loss():
+    """A zero step weight drops that output from eq. (4): changing the data it predicts changes nothing; unit weights give the plain mean."""
+    model = _model([io_mask(INPUT_SETS["image_tactile_joint"])])
+    rng = np.random.default_rng(11)
+    data = torch.from_numpy(rng.uniform(-0.9, 0.9, (1, 2, 6, IO)).astype(np.float32))
+    weights = torch.ones(2, 5)
+    torch.testing.assert_close(model.loss(data, step_weights=weights), model.loss(data))
+    weights[1, :3] = 0.0  # sequence 1: outputs 0-2 (predicting steps 1-3) left out
+    changed = data.clone()
+    changed[0, 1, 3] += 0.5  # step 3 of sequence 1 is predicted by output 2 only; the input feeds back at 0.1
+    alpha = torch.full((IO,), 1.0)  # with alpha 1 the data after step 0 never enters the inputs
+    torch.testing.assert_close(model.loss(changed, alpha=alpha, step_weights=weights), model.loss(data, alpha=alpha, step_weights=weights))
+    assert not torch.allclose(model.loss(changed, alpha=alpha), model.loss(data, alpha=alpha))
+
+
+def test_a_per_node_feedback_rate_feeds_each_modality_its_own_share():
+    """alpha per IO node: 1 for a node keeps its data out of the next input, 0 feeds the data alone."""
+    model = _model([io_mask(INPUT_SETS["image_tactile_joint"])])
+    rng = np.random.default_rng(12)
+    data = torch.from_numpy(rng.uniform(-0.9, 0.9, (1, 1, 4, IO)).astype(np.float32))
+    alpha = torch.ones(IO)
+    alpha[7:19] = 0.0  # tactile from the data, everything else from the model's own output
+    other = data.clone()
+    other[..., 1:, :7] += 0.3  # joints after step 0: never seen with alpha 1
+    torch.testing.assert_close(model.teacher_forced(other, alpha=alpha)[0], model.teacher_forced(data, alpha=alpha)[0])
+    other = data.clone()
+    other[..., 1:, 7:19] += 0.3  # taxels after step 0: seen in full
+    assert not torch.allclose(model.teacher_forced(other, alpha=alpha)[0][..., 1:, :], model.teacher_forced(data, alpha=alpha)[0][..., 1:, :])
+
+
+def test_fit_with_unit_step_weights_and_the_paper_rate_per_node_fits_as_without():
+    """fit_mtrnn's alpha per node (all 0.9) and unit step weights train as its defaults do."""
+    data = np.random.default_rng(13).uniform(-0.9, 0.9, (3, 6, IO))
+    masks = np.array([io_mask(INPUT_SETS["image_tactile_joint"])])
+    plain, options = MTRNN(masks, torch.Generator().manual_seed(14)), MTRNN(masks, torch.Generator().manual_seed(14))
+    fit_mtrnn(plain, data, 3)
+    fit_mtrnn(options, data, 3, alpha=np.full(IO, 0.9), step_weights=np.ones((3, 5)))
+    torch.testing.assert_close(options.weight, plain.weight, rtol=1e-5, atol=1e-6)
+
+
 def test_checkpoint_selection_keeps_each_models_best_checkpoint():
     """Each model gets back the weights of its best-scoring checkpoint (the later one on a tie); other iterations are not scored."""
     rng = np.random.default_rng(4)

@@ -130,12 +130,12 @@ class MTRNN(nn.Module):
         return state
 
     def teacher_forced(
-        self, data: torch.Tensor, alpha: float = TRAIN_ALPHA, settle_steps: int = 0
+        self, data: torch.Tensor, alpha: float | torch.Tensor = TRAIN_ALPHA, settle_steps: int = 0
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Run over sequences (M, B, T, 34) with eq. (3)'s feedback; returns outputs (M, B, T-1, 34) and Cs (M, B, T-1, 13).
 
-        Output t predicts the data at t + 1.  The state at step 0 is `initial_state` after
-        ``settle_steps`` steps.
+        Output t predicts the data at t + 1.  ``alpha`` is one rate for every IO node or one
+        per node (34,).  The state at step 0 is `initial_state` after ``settle_steps`` steps.
         """
         weight_t = (self.weight * self.connections).transpose(1, 2)
         state = self.initial_state(data[:, :, 0], settle_steps, weight_t)
@@ -148,14 +148,21 @@ class MTRNN(nn.Module):
             x = alpha * y_io + (1 - alpha) * data[:, :, t + 1]
         return torch.stack(outputs, dim=2), torch.stack(slow, dim=2)
 
-    def loss(self, data: torch.Tensor, settle_steps: int = 0) -> torch.Tensor:
+    def loss(
+        self, data: torch.Tensor, settle_steps: int = 0, alpha: float | torch.Tensor = TRAIN_ALPHA,
+        step_weights: torch.Tensor | None = None,
+    ) -> torch.Tensor:
         """Eq. (4) per model (M,): squared error of each output against the next step's data, over its IO nodes.
 
-        Averaged over sequences and steps (a constant factor on eq. 4's sum).
+        Averaged over sequences and steps (a constant factor on eq. 4's sum); with
+        ``step_weights`` (B, T-1), a weighted mean over them (0 leaves output t of a
+        sequence out of the loss).  ``alpha`` is `teacher_forced`'s.
         """
-        outputs, _ = self.teacher_forced(data, settle_steps=settle_steps)
-        error = (outputs - data[:, :, 1:]) ** 2 * self.io_mask.unsqueeze(2)
-        return error.sum(dim=-1).mean(dim=(1, 2))
+        outputs, _ = self.teacher_forced(data, alpha=alpha, settle_steps=settle_steps)
+        error = ((outputs - data[:, :, 1:]) ** 2 * self.io_mask.unsqueeze(2)).sum(dim=-1)
+        if step_weights is None:
+            return error.mean(dim=(1, 2))
+        return (error * step_weights).sum(dim=(1, 2)) / step_weights.sum()
 
 
 def state_arrays(module: nn.Module) -> dict[str, np.ndarray]:

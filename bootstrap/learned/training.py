@@ -23,7 +23,7 @@ import torch
 from bootstrap.errors import BadInput, ControlError
 from bootstrap.files import write_atomically
 from bootstrap.learned.cae import CAE, reconstruction_error, to_tensor
-from bootstrap.learned.mtrnn import MTRNN, load_state_arrays, state_arrays
+from bootstrap.learned.mtrnn import MTRNN, TRAIN_ALPHA, load_state_arrays, state_arrays
 
 Progress = Callable[..., None] | None
 
@@ -121,12 +121,16 @@ def fit_mtrnn(
     settle_steps: int = 0,
     final_lr_share: float = 1.0,
     on_iteration: Callable[[int, MTRNN], None] | None = None,
+    alpha: float | np.ndarray = TRAIN_ALPHA,
+    step_weights: np.ndarray | None = None,
 ) -> np.ndarray:
     """BPTT with Adam on eq. (4) for every model of ``model`` at once; the loss (iterations, M).
 
-    Eq. (3)'s feedback rate is the paper's 0.9; the state at step 0 is `MTRNN.initial_state`
-    after ``settle_steps`` steps; the learning rate decays by cosine from `MTRNN_LEARNING_RATE`
-    to ``final_lr_share`` of it over the iterations; ``on_iteration(i, model)`` is called
+    Eq. (3)'s feedback rate ``alpha`` is the paper's 0.9 unless given (one rate, or one per
+    IO node (34,)); ``step_weights`` (B, T-1) weight each output step in the loss
+    (`MTRNN.loss`); the state at step 0 is `MTRNN.initial_state` after ``settle_steps``
+    steps; the learning rate decays by cosine from `MTRNN_LEARNING_RATE` to
+    ``final_lr_share`` of it over the iterations; ``on_iteration(i, model)`` is called
     after iteration i (1-based).
     """
     optimiser = torch.optim.Adam(model.parameters(), lr=MTRNN_LEARNING_RATE)
@@ -134,10 +138,12 @@ def fit_mtrnn(
         optimiser, lambda i: final_lr_share + (1 - final_lr_share) * 0.5 * (1 + np.cos(np.pi * min(i, iterations) / iterations))
     )
     batch = torch.from_numpy(np.asarray(data, np.float32)).unsqueeze(0).expand(model.n_models, -1, -1, -1).contiguous()
+    rate = torch.from_numpy(np.asarray(alpha, np.float32)) if np.ndim(alpha) else float(alpha)
+    weights = None if step_weights is None else torch.from_numpy(np.asarray(step_weights, np.float32))
     losses = np.zeros((iterations, model.n_models))
     for iteration in range(iterations):
         optimiser.zero_grad()
-        loss = model.loss(batch, settle_steps=settle_steps)
+        loss = model.loss(batch, settle_steps=settle_steps, alpha=rate, step_weights=weights)
         loss.sum().backward()
         optimiser.step()
         schedule.step()
