@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import socket
+import threading
 import time
+from contextlib import contextmanager
 from types import SimpleNamespace
 
 import pytest
 
 from bootstrap.errors import BootstrapError
 from bootstrap.sweep import ray_engine
-from bootstrap.sweep.ray_engine import head_endpoint, run_ray, unreachable
+from bootstrap.sweep.ray_engine import head_endpoint, not_grpc, run_ray, unreachable
 from bootstrap.sweep.settings import SWEEP_BASE
 from bootstrap.sweep.task import PointTask, run_point
 
@@ -52,6 +54,77 @@ def test_a_dead_address_is_refused_at_once_in_one_line_and_nothing_is_written(tm
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"bootstrap: --address 127.0.0.1:{port}: no Ray cluster there"), result.stderr
+    assert not (tmp_path / "out").exists()
+
+
+@contextmanager
+def server(reply: bytes | None):
+    """A local TCP server that answers each connection's first bytes with ``reply`` (None: stays silent); yields its port."""
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen()
+    stop = threading.Event()
+
+    def serve() -> None:
+        listener.settimeout(0.2)
+        while not stop.is_set():
+            try:
+                connection, _ = listener.accept()
+            except OSError:
+                continue
+            with connection:
+                connection.recv(64)
+                if reply is not None:
+                    connection.sendall(reply)
+                stop.wait(1.0 if reply is not None else 30.0)
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    try:
+        yield listener.getsockname()[1]
+    finally:
+        stop.set()
+        thread.join()
+        listener.close()
+
+
+SETTINGS_FRAME = bytes((0, 0, 6, 4, 0, 0, 0, 0, 0, 0, 3, 0, 0, 0, 100))
+"""What a gRPC server (a Ray head's GCS) sends first: an HTTP/2 SETTINGS frame."""
+
+
+@pytest.mark.parametrize("reply, reason", [
+    (SETTINGS_FRAME, None),
+    (b"HTTP/1.1 400 Bad Request\r\n\r\n", "a web server answers, not a Ray head"),
+    (b"<!DOCTYPE HTML>", "a web server answers, not a Ray head"),
+    (b"-ERR unknown command\r\n", "what answers does not speak gRPC"),
+    (None, "it accepts connections but gave no gRPC answer within 0.5 s"),
+])
+def test_only_a_grpc_server_passes_for_a_ray_head(reply, reason):
+    """The join probe tells a gRPC server (HTTP/2 SETTINGS first) from a web server, another service and a silent one."""
+    with server(reply) as port:
+        found = not_grpc(("127.0.0.1", port), 0.5)
+    assert found == reason if reason is None else found.startswith(reason), found
+
+
+def test_with_rays_tls_the_protocol_is_not_probed(monkeypatch):
+    """RAY_USE_TLS: the cleartext preface cannot be answered by a TLS head, so the probe passes whatever answers."""
+    monkeypatch.setenv("RAY_USE_TLS", "1")
+    with server(b"\x16\x03\x01") as port:
+        assert not_grpc(("127.0.0.1", port), 0.5) is None
+
+
+def test_an_address_that_is_not_a_ray_head_is_refused_in_one_line_and_nothing_is_written(tmp_path, run):
+    """--address of a web server (the dashboard's port, say): exit 2 within seconds, one line saying what answers, no --out folder."""
+    pytest.importorskip("ray")
+    (tmp_path / "good.toml").write_text('[grid]\nseed = [0]\n')
+    with server(b"HTTP/1.0 200 OK\r\n\r\n<!DOCTYPE HTML>") as port:
+        started = time.monotonic()
+        result = run(["sweep", "run", "good.toml", "--out", "out", "--engine", "ray", "--address", f"127.0.0.1:{port}"], tmp_path)
+    assert time.monotonic() - started < 30
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(
+        f"bootstrap: --address 127.0.0.1:{port}: no Ray cluster there (a web server answers, not a Ray head"), result.stderr
     assert not (tmp_path / "out").exists()
 
 

@@ -3,7 +3,8 @@
 The only module that imports ``ray``, and only when ``--engine ray`` is asked for
 (`ray_cluster` imports it).  `ray_cluster` joins the cluster (or starts the local
 instance) before the sweep writes anything, so a wrong or dead ``--address`` is one
-line and an untouched ``--out``; an address where nothing answers is refused within
+line and an untouched ``--out``; an address where nothing answers, or where what answers
+is not a Ray head (`not_grpc`: a web server, the dashboard's port), is refused within
 `JOIN_PROBE_S` instead of after Ray's own retries (minutes).  A task asks for one CPU
 and its worker process is recycled after it (``max_calls=1``), so native PyBullet state
 never outlives a campaign; it runs `bootstrap.sweep.task.run_point`, the same job as a
@@ -24,6 +25,7 @@ with that message (`bootstrap.sweep.task.check_sweep_visible`).
 from __future__ import annotations
 
 import importlib.util
+import os
 import socket
 import sys
 import time
@@ -38,13 +40,16 @@ OBJECT_STORE_BYTES = 100 * 1024 * 1024
 """Object store of a local Ray instance (Ray's minimum is 75 MB)."""
 
 JOIN_PROBE_S = 5.0
-"""How long `ray_cluster` waits for a TCP answer at ``--address`` before refusing it (s)."""
+"""How long `ray_cluster` waits for a TCP connection, then for a gRPC answer, at ``--address`` before refusing it (s)."""
 
 CLUSTER_LOST_S = 10.0
 """How long the head may refuse connections before the sweep ends (s; Ray's driver exits the process after 60)."""
 
 HEAD_PROBE_S = 1.0
 """How often `run_ray` checks that the head still answers (s)."""
+
+HTTP2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes((0, 0, 0, 4, 0, 0, 0, 0, 0))
+"""HTTP/2's client connection preface and an empty SETTINGS frame (RFC 9113, 3.4 and 6.5)."""
 
 RAY_MISSING = "--engine ray: Ray is not installed; install the extra: pip install -e '.[cluster]'"
 
@@ -83,6 +88,31 @@ def unreachable(endpoint: tuple[str, int], timeout_s: float) -> str | None:
     return None
 
 
+def not_grpc(endpoint: tuple[str, int], timeout_s: float) -> str | None:
+    """Why what accepts connections at ``endpoint`` is not a gRPC server (None: it is, or TLS hides it).
+
+    A Ray head's GCS (and Ray Client's server) speaks gRPC, that is HTTP/2: it answers the
+    client's connection preface with a SETTINGS frame at once.  A web server (the dashboard's
+    port, 8265) answers in HTTP/1, and another service stays silent or closes.  With Ray's
+    TLS on (``RAY_USE_TLS``) the cleartext preface cannot be answered, so nothing is checked.
+    """
+    if os.environ.get("RAY_USE_TLS", "0").strip().lower() in {"1", "true"}:
+        return None
+    try:
+        with socket.create_connection(endpoint, timeout=timeout_s) as connection:
+            connection.sendall(HTTP2_PREFACE)
+            frame = connection.recv(9)
+    except socket.timeout:
+        return f"it accepts connections but gave no gRPC answer within {timeout_s:g} s"
+    except OSError as error:
+        return error.strerror or type(error).__name__
+    if len(frame) == 9 and frame[3] == 4:
+        return None
+    if frame.startswith(b"HTTP/") or frame.lstrip().startswith(b"<"):
+        return "a web server answers, not a Ray head: the dashboard listens on 8265, the head on 6379 unless set"
+    return "what answers does not speak gRPC, as a Ray head does"
+
+
 @contextmanager
 def ray_cluster(workers: int, address: str | None = None) -> Iterator[None]:
     """Join the Ray cluster at ``address``, or start a local instance of ``workers`` CPUs, for the block.
@@ -103,7 +133,7 @@ def ray_cluster(workers: int, address: str | None = None) -> Iterator[None]:
                      log_to_driver=False, configure_logging=False)
         else:
             endpoint = head_endpoint(address)
-            reason = None if endpoint is None else unreachable(endpoint, JOIN_PROBE_S)
+            reason = None if endpoint is None else unreachable(endpoint, JOIN_PROBE_S) or not_grpc(endpoint, JOIN_PROBE_S)
             if reason is not None:
                 raise BadInput(
                     f"--address {address}: no Ray cluster there ({reason}); start one with "
