@@ -41,7 +41,10 @@ try:  # the imports take about 0.2 s; a Ctrl-C in them has nothing to release an
 
     from bootstrap.catalog import REFERENCE_OBJECT
     from bootstrap.errors import BadInput, BootstrapError
-    from bootstrap.skills.limits import MAX_AMPLITUDE, MAX_PERIODS
+    from bootstrap.learned.keys import JITTER_ALLOWED, TRIALS_ALLOWED
+    from bootstrap.seeding import SEED_ALLOWED
+    from bootstrap.skills.limits import AMPLITUDE_ALLOWED, MAX_AMPLITUDE, MAX_PERIODS, PERIODS_ALLOWED, PUSHES_ALLOWED
+    from bootstrap.sweep import WORKERS_ALLOWED
 except KeyboardInterrupt:
     print("bootstrap: interrupted", file=sys.stderr)
     raise SystemExit(130) from None
@@ -143,6 +146,27 @@ def _path(option: str, kind: str = "folder") -> Callable[[str], Path]:
     return parse
 
 
+def _number(option: str, kind: type[int] | type[float], allowed: str) -> Callable[[str], float]:
+    """The parser of a numeric option: its text as ``kind`` reads it (``int(text)``, ``float(text)``), else `BadInput`.
+
+    ``allowed`` is what the option's own check says it may be (``SEED_ALLOWED``), so that a word where a number
+    belongs is told the same range as a number out of it: ``--periods 'three': must be an integer >= 1 and <= 50``.
+    """
+
+    def parse(text: str) -> float:
+        if not isinstance(text, str):  # the option's default
+            return text
+        try:
+            return kind(text)
+        except ValueError:
+            raise BadInput(f"{option} {text!r}: must be {allowed}") from None
+
+    return parse
+
+
+_seed_option = _number("--seed", int, SEED_ALLOWED)
+
+
 _run_dir = _path("--run", "run folder")
 """``--run``: a folder path; an empty one would silently mean the current directory."""
 
@@ -233,7 +257,7 @@ def probe_command(
 
 def _positive_amplitude(value: Optional[float]) -> Optional[float]:
     if value is not None and (not math.isfinite(value) or not 0 < value <= MAX_AMPLITUDE):
-        raise BadInput(f"--amplitude = {value}: must be a number > 0 and <= {MAX_AMPLITUDE:g}")
+        raise BadInput(f"--amplitude = {value}: must be {AMPLITUDE_ALLOWED}")
     return value
 
 
@@ -241,16 +265,16 @@ def _positive_amplitude(value: Optional[float]) -> Optional[float]:
 def wipe_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object to wipe with."),
     amplitude: Optional[float] = typer.Option(
-        None, "--amplitude", help=f"Starting amplitude a0 of the wiping DMP, > 0 and <= {MAX_AMPLITUDE:g} (default 1.0, the reference sponge's)."
+        None, "--amplitude", parser=_number("--amplitude", float, AMPLITUDE_ALLOWED), help=f"Starting amplitude a0 of the wiping DMP, > 0 and <= {MAX_AMPLITUDE:g} (default 1.0, the reference sponge's)."
     ),
     adapt: bool = typer.Option(
         True, "--adapt/--no-adapt", help="Explore the amplitude online by the force rule, eq. (5)."
     ),
     periods: int = typer.Option(
-        6, "--periods",
+        6, "--periods", parser=_number("--periods", int, PERIODS_ALLOWED),
         help=f"Number of wiping periods, 1 to {MAX_PERIODS}; with the camera, the most: eq. (1) may stop earlier.",
     ),
-    seed: int = typer.Option(0, "--seed", help="Seed of everything random (dirt patch, sensor noise), an integer >= 0."),
+    seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of everything random (dirt patch, sensor noise), an integer >= 0."),
     gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
     frames: Optional[Path] = typer.Option(
         None, "--frames", parser=_path("--frames"), help="Directory to save the head camera's PNG into, once per period (created if needed)."
@@ -276,7 +300,7 @@ def wipe_command(
 
     _positive_amplitude(amplitude)
     if not 1 <= periods <= MAX_PERIODS:
-        raise BadInput(f"--periods = {periods}: must be an integer >= 1 and <= {MAX_PERIODS}")
+        raise BadInput(f"--periods = {periods}: must be {PERIODS_ALLOWED}")
     _seed(seed)
     _surface(surface)
     objects = _catalog(catalog, reference=True)
@@ -378,7 +402,7 @@ def cycle_command(
     sensor: str = typer.Option("camera", "--sensor", help=SENSOR_HELP),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
-    seed: int = typer.Option(0, "--seed", help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
+    seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
     grasp_pose: bool = typer.Option(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
     catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
     haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
@@ -411,7 +435,7 @@ def campaign_command(
     sensor: str = typer.Option("camera", "--sensor", help=SENSOR_HELP),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
-    seed: int = typer.Option(0, "--seed", help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
+    seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
     grasp_pose: bool = typer.Option(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
     catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
     haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
@@ -500,8 +524,8 @@ def evaluate_command(
 def haptic_command(
     task: str = typer.Argument(..., metavar="TASK", help="absorb, collect or skim."),
     tool: str = typer.Option(REFERENCE_OBJECT, "--tool", help="Catalog id of the tool the arm holds."),
-    push: int = typer.Option(0, "--push", help="External pushes on the arm during the motion, like a person's (0-6)."),
-    seed: int = typer.Option(0, "--seed", help="Seed of everything random (chippings, pushes, particles, sensor noise), an integer >= 0."),
+    push: int = typer.Option(0, "--push", parser=_number("--push", int, PUSHES_ALLOWED), help="External pushes on the arm during the motion, like a person's (0-6)."),
+    seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of everything random (chippings, pushes, particles, sensor noise), an integer >= 0."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the figures."),
     plot: Optional[Path] = typer.Option(
         None, "--plot", parser=_path("--plot"), help="Directory for the force/height trace and the particle maps (created if needed)."
@@ -541,7 +565,7 @@ def haptic_command(
 def calibrate_haptic_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the tool to calibrate."),
     out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out", "file"), help="Write the calibration to FILE (JSON) for --haptic-calibration (default: only print it)."),
-    seed: int = typer.Option(1000, "--seed", help="Seed of the calibration trials, an integer >= 0 (the shipped calibration's is 1000)."),
+    seed: int = typer.Option(1000, "--seed", parser=_seed_option, help="Seed of the calibration trials, an integer >= 0 (the shipped calibration's is 1000)."),
     catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print the calibration as one JSON object."),
 ) -> None:
@@ -620,7 +644,7 @@ def _need_torch(what: str = "mtrnn") -> None:
 def mtrnn_run_command(
     run: str = typer.Option(..., "--run", help=RUN_HELP),
     targets: Optional[Path] = typer.Option(None, "--targets", parser=_path("--targets"), help=TARGETS_HELP),
-    seed: int = typer.Option(0, "--seed", help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
+    seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
     preset: str = typer.Option("paper", "--preset", help="paper (8 demonstrations per object, 3 restarts of 2,000 iterations, 3 and 6 trials per target in experiments 1 and 2; about 15 min) or quick (2 demonstrations per object, one restart of 250 iterations, one trial per target: a check that the run works, about a minute)."),
     as_json: bool = typer.Option(False, "--json", help="Print stage times, peak memory, Tables IV and V and the paired differences as one JSON object."),
 ) -> None:
@@ -697,11 +721,11 @@ def mtrnn_evaluate_command(
         help="Targets of your own (*.toml, any role) to meet in place of the runs' untrained targets: objects no part of the run has seen.",
     ),
     jitter_mm: Optional[float] = typer.Option(
-        None, "--jitter-mm", metavar="MM",
+        None, "--jitter-mm", metavar="MM", parser=_number("--jitter-mm", float, JITTER_ALLOWED),
         help="Placements within +-MM in x and y, 0-30 (default: the run's own, 5 for the presets: a fresh sample of its experiments).",
     ),
     trials: Optional[int] = typer.Option(
-        None, "--trials", help="Trials per target, 1-100 (default: the run's experiment 2 trials on training targets, experiment 1's on untrained ones).",
+        None, "--trials", parser=_number("--trials", int, TRIALS_ALLOWED), help="Trials per target, 1-100 (default: the run's experiment 2 trials on training targets, experiment 1's on untrained ones).",
     ),
     methods: Optional[str] = typer.Option(
         None, "--methods", help="Comma-separated methods (default: all): image_tactile_joint, image_joint, tactile_joint, teacher, replay.",
@@ -757,7 +781,7 @@ def sweep_run_command(
     spec: Path = typer.Argument(..., parser=_path("SPEC", "file"), metavar="SPEC", help="The sweep specification (TOML; see `sweep init`)."),
     out: str = typer.Option(..., "--out", help="The sweep's folder (created; an existing one is resumed)."),
     engine: str = typer.Option("local", "--engine", help="local (a process pool on this machine) or ray (needs the cluster extra of the package)."),
-    workers: Optional[int] = typer.Option(None, "--workers", help="Campaigns at a time (default: the number of cores)."),
+    workers: Optional[int] = typer.Option(None, "--workers", parser=_number("--workers", int, WORKERS_ALLOWED), help="Campaigns at a time (default: the number of cores)."),
     address: Optional[str] = typer.Option(None, "--address", help="With --engine ray: join this Ray cluster (e.g. HEAD:6379)."),
     as_json: bool = typer.Option(False, "--json", help="Print the final status as one JSON object (no progress bar)."),
 ) -> None:

@@ -37,10 +37,14 @@ def check_stage_key(object: str, iteration: int, stage: str) -> tuple[str, int, 
     return (object, int(iteration), stage)
 
 
+SEED_ALLOWED = "an integer >= 0"
+"""What a user's ``--seed`` may be, as the messages say it."""
+
+
 def check_seed(seed: int) -> int:
     """A user's ``--seed``: ``seed`` if it is an integer >= 0, else `BadInput` saying so."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise BadInput(f"--seed = {seed}: must be an integer >= 0")
+        raise BadInput(f"--seed = {seed}: must be {SEED_ALLOWED}")
     return int(seed)
 
 

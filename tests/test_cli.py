@@ -372,3 +372,77 @@ def test_a_reader_that_closed_the_pipe_ends_the_command_quietly(tmp_path):
         os.close(write_end)
     assert result.returncode == 141, result.stderr
     assert result.stderr == ""
+
+
+def _numeric_options() -> list[tuple[tuple[str, ...], str]]:
+    """(command path, option) of every integer or number option of the CLI, read from the commands' signatures."""
+    import inspect
+
+    sys.path.insert(0, str(ROOT))
+    import cli
+
+    def commands(app, path=()):
+        for info in app.registered_commands:
+            yield (*path, info.name), info.callback
+        for group in app.registered_groups:
+            yield from commands(group.typer_instance, (*path, group.name))
+
+    found = []
+    for path, callback in commands(cli.app):
+        for parameter in inspect.signature(callback).parameters.values():
+            if str(parameter.annotation) in {"int", "float", "Optional[int]", "Optional[float]"}:
+                found.append((path, parameter.default.param_decls[0]))
+    return found
+
+
+NUMERIC_OPTIONS = _numeric_options()
+
+
+def test_the_numeric_options_are_found():
+    """The signature walk finds the numeric options of the commands (a rename of the walk's inputs shows here)."""
+    assert {(("wipe",), "--periods"), (("wipe",), "--amplitude"), (("haptic",), "--push"), (("sweep", "run"), "--workers"),
+            (("mtrnn", "evaluate"), "--trials"), (("mtrnn", "evaluate"), "--jitter-mm")} <= set(NUMERIC_OPTIONS)
+    assert sum(option == "--seed" for _, option in NUMERIC_OPTIONS) == 6
+
+
+@pytest.mark.parametrize("path, option", NUMERIC_OPTIONS, ids=[f"{' '.join(p)} {o}" for p, o in NUMERIC_OPTIONS])
+@pytest.mark.parametrize("value", ["three", "1.5x", ""])
+def test_a_value_that_is_not_a_number_is_refused_with_the_allowed_range(tmp_path, run, path, option, value):
+    """A numeric option given text exits 2 with one line naming the option, the value and the range its check enforces."""
+    result = run([*path, option, value], tmp_path)
+    assert_bad_input(result, f"bootstrap: {option} {value!r}: must be ")
+    assert any(c.isdigit() for c in result.stderr.split("must be ", 1)[1]), result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "args, out_of_range",
+    [
+        (["wipe", "sponge_s", "--periods"], "0"),
+        (["wipe", "sponge_s", "--amplitude"], "0"),
+        (["wipe", "sponge_s", "--seed"], "-1"),
+        (["cycle", "sponge_s", "--run", "r", "--seed"], "-1"),
+        (["calibrate-haptic", "sponge_s", "--seed"], "-1"),
+        (["haptic", "collect", "--push"], "7"),
+        (["sweep", "run", "spec.toml", "--out", "r", "--workers"], "0"),
+    ],
+)
+def test_a_value_that_is_not_a_number_names_the_range_an_out_of_range_one_does(tmp_path, run, args, out_of_range):
+    """Text and an out-of-range number for the same option state the same allowed range."""
+    (tmp_path / "spec.toml").write_text('[grid]\nseed = [0]\n')
+    allowed = [run([*args, value], tmp_path).stderr.strip().split(": must be ", 1)[-1] for value in ("three", out_of_range)]
+    assert allowed[0] == allowed[1], allowed
+    assert not (tmp_path / "r").exists()
+
+
+def test_the_numeric_parser_gives_numbers_and_passes_defaults_through():
+    """The numeric options' parser turns the text into an int or a float (as int() and float() read it) and leaves a default as it is."""
+    sys.path.insert(0, str(ROOT))
+    import cli
+
+    periods, amplitude = cli._number("--periods", int, "an integer"), cli._number("--amplitude", float, "a number")
+    assert periods("6") == 6 and type(periods("6")) is int and periods(" 7 ") == 7
+    assert amplitude("1.5") == 1.5 and type(amplitude("2")) is float and amplitude("1e3") == 1000.0
+    assert periods(6) == 6 and amplitude(None) is None
+    with pytest.raises(__import__("bootstrap.errors").errors.BadInput, match=r"^--periods '1\.0': must be an integer$"):
+        periods("1.0")

@@ -130,7 +130,7 @@ def test_evaluate_refuses_bad_options_and_unfinished_runs_with_one_line(run, tmp
         ([*evaluate, "--jitter-mm", "30.00001"], "--jitter-mm 30.00001: must be 0-30 mm"),
         ([*evaluate, "--jitter-mm", "-1"], "--jitter-mm -1: must be 0-30 mm"),
         ([*evaluate, "--jitter-mm", "nan"], "--jitter-mm nan: must be 0-30 mm"),
-        ([*evaluate, "--trials", "0"], "--trials 0: must be 1-100 per target"),
+        ([*evaluate, "--trials", "0"], "--trials 0: must be an integer from 1 to 100 per target"),
         ([*evaluate, "--methods", "teacher,dmp"], "--methods teacher,dmp: each must be one of image_tactile_joint, image_joint"),
         ([*evaluate, "--methods", "teacher,teacher,dmp"], "--methods teacher,teacher,dmp: each must be one of"),
         ([*evaluate, "--methods", "teacher,teacher"], "--methods teacher,teacher: names a method twice"),

@@ -57,11 +57,11 @@ from bootstrap.sim.arm_model import LEVEL_FLANGE_MATRIX
 from bootstrap.sim.chippings import ChippingSpec
 from bootstrap.sim.world import World, WorldConfig
 from bootstrap.experiments.haptic_plans import HapticScenario, build_scenario, plan_pushes, recovery_bandwidth, recovery_strokes
+from bootstrap.skills.limits import MAX_PUSHES, PUSHES_ALLOWED
 from bootstrap.skills.strokes import MotionTelemetry, Push, Stroke, StrokeParameters, execute_strokes
 
 TASKS = tuple(task.value for task in Task)
 
-MAX_PUSHES = 6
 DONE_SHARE = 0.02
 """No recovery motion when the estimate leaves at most this share (the task is done)."""
 
@@ -169,7 +169,7 @@ def check_options(options: HapticOptions) -> None:
     if options.task not in TASKS:
         raise BadInput(f"TASK {options.task!r}: must be one of {', '.join(TASKS)}")
     if isinstance(options.pushes, bool) or not 0 <= options.pushes <= MAX_PUSHES:
-        raise BadInput(f"--push = {options.pushes}: must be an integer from 0 to {MAX_PUSHES}")
+        raise BadInput(f"--push = {options.pushes}: must be {PUSHES_ALLOWED}")
     check_seed(options.seed)
 
 

@@ -57,6 +57,18 @@ CAE_FIGURE_STEPS: tuple[int, ...] = (0, 36, 72, 107)
 TARGET_SETS: tuple[str, ...] = ("training", "untrained")
 """The two sets of targets, by role: experiment 2's and experiment 1's (`mtrnn evaluate --only` keeps one)."""
 
+MAX_EVALUATION_JITTER_M: float = 0.030
+"""The widest placement `bootstrap.learned.run.evaluate_run` draws (m): ours, six times the demonstrations' +-5 mm.
+
+At +-30 mm the teacher could not reach 6 of the 24 first draws of seed 6 (they were drawn again)."""
+
+MAX_EVALUATION_TRIALS: int = 100
+"""Most trials per target of ``mtrnn evaluate --trials``."""
+
+JITTER_ALLOWED: str = f"0-{MAX_EVALUATION_JITTER_M * 1000:g} mm (half the placements' range in x and y)"
+TRIALS_ALLOWED: str = f"an integer from 1 to {MAX_EVALUATION_TRIALS} per target"
+"""``mtrnn evaluate``'s ``--jitter-mm`` and ``--trials`` as their messages say them (here, where the CLI reads them without torch)."""
+
 CS_STEP: int = 20
 """The step whose slow context a learned trial logs (``cs_step20``; the paper's Fig. 8 reads step 20)."""
 

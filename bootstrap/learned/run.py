@@ -36,8 +36,8 @@ from bootstrap.errors import BadInput, ControlError, shown
 from bootstrap.learned.cae import CAE, encode, reconstruct, reconstruction_error
 from bootstrap.learned.episode import Episode, ReplayCommander, run_episode
 from bootstrap.learned.keys import (
-    CAE_FIGURE_STEPS, CS_STEP, EXP1_LEARNED, EXP1_METHODS, EXP2_METHODS, FORCE_THRESHOLD_N, INPUT_SETS, MODELS, RUN_KIND, TARGET_SETS,
-    check_run_kind,
+    CAE_FIGURE_STEPS, CS_STEP, EXP1_LEARNED, EXP1_METHODS, EXP2_METHODS, FORCE_THRESHOLD_N, INPUT_SETS, JITTER_ALLOWED,
+    MAX_EVALUATION_JITTER_M, MAX_EVALUATION_TRIALS, MODELS, RUN_KIND, TARGET_SETS, TRIALS_ALLOWED, check_run_kind,
 )
 from bootstrap.learned.mtrnn import MODALITY_SLICES, MTRNN, generation_alpha, io_mask
 from bootstrap.learned.normalise import feature_ranges, joint_ranges, tactile_ranges
@@ -439,12 +439,6 @@ def cae_reconstructions(log: RunLog) -> list[dict[str, Any]]:
 EVALUATION: str = "evaluation"
 """The experiment name of `evaluate_run`'s keys (never logged; disjoint from the run's own)."""
 
-MAX_EVALUATION_JITTER_M: float = 0.030
-"""The widest placement `evaluate_run` draws (m): ours, six times the demonstrations' +-5 mm.
-
-At +-30 mm the teacher could not reach 6 of the 24 first draws of seed 6 (they were drawn again)."""
-
-
 @dataclass
 class Evaluation:
     """An evaluation checked and planned by `prepare_evaluation`; calling it runs the trials.
@@ -521,9 +515,9 @@ def prepare_evaluation(
         run_jitter_m, exp1_trials, exp2_trials = float(chosen.jitter_m), int(chosen.exp1_trials), int(chosen.exp2_trials)
     jitter = run_jitter_m if jitter_m is None else float(jitter_m)
     if not (np.isfinite(jitter) and 0.0 <= jitter <= MAX_EVALUATION_JITTER_M + 1e-12):
-        raise BadInput(f"--jitter-mm {jitter * 1000:.10g}: must be 0-{MAX_EVALUATION_JITTER_M * 1000:g} mm (half the placements' range in x and y)")
-    if trials is not None and not 1 <= trials <= 100:
-        raise BadInput(f"--trials {trials}: must be 1-100 per target")
+        raise BadInput(f"--jitter-mm {jitter * 1000:.10g}: must be {JITTER_ALLOWED}")
+    if trials is not None and not 1 <= trials <= MAX_EVALUATION_TRIALS:
+        raise BadInput(f"--trials {trials}: must be {TRIALS_ALLOWED}")
     given = list(methods)
     methods = tuple(dict.fromkeys(given))
     if not methods or any(m not in EXP2_METHODS for m in methods):
@@ -622,7 +616,7 @@ def evaluate_run(
         (`prepare_evaluation`) Other targets than the run's, an ``untrained`` target
         named as a training one or out of the arm's reach, an ``only`` other than
         `TARGET_SETS` or naming a set without targets, a jitter outside
-        0-`MAX_EVALUATION_JITTER_M`, trials outside 1-100, an unknown method, a run without
+        0-`MAX_EVALUATION_JITTER_M`, trials outside 1-`MAX_EVALUATION_TRIALS`, an unknown method, a run without
         trained models, or a target the arm cannot reach in `DEMONSTRATION_DRAWS` draws.
     """
     return prepare_evaluation(log, targets, jitter_m, trials, methods, untrained, only)(progress)

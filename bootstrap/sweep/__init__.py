@@ -6,3 +6,6 @@ own run folder; the sweep's folder keeps a manifest and every point's truthful s
 (`manifest`); the engines (`local`, `ray_engine`) run the points (`task`), `runner`
 drives them, and `aggregate` summarises the results over seeds.
 """
+
+WORKERS_ALLOWED = "an integer >= 1"
+"""What ``sweep run --workers`` may be, as its message says it (here, where the CLI reads it without the engines)."""

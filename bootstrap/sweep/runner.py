@@ -19,6 +19,7 @@ from typing import Callable, Iterator
 from bootstrap.catalog import DEFAULT_CATALOG_DIR
 from bootstrap.errors import BadInput, shown
 from bootstrap.files import make_output_dir
+from bootstrap.sweep import WORKERS_ALLOWED
 from bootstrap.sweep.grid import points
 from bootstrap.sweep.manifest import STATUSES, SweepStatus, open_sweep, running_holder, sweep_status, write_manifest
 from bootstrap.sweep.settings import experiment_for
@@ -48,7 +49,7 @@ def check_engine(engine: str, workers: int | None, address: str | None) -> int:
     if address is not None and workers is not None:
         raise BadInput(f"--workers {workers}: with --address the cluster's CPUs decide; leave --workers out")
     if workers is not None and workers < 1:
-        raise BadInput(f"--workers {workers}: must be an integer >= 1")
+        raise BadInput(f"--workers {workers}: must be {WORKERS_ALLOWED}")
     if engine == "ray":
         from bootstrap.sweep.ray_engine import check_ray_installed
 
