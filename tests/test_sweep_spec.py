@@ -461,3 +461,26 @@ def test_sweep_table_of_a_sweep_with_points_not_done_says_which_in_one_line(tmp_
         f"seed-0 pending (0/12 objects), seed-1 failed (0/12 objects); see `bootstrap sweep status {tmp_path / 'sw'}`\n"
     )
     assert sweep_status(tmp_path / "sw").incomplete_note(shown=1).endswith("seed-0 pending (0/12 objects) and 1 more; see `bootstrap sweep status " + str(tmp_path / "sw") + "`")
+
+
+@pytest.mark.parametrize("out", ["out", "nested/out/"])
+def test_sweep_run_and_sweep_status_name_the_folder_alike(tmp_path, run, monkeypatch, out):
+    """`sweep run --json` names the sweep's folder as `sweep status --json` does: as the user gave it, not made absolute."""
+    monkeypatch.setattr("bootstrap.sweep.local.run_local", lambda tasks, *args: None)  # the points stay pending
+    (tmp_path / "spec.toml").write_text('[grid]\nseed = [0]\n')
+    ran = run(["sweep", "run", "spec.toml", "--out", out, "--json"], tmp_path)
+    assert ran.returncode == 0, ran.stderr
+    status = run(["sweep", "status", out, "--json"], tmp_path)
+    assert status.returncode == 0, status.stderr
+    assert json.loads(ran.stdout) == json.loads(status.stdout)
+    assert json.loads(ran.stdout)["sweep"] == str(Path(out))
+
+
+def test_the_api_names_the_sweep_folder_alike_for_run_and_status(tmp_path, monkeypatch):
+    """`bootstrap.run_sweep` and `bootstrap.sweep_status` given the same text name the folder alike (as a path prints it)."""
+    from bootstrap import api
+
+    monkeypatch.setattr("bootstrap.sweep.local.run_local", lambda tasks, *args: None)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "spec.toml").write_text('[grid]\nseed = [0]\n')
+    assert api.run_sweep("spec.toml", "out/").sweep_dir == api.sweep_status("out/").sweep_dir == "out"

@@ -330,5 +330,5 @@ def sweep_status(sweep_dir: Path | str) -> SweepStatus:
     """The status of every point of a sweep's folder, from the run logs and the manifest."""
     manifest = read_manifest(sweep_dir)
     return SweepStatus(
-        str(sweep_dir), tuple(point_status(Path(sweep_dir), entry, manifest.failures) for entry in manifest.points)
+        str(Path(sweep_dir)), tuple(point_status(Path(sweep_dir), entry, manifest.failures) for entry in manifest.points)
     )

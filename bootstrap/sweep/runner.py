@@ -13,6 +13,7 @@ import fcntl
 import os
 import time
 from contextlib import ExitStack, contextmanager
+from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Iterator
 
@@ -72,9 +73,10 @@ def run_sweep(
     anything is written), or a folder another process is running.  A point
     whose run another process holds fails with that reason (its run log refuses it).
     KeyboardInterrupt stops the workers cleanly and propagates (the next call resumes).
+    The status names ``sweep_dir`` as given, as `sweep_status` does; the workers get it absolute.
     """
     count = check_engine(engine, workers, address)
-    sweep_dir = Path(sweep_dir).absolute()
+    given, sweep_dir = str(sweep_dir), Path(sweep_dir).absolute()
     grid = points(spec)
     for point in grid:  # every point's config is valid before anything starts
         experiment_for(point.settings, spec.source)
@@ -86,7 +88,8 @@ def run_sweep(
         make_output_dir("--out", sweep_dir)
         stack.enter_context(_sweep_lock(sweep_dir))
         manifest = open_sweep(sweep_dir, spec, grid)
-        return _run_points(spec, sweep_dir, grid, manifest, engine, count, address, progress)
+        status = _run_points(spec, sweep_dir, grid, manifest, engine, count, address, progress)
+    return replace(status, sweep_dir=given)
 
 
 @contextmanager
