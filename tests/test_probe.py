@@ -246,3 +246,17 @@ def test_a_body_squeezed_flat_is_a_one_line_error():
         probe_object(spec)
     message = str(error.value)
     assert "\n" not in message and "styrofoam_ball" in message and "1e4 Pa" in message and "1e12 Pa" in message
+
+
+@pytest.mark.parametrize(
+    ("size_mm", "youngs_modulus_pa", "mass_kg"),
+    [((100.0, 60.0, 70.0), 1.0e10, 0.3), ((10.0, 10.0, 100.0), 1.0e7, 0.05)],
+    ids=["wooden-block", "thin-stick"],
+)
+def test_a_rigid_or_thin_body_reads_zero_within_the_resolution(tmp_path, size_mm, youngs_modulus_pa, mass_kg):
+    """A body the squeeze barely deforms reads s within the documented resolution (about 1e-5 m) of zero, unclamped."""
+    (tmp_path / "body.toml").write_text(
+        f'name = "body"\nshape = "box"\nsize_mm = {list(size_mm)}\nmass_kg = {mass_kg}\nyoungs_modulus_pa = {youngs_modulus_pa:g}\n'
+        'poisson_ratio = 0.3\nfriction = 0.5\ncleaning_efficacy = 0.3\n'
+    )
+    assert abs(probe_object(load_catalog(tmp_path)["body"]).softness_m) < 1.0e-5

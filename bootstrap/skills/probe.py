@@ -61,6 +61,9 @@ class ProbeResult:
         Catalog id.
     softness_m : float
         s: fingertip distance at the low grip force minus that at the high one (m).
+        Each distance is read once its mean over a settle window moves less than the
+        setup's tolerance (5 um by default), so s resolves about 1e-5 m: a rigid or
+        thin body reads within that of 0, either sign, and is not clamped.
     height_mm : float
         h: height of the object's top above the table where the palm touched it (mm).
     grip_forces_n : (float, float)
