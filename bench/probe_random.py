@@ -6,9 +6,11 @@ tube's inner diameter 20-80 % of its outer; Young's modulus log-uniform over
 ``--moduli``), loads them through the catalog's validation and probes each.  Prints each
 object's s and h or its one-line failure, the share measured, the height error, and the
 Spearman rank correlation of s with the modulus among the measured objects (a
-softer body must measure a larger s; expect a strongly negative figure).
+softer body must measure a larger s; expect a strongly negative figure).  With
+``--write DIR`` it only writes the catalog files into DIR (a catalog for ``--catalog``)
+and probes nothing.
 
-    python bench/probe_random.py [--count 40] [--seed 7] [--moduli 1e4,1e10]
+    python bench/probe_random.py [--count 40] [--seed 7] [--moduli 1e4,1e10] [--write DIR]
 """
 
 from __future__ import annotations
@@ -50,12 +52,14 @@ def random_object(rng: random.Random, object_id: str, log_moduli: tuple[float, f
     )
 
 
-def random_options(doc: str, count: int, seed: int) -> argparse.Namespace:
-    """The command line of a random-object bench: ``--count``, ``--seed`` and ``--moduli``."""
+def random_options(doc: str, count: int, seed: int, writable: bool = False) -> argparse.Namespace:
+    """The command line of a random-object bench: ``--count``, ``--seed`` and ``--moduli`` (and ``--write`` when ``writable``)."""
     parser = argparse.ArgumentParser(description=doc.splitlines()[0])
     parser.add_argument("--count", type=int, default=count)
     parser.add_argument("--seed", type=int, default=seed)
     parser.add_argument("--moduli", default="1e4,1e10", help="low,high Young's modulus (Pa), drawn log-uniform")
+    if writable:
+        parser.add_argument("--write", type=Path, metavar="DIR", help="only write the objects' catalog files into DIR (made if needed)")
     return parser.parse_args()
 
 
@@ -70,7 +74,12 @@ def write_random_objects(folder: Path, args: argparse.Namespace) -> list[str]:
 
 
 def main() -> None:
-    args = random_options(__doc__, count=40, seed=7)
+    args = random_options(__doc__, count=40, seed=7, writable=True)
+    if args.write is not None:
+        args.write.mkdir(parents=True, exist_ok=True)
+        ids = write_random_objects(args.write, args)
+        print(f"wrote {len(ids)} objects ({ids[0]} to {ids[-1]}) into {args.write}")
+        return
     with tempfile.TemporaryDirectory(prefix="probe-random-") as folder:
         write_random_objects(Path(folder), args)
         catalog = load_catalog(folder)
