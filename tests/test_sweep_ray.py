@@ -106,6 +106,30 @@ def test_only_a_grpc_server_passes_for_a_ray_head(reply, reason):
     assert found == reason if reason is None else found.startswith(reason), found
 
 
+def test_a_settings_frame_that_arrives_in_pieces_is_a_grpc_answer():
+    """TCP may deliver the SETTINGS frame's 9-byte header in more than one segment (a slow or distant head): still gRPC."""
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen()
+
+    def serve() -> None:
+        connection, _ = listener.accept()
+        with connection:
+            connection.recv(64)
+            connection.sendall(SETTINGS_FRAME[:4])
+            time.sleep(0.2)
+            connection.sendall(SETTINGS_FRAME[4:])
+            time.sleep(0.5)
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    try:
+        assert not_grpc(("127.0.0.1", listener.getsockname()[1]), 2.0) is None
+    finally:
+        thread.join()
+        listener.close()
+
+
 def test_with_rays_tls_the_protocol_is_not_probed(monkeypatch):
     """RAY_USE_TLS: the cleartext preface cannot be answered by a TLS head, so the probe passes whatever answers."""
     monkeypatch.setenv("RAY_USE_TLS", "1")

@@ -101,7 +101,13 @@ def not_grpc(endpoint: tuple[str, int], timeout_s: float) -> str | None:
     try:
         with socket.create_connection(endpoint, timeout=timeout_s) as connection:
             connection.sendall(HTTP2_PREFACE)
-            frame = connection.recv(9)
+            frame, deadline = b"", time.monotonic() + timeout_s
+            while len(frame) < 9:  # TCP may split even a 9-byte header
+                connection.settimeout(max(deadline - time.monotonic(), 1e-3))
+                part = connection.recv(9 - len(frame))
+                if not part:
+                    break
+                frame += part
     except socket.timeout:
         return f"it accepts connections but gave no gRPC answer within {timeout_s:g} s"
     except OSError as error:
