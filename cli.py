@@ -41,9 +41,9 @@ try:  # the imports take about 0.2 s; a Ctrl-C in them has nothing to release an
 
     from bootstrap.catalog import REFERENCE_OBJECT
     from bootstrap.errors import BadInput, BootstrapError
-    from bootstrap.learned.keys import JITTER_ALLOWED, TRIALS_ALLOWED
+    from bootstrap.learned.keys import JITTER_ALLOWED, MAX_EVALUATION_JITTER_M, MAX_EVALUATION_TRIALS, TRIALS_ALLOWED
     from bootstrap.seeding import SEED_ALLOWED
-    from bootstrap.skills.limits import AMPLITUDE_ALLOWED, MAX_AMPLITUDE, MAX_PERIODS, PERIODS_ALLOWED, PUSHES_ALLOWED
+    from bootstrap.skills.limits import AMPLITUDE_ALLOWED, MAX_AMPLITUDE, MAX_PERIODS, MAX_PUSHES, PERIODS_ALLOWED, PUSHES_ALLOWED
     from bootstrap.sweep import WORKERS_ALLOWED
 except KeyboardInterrupt:
     print("bootstrap: interrupted", file=sys.stderr)
@@ -146,14 +146,14 @@ def _path(option: str, kind: str = "folder") -> Callable[[str], Path]:
     return parse
 
 
-def _number(option: str, kind: type[int] | type[float], allowed: str) -> Callable[[str], float]:
+def _number(option: str, kind: type[int] | type[float], allowed: str) -> Callable[[str], int | float]:
     """The parser of a numeric option: its text as ``kind`` reads it (``int(text)``, ``float(text)``), else `BadInput`.
 
     ``allowed`` is what the option's own check says it may be (``SEED_ALLOWED``), so that a word where a number
     belongs is told the same range as a number out of it: ``--periods 'three': must be an integer >= 1 and <= 50``.
     """
 
-    def parse(text: str) -> float:
+    def parse(text: str) -> int | float:
         if not isinstance(text, str):  # the option's default
             return text
         try:
@@ -524,7 +524,7 @@ def evaluate_command(
 def haptic_command(
     task: str = typer.Argument(..., metavar="TASK", help="absorb, collect or skim."),
     tool: str = typer.Option(REFERENCE_OBJECT, "--tool", help="Catalog id of the tool the arm holds."),
-    push: int = typer.Option(0, "--push", parser=_number("--push", int, PUSHES_ALLOWED), help="External pushes on the arm during the motion, like a person's (0-6)."),
+    push: int = typer.Option(0, "--push", parser=_number("--push", int, PUSHES_ALLOWED), help=f"External pushes on the arm during the motion, like a person's (0-{MAX_PUSHES})."),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of everything random (chippings, pushes, particles, sensor noise), an integer >= 0."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the figures."),
     plot: Optional[Path] = typer.Option(
@@ -722,10 +722,10 @@ def mtrnn_evaluate_command(
     ),
     jitter_mm: Optional[float] = typer.Option(
         None, "--jitter-mm", metavar="MM", parser=_number("--jitter-mm", float, JITTER_ALLOWED),
-        help="Placements within +-MM in x and y, 0-30 (default: the run's own, 5 for the presets: a fresh sample of its experiments).",
+        help=f"Placements within +-MM in x and y, 0-{MAX_EVALUATION_JITTER_M * 1000:g} (default: the run's own, 5 for the presets: a fresh sample of its experiments).",
     ),
     trials: Optional[int] = typer.Option(
-        None, "--trials", parser=_number("--trials", int, TRIALS_ALLOWED), help="Trials per target, 1-100 (default: the run's experiment 2 trials on training targets, experiment 1's on untrained ones).",
+        None, "--trials", parser=_number("--trials", int, TRIALS_ALLOWED), help=f"Trials per target, 1-{MAX_EVALUATION_TRIALS} (default: the run's experiment 2 trials on training targets, experiment 1's on untrained ones).",
     ),
     methods: Optional[str] = typer.Option(
         None, "--methods", help="Comma-separated methods (default: all): image_tactile_joint, image_joint, tactile_joint, teacher, replay.",

@@ -10,8 +10,8 @@ restart drives the arm in the loop on
 * an untrained holdout: ``--trials`` placements of each untrained target, keys
   ``holdout1_*``, which no experiment and no selection uses.
 
-With ``--recoveries N`` the restarts learn from recoveries as well (session 13's attempt,
-measured out of sample in session 16): the run's kept image + tactile + joint model drives
+With ``--recoveries N`` the restarts learn from recoveries as well (an attempt of
+docs/decisions.md's, "recoveries on random shapes"): the run's kept image + tactile + joint model drives
 the arm on N random targets (``bench/mtrnn_random.py``'s generator, draw 5000 + the run's
 seed, each at a placement drawn from the run's jitter); at the first loss of contact after
 step `TAKEOVER_AFTER` (a reading of at most 0.1 N after one above it; with no contact yet,
@@ -141,8 +141,10 @@ def main() -> None:
     parser.add_argument("--train-feedback", type=float, default=TRAIN_ALPHA, help="eq. (3)'s rate for touch and image in training")
     args = parser.parse_args()
     checks = sorted({int(c) for c in args.check.split(",")})
-    if args.restarts < 1 or args.trials < 1 or not checks or checks[0] < 1:
-        raise SystemExit("--restarts, --trials and every --check iteration must be >= 1")
+    if args.restarts < 1 or args.trials < 1 or not checks or checks[0] < 1 or args.recoveries < 0:
+        raise SystemExit("--restarts, --trials and every --check iteration must be >= 1, --recoveries >= 0")
+    if not 0.0 <= args.train_feedback <= 1.0:
+        raise SystemExit(f"--train-feedback {args.train_feedback}: must be 0-1")
     targets = load_targets(args.targets)
     log = RunLog.read(args.run)
     try:
@@ -150,6 +152,8 @@ def main() -> None:
         chosen = Preset(**log.config.parameters["preset"])
         if not log.has_stage(MODELS, 1, "cae"):
             raise SystemExit(f"--run {args.run}: its CAE is not trained yet")
+        if args.recoveries and not log.has_stage(MODELS, 1, "mtrnn"):
+            raise SystemExit(f"--run {args.run}: --recoveries drives the run's own full model, which is not trained yet")
         run = MtrnnRun(log, targets, chosen)
         deterministic(TORCH_THREADS)
         data, scalers = run.training_data()

@@ -75,6 +75,8 @@ def write_random_objects(folder: Path, args: argparse.Namespace) -> list[str]:
 
 def main() -> None:
     args = random_options(__doc__, count=40, seed=7, writable=True)
+    if args.count < 1:
+        raise SystemExit(f"--count {args.count}: must be >= 1")
     if args.write is not None:
         args.write.mkdir(parents=True, exist_ok=True)
         ids = write_random_objects(args.write, args)

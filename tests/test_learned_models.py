@@ -116,6 +116,8 @@ def test_step_weights_leave_outputs_out_of_the_loss():
     alpha = torch.full((IO,), 1.0)  # with alpha 1 the data after step 0 never enters the inputs
     torch.testing.assert_close(model.loss(changed, alpha=alpha, step_weights=weights), model.loss(data, alpha=alpha, step_weights=weights))
     assert not torch.allclose(model.loss(changed, alpha=alpha), model.loss(data, alpha=alpha))
+    with pytest.raises(ValueError, match=r"step_weights \(5,\): must be \(sequences, steps - 1\) = \(2, 5\)"):
+        model.loss(data, step_weights=torch.ones(5))  # one row for every sequence would scale the loss, not weight it
 
 
 def test_a_per_node_feedback_rate_feeds_each_modality_its_own_share():

@@ -158,6 +158,8 @@ class MTRNN(nn.Module):
         ``step_weights`` (B, T-1), a weighted mean over them (0 leaves output t of a
         sequence out of the loss).  ``alpha`` is `teacher_forced`'s.
         """
+        if step_weights is not None and tuple(step_weights.shape) != (data.shape[1], data.shape[2] - 1):
+            raise ValueError(f"step_weights {tuple(step_weights.shape)}: must be (sequences, steps - 1) = {(data.shape[1], data.shape[2] - 1)}")
         outputs, _ = self.teacher_forced(data, alpha=alpha, settle_steps=settle_steps)
         error = ((outputs - data[:, :, 1:]) ** 2 * self.io_mask.unsqueeze(2)).sum(dim=-1)
         if step_weights is None:

@@ -76,7 +76,7 @@ def run_sweep(
     The status names ``sweep_dir`` as given, as `sweep_status` does; the workers get it absolute.
     """
     count = check_engine(engine, workers, address)
-    given, sweep_dir = str(sweep_dir), Path(sweep_dir).absolute()
+    given, sweep_dir = str(Path(sweep_dir)), Path(sweep_dir).absolute()
     grid = points(spec)
     for point in grid:  # every point's config is valid before anything starts
         experiment_for(point.settings, spec.source)
