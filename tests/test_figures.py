@@ -1,6 +1,11 @@
-"""Figure helpers: long object and target ids are drawn short, so they cannot squeeze a figure's axes."""
+"""Figures as a reader sees them: short ids, legends clear of the data and naming every mark, axes with units.
+
+Drawn from small made-up data (no simulation); a figure is read from matplotlib's objects.
+"""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import pytest
 
@@ -20,3 +25,66 @@ def test_a_long_id_keeps_its_head_and_tail_within_the_limit():
     assert len(shown) == LABEL_CHARS and "\u2026" in shown
     assert shown.startswith("aaaa") and shown.endswith("_1")
     assert short_label(first) != short_label(second)
+
+
+# ---------------------------------------------------------------------------
+# The figures as a reader sees them: drawn from small made-up data, no simulation.
+
+
+def _boxes_overlap(a, b) -> bool:
+    return a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1
+
+
+def _phase_arrays():
+    import numpy as np
+
+    arrays = {}
+    for prefix in ("learning", "main", "execution"):
+        arrays.update({f"{prefix}_t_s": np.arange(30) * 0.1, f"{prefix}_force_n": np.full((30, 3), 15.0),
+                       f"{prefix}_period": np.repeat(np.arange(3), 10)})
+    return arrays
+
+
+def test_the_phases_legend_sits_below_both_panels_and_names_the_band_the_sensors_and_the_truth():
+    """phases_<object>.png: one figure legend (phases, f0 +- rho, each sensor drawn, the truth once) clear of both
+    panels, no legend inside them, the force band shaded, and one time axis for force and dirt."""
+    import matplotlib.pyplot as plt
+
+    from bootstrap.cycle.records import PeriodSummary
+    from bootstrap.report.plots import phases_figure
+
+    periods = tuple(PeriodSummary(1.0, 25.0, 1.0, 0.5 - 0.1 * i, dirt_camera=0.45 - 0.1 * i, dirt_haptic=0.4 - 0.1 * i) for i in range(3))
+    arrays = _phase_arrays()
+    fig = phases_figure("sponge_s", arrays, arrays, periods, periods, 25.0, 2.5)
+    ax_force, ax_dirt = fig.axes
+    assert ax_force.get_legend() is None and ax_dirt.get_legend() is None
+    (legend,) = fig.legends
+    assert [t.get_text() for t in legend.get_texts()] == [
+        "learning", "adaptation", "execution", "f0 \u00b1 \u03c1 = 25 \u00b1 2.5 N", "camera", "haptic", "truth"]
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    box = legend.get_window_extent(renderer)
+    assert not any(_boxes_overlap(box, ax.get_tightbbox(renderer)) for ax in (ax_force, ax_dirt))
+    assert ax_force.get_shared_x_axes().joined(ax_force, ax_dirt)
+    assert [(p.get_y(), p.get_y() + p.get_height()) for p in ax_force.patches] == [(22.5, 27.5)]
+    plt.close(fig)
+
+
+def test_the_dirt_field_is_drawn_in_mm_with_a_colour_bar_marking_the_visibility_threshold():
+    """dirt_<object>.png: 2 mm cells give axes in mm; a colour bar with its label and a line at VISIBLE_MASS; each title the trial and its dirt level."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from bootstrap.report.plots import dirt_figure
+    from bootstrap.surfaces import VISIBLE_MASS
+
+    before, after = np.ones((40, 60)), np.zeros((40, 60))
+    fig = dirt_figure("foam", before, after, 0.72, 0.03)
+    before_ax, after_ax, bar_ax = fig.axes
+    assert before_ax.images[0].get_extent() == [0, 120.0, 0, 80.0]
+    assert before_ax.get_xlabel() == "x (mm)" and before_ax.get_ylabel() == "y (mm)"
+    assert "before the adaptation trial" in before_ax.get_title() and "0.720" in before_ax.get_title()
+    assert "after the adaptation trial" in after_ax.get_title() and "0.030" in after_ax.get_title()
+    assert "dirt mass per cell" in bar_ax.get_ylabel()
+    assert [tuple(line.get_ydata()) for line in bar_ax.lines] == [(VISIBLE_MASS, VISIBLE_MASS)]
+    plt.close(fig)
