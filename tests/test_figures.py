@@ -88,3 +88,42 @@ def test_the_dirt_field_is_drawn_in_mm_with_a_colour_bar_marking_the_visibility_
     assert "dirt mass per cell" in bar_ax.get_ylabel()
     assert [tuple(line.get_ydata()) for line in bar_ax.lines] == [(VISIBLE_MASS, VISIBLE_MASS)]
     plt.close(fig)
+
+
+# a_hat, a, d_hat, d of a full seed-0 campaign: labels of neighbouring points used to run into each other.
+CAMPAIGN_PREDICTIONS = [
+    ("sponge_s", None, 0.9766, None, 0.04898), ("sponge_m", None, 0.8523, None, 0.04869),
+    ("sponge_l", 0.9104, 0.7202, 0.04884, 0.03957), ("styrofoam_cube_s", 0.851, 0.6917, 0.04428, 0.2426),
+    ("styrofoam_cube_l", 0.7128, 0.6649, 0.1822, 0.2909), ("rolled_towel", 0.7704, 0.9434, 0.001949, 0.1346),
+    ("styrofoam_ball", 0.7134, 0.5908, 0.1028, 0.4818), ("cardboard_box", 0.8326, 0.7099, 0.1514, 0.1431),
+    ("plastic_bottle", 1.11, 0.9553, 0.04993, 0.2625), ("metal_can", 0.7704, 0.813, 0.1253, 0.3981),
+    ("toilet_paper", 0.5122, 0.6583, 0.253, 0.1019), ("foam", 0.8406, 0.8559, 0.06852, 0.02625),
+]
+
+
+def test_prediction_labels_cover_no_other_label_or_point_and_stay_inside_their_panel():
+    """predictions.png of a full campaign: every object's label clear of the others and of the other points, inside
+    its axes; an object has one colour in both panels."""
+    import matplotlib.pyplot as plt
+
+    from bootstrap.report.figures import place_labels
+    from bootstrap.report.plots import predictions_figure
+
+    fig = predictions_figure(CAMPAIGN_PREDICTIONS)
+    renderer = fig.canvas.get_renderer()
+    colours = []
+    for ax in fig.axes:
+        labels = ax.texts
+        assert len(labels) == 10
+        boxes = [label.get_window_extent(renderer) for label in labels]
+        frame = ax.get_window_extent(renderer)
+        for k, box in enumerate(boxes):
+            assert frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0 and box.y1 <= frame.y1, labels[k].get_text()
+            assert not any(_boxes_overlap(box, other) for other in boxes[k + 1:]), labels[k].get_text()
+            for j, label in enumerate(labels):
+                x, y = ax.transData.transform(label.xy)
+                assert j == k or not _boxes_overlap(box, type(box).from_extents(x - 3, y - 3, x + 3, y + 3)), labels[k].get_text()
+        colours.append({label.get_text(): tuple(c.get_facecolor()[0]) for label, c in zip(labels, ax.collections)})
+    assert colours[0] == colours[1]
+    place_labels(fig.axes[0])  # idempotent on a placed panel, and harmless on one with no labels
+    plt.close(fig)

@@ -4,7 +4,8 @@
   (surface adaptation with the reference sponge), adaptation (the object's main trial)
   and execution (the refit model's a_hat, no adaptation) phases, on one time axis, with
   the force band f0 +- rho shaded: the paper's Fig. 5.
-* ``predictions.png``: a_hat against a, and d_hat against d, per object.
+* ``predictions.png``: a_hat against a, and d_hat against d, per object (one colour per
+  object in both panels, labels placed clear of each other).
 * ``dirt_<object>.png``: the ground-truth dirt mass before and after the main trial, in mm,
   with a colour bar marking the visibility threshold and the dirt level of each.
 """
@@ -28,7 +29,7 @@ from bootstrap.cycle.records import ExecutionRecord, ExperimentRecord, GroundAct
 from bootstrap.errors import BadInput  # noqa: E402
 from bootstrap.files import make_output_dir  # noqa: E402
 from bootstrap.geometry import CELL_M  # noqa: E402
-from bootstrap.report.figures import save_figure, short_label  # noqa: E402
+from bootstrap.report.figures import place_labels, save_figure, short_label  # noqa: E402
 from bootstrap.runlog import RunLog  # noqa: E402
 from bootstrap.surfaces import VISIBLE_MASS  # noqa: E402
 
@@ -88,10 +89,7 @@ def plot_run(run_dir: Path, out_dir: Path) -> list[Path]:
             fig = dirt_figure(obj, arrays["main_dirt_before"], arrays["main_dirt_after"],
                               experiment.main.dirt_truth_start, experiment.main.dirt_truth)
             written.append(save_figure(fig, out_dir / f"dirt_{obj}.png", dpi=110))
-    fig, (ax_a, ax_d) = plt.subplots(1, 2, figsize=(10, 4.2))
-    _prediction_panel(ax_a, [(e.amplitude_hat, e.main.amplitude, obj) for obj, _, e, _ in data], "a_hat", "a", "amplitude")
-    _prediction_panel(ax_d, [(e.dirt_level_hat, e.main.dirt_level, obj) for obj, _, e, _ in data], "d_hat", "d", "dirt level")
-    fig.tight_layout()
+    fig = predictions_figure([(obj, e.amplitude_hat, e.main.amplitude, e.dirt_level_hat, e.main.dirt_level) for obj, _, e, _ in data])
     written.append(save_figure(fig, out_dir / "predictions.png", dpi=110))
     return written
 
@@ -153,7 +151,23 @@ def dirt_figure(obj: str, before: np.ndarray, after: np.ndarray, level_before: f
     return fig
 
 
-def _prediction_panel(ax, pairs: list[tuple[float | None, float | None, str]], hat: str, actual: str, name: str) -> None:
+def predictions_figure(rows: list[tuple[str, float | None, float, float | None, float | None]]):
+    """``predictions.png`` from (object, a_hat, a, d_hat, d) per object: a colour per object, the same in both panels,
+    each point's label placed where it covers no other label or point."""
+    fig, (ax_a, ax_d) = plt.subplots(1, 2, figsize=(10, 4.2))
+    colours = {obj: f"C{k % 10}" for k, (obj, *_) in enumerate(rows)}
+    _prediction_panel(ax_a, [(a_hat, a, obj) for obj, a_hat, a, _, _ in rows], "a_hat", "a", "amplitude", colours)
+    _prediction_panel(ax_d, [(d_hat, d, obj) for obj, _, _, d_hat, d in rows], "d_hat", "d", "dirt level", colours)
+    fig.tight_layout()
+    place_labels(ax_a)
+    place_labels(ax_d)
+    return fig
+
+
+def _prediction_panel(
+    ax, pairs: list[tuple[float | None, float | None, str]], hat: str, actual: str, name: str,
+    colours: dict[str, str] | None = None,
+) -> None:
     """Predicted against measured (x, y, object) with the diagonal, on equal padded limits; says so when nothing was predicted.
 
     The first objects of a run have no prediction (the models need two samples), so a run
@@ -167,9 +181,9 @@ def _prediction_panel(ax, pairs: list[tuple[float | None, float | None, str]], h
                 ha="center", va="center", fontsize=9, color="grey")
         ax.set(xticks=[], yticks=[])
         return
-    for x, y, label in points:
-        ax.scatter(x, y)
-        ax.annotate(short_label(label), (x, y), xytext=(3, 3), textcoords="offset points", fontsize=7)
+    for k, (x, y, label) in enumerate(points):
+        ax.scatter(x, y, color=(colours or {}).get(label, f"C{k % 10}"))
+        ax.annotate(short_label(label), (x, y), xytext=(4, 4), textcoords="offset points", fontsize=7)
     values = [v for p in points for v in p[:2]]
     lo, hi = min(values), max(values)
     margin = 0.08 * (hi - lo) if hi > lo else 0.05 * max(abs(hi), 1.0)
