@@ -127,3 +127,52 @@ def test_prediction_labels_cover_no_other_label_or_point_and_stay_inside_their_p
     assert colours[0] == colours[1]
     place_labels(fig.axes[0])  # idempotent on a placed panel, and harmless on one with no labels
     plt.close(fig)
+
+
+def _sweep_frames():
+    import pandas as pd
+
+    stats = pd.DataFrame({
+        "sensor": ["camera", "camera", "haptic", "haptic"], "object": ["sponge_s", "metal_can"] * 2,
+        "a_mean": [0.98, 0.82, 0.98, 0.82], "a_ci_low": [0.97, 0.75, 0.97, 0.75], "a_ci_high": [0.99, 0.9, 0.99, 0.9],
+        "a_hat_mean": [float("nan"), 0.93] * 2, "a_hat_ci_low": [float("nan"), 0.92] * 2, "a_hat_ci_high": [float("nan"), 0.94] * 2,
+    })
+    curve = pd.DataFrame({
+        "sensor": ["camera", "camera", "haptic", "haptic"], "iteration": [1, 2, 1, 2], "n": [2] * 4,
+        "execution_mean": [80.0, 107.0] * 2, "execution_ci_low": [30.0, 90.0] * 2, "execution_ci_high": [130.0, 124.0] * 2,
+        "adaptation_mean": [80.0, 119.0] * 2, "adaptation_ci_low": [30.0, 70.0] * 2, "adaptation_ci_high": [130.0, 160.0] * 2,
+    })
+    return stats, curve
+
+
+def test_sweep_figures_give_a_condition_one_colour_keep_legends_off_the_data_and_equal_series_apart():
+    """amplitude.png and learning_curve.png with two conditions of equal values: a colour per condition in both
+    figures (the prediction hatched), each legend outside its axes, and every series visible at its own x."""
+    import matplotlib.pyplot as plt
+
+    from bootstrap.report.sweep_plots import _bars, _draw_learning_curve
+
+    stats, curve = _sweep_frames()
+    fig, (bars, steps) = plt.subplots(1, 2, figsize=(14, 4))
+    _bars(bars, stats, ["sensor"], ("a", "a_hat"), ["sponge_s", "metal_can"])
+    _draw_learning_curve(steps, curve, ["sensor"])
+    fig.tight_layout()
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for ax in (bars, steps):
+        assert not _boxes_overlap(ax.get_legend().get_window_extent(renderer), ax.get_window_extent(renderer))
+    edge = {}
+    for container in bars.containers:
+        if hasattr(container, "patches"):
+            metric, condition = container.get_label().split(" ", 1)
+            edge.setdefault(condition, set()).add(container.patches[0].get_edgecolor())
+            assert bool(container.patches[0].get_hatch()) == (metric == "a_hat")
+    assert all(len(c) == 1 for c in edge.values()) and len(set.union(*edge.values())) == 2
+    series = steps.containers
+    assert len(series) == 4
+    xs = [tuple(container.lines[0].get_xdata()) for container in series]
+    assert len(set(x[0] for x in xs)) == 4 and all(abs(x[0] - 1) <= 0.15 + 1e-9 for x in xs)
+    line_colour = {container.get_label().split(" ", 1)[1]: container.lines[0].get_color() for container in series}
+    assert {c: {plt.matplotlib.colors.to_hex(line_colour[c])} for c in line_colour} == {
+        c: {plt.matplotlib.colors.to_hex(e) for e in edge[c]} for c in edge}
+    plt.close(fig)

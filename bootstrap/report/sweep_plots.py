@@ -6,6 +6,10 @@
 * ``learning_curve.png``: steps until the force stays in its band against the object
   index (iteration), execution with the learned a_hat and adaptation from a0 = 1.
 
+A condition has one colour in all three figures; the metric is the bar's hatch (plain a
+or d, hatched prediction, dotted d_truth) and the trial the curve's marker and line.
+Legends sit beside the axes, never over a bar or an error bar.
+
 Each PNG is written atomically (`bootstrap.report.figures.save_figure`).  The frames are
 those of `bootstrap.sweep.aggregate` (`object_stats`, `learning_curve`):
 columns ``<metric>_mean``, ``<metric>_ci_low``, ``<metric>_ci_high`` per row, and the
@@ -36,8 +40,26 @@ def _conditions(frame: pd.DataFrame, by: Sequence[str]) -> list[tuple[str, pd.Da
     return [(", ".join(f"{k}={v}" for k, v in zip(by, key if isinstance(key, tuple) else (key,))), rows) for key, rows in groups]
 
 
+METRIC_HATCHES = ("", "///", "...")
+"""A bar's hatch by the metric's place in its figure (a or d plain, the prediction hatched, d_truth dotted); the colour is the condition's."""
+
+TRIAL_STYLES = {"execution": "o-", "adaptation": "s--"}
+"""The learning curve's trials by marker and line style; the colour is the condition's."""
+
+
+def _condition_colours(labels: Sequence[str]) -> dict[str, str]:
+    """One colour per condition label, in order, the same in every figure of a sweep."""
+    return {label: f"C{k % 10}" for k, label in enumerate(dict.fromkeys(labels))}
+
+
+def _outside_legend(ax) -> None:
+    """The legend beside the axes, on the right, where it covers no bar, line or error bar."""
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+
+
 def _bars(ax, frame: pd.DataFrame, by: Sequence[str], metrics: Sequence[str], objects: list[str]) -> None:
     conditions = _conditions(frame, by)
+    colours = _condition_colours([label for label, _ in conditions])
     # A metric no run of a condition has (a_hat of a sweep of two objects) gets no bar and no legend entry.
     series = [(label, rows, metric) for label, rows in conditions for metric in metrics if rows[f"{metric}_mean"].notna().any()]
     width = 0.8 / max(1, len(series))
@@ -46,10 +68,13 @@ def _bars(ax, frame: pd.DataFrame, by: Sequence[str], metrics: Sequence[str], ob
         rows = rows.set_index("object").reindex(objects)
         mean = rows[f"{metric}_mean"].to_numpy(float)
         error = np.vstack([mean - rows[f"{metric}_ci_low"].to_numpy(float), rows[f"{metric}_ci_high"].to_numpy(float) - mean])
+        hatch = METRIC_HATCHES[list(metrics).index(metric) % len(METRIC_HATCHES)]
+        colour = colours[label]
         ax.bar(x + (k - (len(series) - 1) / 2) * width, mean, width, yerr=np.nan_to_num(error), capsize=2,
+               color=colour if not hatch else "white", edgecolor=colour, hatch=hatch, lw=0.8,
                label=f"{metric} ({label})")
     ax.set_xticks(x, [short_label(o) for o in objects], rotation=45, ha="right", fontsize=8)
-    ax.legend(fontsize=7)
+    _outside_legend(ax)
 
 
 def plot_object_stats(stats: pd.DataFrame, by: Sequence[str], out_dir: Path) -> list[Path]:
@@ -57,7 +82,7 @@ def plot_object_stats(stats: pd.DataFrame, by: Sequence[str], out_dir: Path) -> 
     objects = list(dict.fromkeys(stats["object"]))
     written = []
     for name, metrics, label in (("amplitude", ("a", "a_hat"), "amplitude"), ("dirt", ("d", "d_hat", "d_truth"), "dirt level")):
-        fig, ax = plt.subplots(figsize=(max(8, 0.9 * len(objects)), 4.2))
+        fig, ax = plt.subplots(figsize=(max(8, 0.9 * len(objects)) + 2, 4.2))
         _bars(ax, stats, by, metrics, objects)
         ax.set(ylabel=label, title=f"{label} per object, mean and 95 % interval over seeds")
         fig.tight_layout()
@@ -67,20 +92,32 @@ def plot_object_stats(stats: pd.DataFrame, by: Sequence[str], out_dir: Path) -> 
 
 def plot_learning_curve(curve: pd.DataFrame, by: Sequence[str], out_dir: Path) -> Path:
     """``learning_curve.png`` from `learning_curve`: steps to band against the object index."""
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = plt.subplots(figsize=(9, 4))
     _draw_learning_curve(ax, curve, by)
     fig.tight_layout()
     return save_figure(fig, out_dir / "learning_curve.png", 110)
 
 
 def _draw_learning_curve(ax, curve: pd.DataFrame, by: Sequence[str]) -> None:
-    """Steps to band per object index, one line per condition and trial; the index axis in whole objects."""
-    for label, rows in _conditions(curve, by):
-        for trial, style in (("execution", "o-"), ("adaptation", "s--")):
+    """Steps to band per object index, one line per condition and trial; the index axis in whole objects.
+
+    The series are set a little apart along x (within +-0.15 of the index), so conditions
+    with equal values (the camera and the haptic sensor learn the same amplitudes) stay visible.
+    """
+    conditions = _conditions(curve, by)
+    colours = _condition_colours([label for label, _ in conditions])
+    count = len(conditions) * len(TRIAL_STYLES)
+    step = 0.3 / max(1, count - 1)
+    k = 0
+    for label, rows in conditions:
+        for trial, style in TRIAL_STYLES.items():
             mean = rows[f"{trial}_mean"].to_numpy(float)
             error = np.vstack([mean - rows[f"{trial}_ci_low"].to_numpy(float), rows[f"{trial}_ci_high"].to_numpy(float) - mean])
-            ax.errorbar(rows["iteration"], mean, yerr=np.nan_to_num(error), fmt=style, capsize=2, label=f"{trial} ({label})")
-    ax.set(xlabel="object index (iteration)", ylabel="control steps to band",
+            shift = (k - (count - 1) / 2) * step
+            ax.errorbar(rows["iteration"] + shift, mean, yerr=np.nan_to_num(error), fmt=style, capsize=2,
+                        color=colours[label], label=f"{trial} ({label})")
+            k += 1
+    ax.set(xlabel="object index (iteration)", ylabel="control steps to the force band",
            title="learning curve: execution with a_hat against adaptation from a0 = 1")
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-    ax.legend(fontsize=7)
+    _outside_legend(ax)
