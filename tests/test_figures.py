@@ -176,3 +176,115 @@ def test_sweep_figures_give_a_condition_one_colour_keep_legends_off_the_data_and
     assert {c: {plt.matplotlib.colors.to_hex(line_colour[c])} for c in line_colour} == {
         c: {plt.matplotlib.colors.to_hex(e) for e in edge[c]} for c in edge}
     plt.close(fig)
+
+
+class _Motion:
+    """A stroke record as the haptic figures read it: time (s), wrist force (N), TCP (m), the pushed samples."""
+
+    def __init__(self, n: int, pushed: slice | None = None):
+        import numpy as np
+
+        self.t_s = np.arange(n) * 0.01
+        self.force_n = np.tile([0.0, 0.0, -25.0], (n, 1))
+        self.tcp_m = np.column_stack([np.linspace(0.0, 0.2, n), np.full(n, 0.35), np.full(n, 0.77)])
+        self.disturbed = np.zeros(n, dtype=bool)
+        if pushed is not None:
+            self.disturbed[pushed] = True
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+
+def _haptic_result(task: str, recovery: bool):
+    """A made-up `HapticResult` with what the figures read: absorb's dirt map or a board of chippings, pushes, and a
+    recovery that was run or not."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from bootstrap.haptic import SampleLabel
+    from bootstrap.haptic.particles import ParticleSet
+
+    rng = np.random.default_rng(0)
+    motion = _Motion(200, slice(50, 80))
+    recovery_motion = _Motion(100 if recovery else 0)
+    labels = np.full(200, int(SampleLabel.CONTACT))
+    labels[50:80] = int(SampleLabel.REJECTED)
+    particles = ParticleSet(rng.uniform(0.0, 0.2, (500, 2)) + [0, 0.25], np.ones(500, dtype=bool))
+    board = None if task == "absorb" else SimpleNamespace(region=(-0.05, 0.25, 0.25, 0.48))
+    if board is None:
+        maps = {key: rng.uniform(0, 1, (40, 50)).astype(np.float32) for key in ("start", "after", "recovered")}
+    else:
+        maps = {key: np.column_stack([rng.uniform(0, 0.2, (50, 2)) + [0, 0.3], np.full(50, 0.8)]) for key in ("start", "after", "recovered")}
+        maps["after"][0] = (0.1, 0.1, 0.7)  # one chipping off the board
+    waypoints = np.array([[0.05, 0.35], [0.1, 0.4]]) if recovery else np.empty((0, 2))
+    return SimpleNamespace(
+        task=task, tool="sponge_s", pushes=1, disturbed_precision=0.9, disturbed_recall=1.0,
+        truth_remaining=0.5, estimated_remaining=0.4, after_recovery_truth=0.1, after_recovery_estimated=0.05,
+        scenario=SimpleNamespace(surface_z_m=0.78, board=board, goal_region=(0.15, 0.3, 0.24, 0.43) if task == "collect" else None),
+        model=SimpleNamespace(f_norm_n=25.0), motion=motion, recovery_motion=recovery_motion,
+        estimates={"start": particles, "after": particles, "recovered": particles, "motion": SimpleNamespace(labels=labels),
+                   "recovery": SimpleNamespace(labels=np.full(len(recovery_motion), int(SampleLabel.CONTACT))) if recovery else None},
+        truth_maps=maps, truth_extent_m=(0.0, 0.25, 0.2, 0.45), waypoints_m=waypoints,
+        recovery=[SimpleNamespace(path_xy_m=[(0.0, 0.35), (0.2, 0.35)])] if recovery else [],
+    )
+
+
+def _drawn(monkeypatch, draw, result):
+    """The figure ``draw`` (a haptic plot function) hands to save_figure, left open for the test to read."""
+    import bootstrap.report.haptic_plots as haptic_plots
+
+    figures = []
+    monkeypatch.setattr(haptic_plots, "save_figure", lambda fig, path, dpi: figures.append(fig) or path)
+    draw(result, "unused.png")
+    (fig,) = figures
+    fig.canvas.draw()
+    return fig
+
+
+@pytest.mark.parametrize("task, recovery", [("absorb", False), ("collect", True), ("skim", False)])
+def test_the_particle_maps_name_every_mark_and_say_when_no_recovery_was_run(monkeypatch, task, recovery):
+    """<task>_particles.png: one legend below the panels naming each kind of mark drawn, outside every panel; absorb's
+    dirt map has a colour bar; without a recovery stroke both recovery panels say so; the waypoints' colour is none
+    of the samples' labels."""
+    import matplotlib.pyplot as plt
+
+    from bootstrap.report.haptic_plots import GREEN, RECOVERY, RED, plot_particles
+
+    fig = _drawn(monkeypatch, plot_particles, _haptic_result(task, recovery))
+    (legend,) = fig.legends
+    names = [t.get_text() for t in legend.get_texts()]
+    expected = {"estimated particle", "TCP, contact sample", "TCP, rejected sample"}
+    expected |= {"dirt (truth)"} if task == "absorb" else {"chipping on the board (truth)", "chipping off the board (truth)", "board"}
+    expected |= {"goal region"} if task == "collect" else set()
+    expected |= {"KDE waypoint, recovery stroke"} if recovery else set()
+    assert set(names) == expected
+    panels = [ax for ax in fig.axes if ax.get_title()]
+    assert len(panels) == 6
+    renderer = fig.canvas.get_renderer()
+    box = legend.get_window_extent(renderer)
+    assert not any(_boxes_overlap(box, ax.get_window_extent(renderer)) for ax in fig.axes)
+    assert (len(fig.axes) == 7) == (task == "absorb")  # the colour bar
+    said = [ax for ax in panels if any(t.get_text() == "no recovery stroke was run" for t in ax.texts)]
+    assert [ax.get_title().split(":")[0] for ax in said] == ([] if recovery else ["truth, after recovery", "estimate, after recovery"])
+    assert RECOVERY not in (GREEN, RED)
+    plt.close(fig)
+
+
+@pytest.mark.parametrize("pushes", [0, 1])
+def test_the_force_trace_names_the_normal_force_line_and_the_pushed_shading_in_its_legend(monkeypatch, pushes):
+    """<task>_force_height.png: the legend (below the panels) has contact, rejected, f_norm and, when pushed, the
+    shading, each once; the time axis says only time."""
+    import matplotlib.pyplot as plt
+
+    from bootstrap.report.haptic_plots import plot_force_height
+
+    result = _haptic_result("collect", True)
+    if not pushes:
+        result.motion.disturbed[:] = False
+    fig = _drawn(monkeypatch, plot_force_height, result)
+    (legend,) = fig.legends
+    names = [t.get_text() for t in legend.get_texts()]
+    assert names == (["pushed (truth)"] if pushes else []) + ["contact", "rejected", "f_norm = 25 N, eq. (3)"]
+    assert fig.axes[1].get_xlabel() == "time (s)"
+    plt.close(fig)
