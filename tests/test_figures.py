@@ -288,3 +288,54 @@ def test_the_force_trace_names_the_normal_force_line_and_the_pushed_shading_in_i
     assert names == (["pushed (truth)"] if pushes else []) + ["contact", "rejected", "f_norm = 25 N, eq. (3)"]
     assert fig.axes[1].get_xlabel() == "time (s)"
     plt.close(fig)
+
+
+def _mtrnn_figures(monkeypatch):
+    """Figs. 8, 10 and 11 of a made-up paper-3 run, as `mtrnn plot` draws them, left open for the test to read."""
+    import numpy as np
+
+    import bootstrap.report.mtrnn_plots as mtrnn_plots
+    from bootstrap.learned.normalise import Ranges
+
+    figures = []
+    monkeypatch.setattr(mtrnn_plots, "save_figure", lambda fig, path, dpi: figures.append(fig) or path)
+    rng = np.random.default_rng(0)
+    joints = Ranges(np.full(7, -1.0), np.full(7, 1.0))
+    demos = [(f"cube_{k}", joints.scale(rng.uniform(-1, 1, (108, 7)))) for k in (1, 2)]
+    arrays = {"trial_joints": rng.uniform(-1, 1, (108, 7)), "trial_tactile": rng.uniform(0, 2, (108, 12))}
+    mtrnn_plots._trajectories(Path("."), "untrained_1", arrays, joints, demos)
+    mtrnn = {"demonstration_targets": ["cube", "cube", "bowl", "bowl"]}
+    trials = [("untrained_1", rng.normal(size=13).tolist()) for _ in range(3)]
+    mtrnn_plots._pca(Path("."), mtrnn, rng.normal(size=(4, 13)), trials)
+    for fig in figures:
+        fig.canvas.draw()
+    return figures
+
+
+def test_paper3_legends_sit_outside_the_traces_and_the_pca_names_its_model_and_counts(monkeypatch):
+    """joints_<target>.png's and cs_pca.png's legends are outside their axes; the PCA's title names the model and its
+    legend how many points each target has; the tactile axis says what its force is."""
+    import matplotlib.pyplot as plt
+
+    from bootstrap.learned.keys import FULL_MODEL
+
+    joints, tactile, pca = _mtrnn_figures(monkeypatch)
+    for fig in (joints, pca):
+        ax = fig.axes[0]
+        renderer = fig.canvas.get_renderer()
+        assert not _boxes_overlap(ax.get_legend().get_window_extent(renderer), ax.get_window_extent(renderer))
+    assert "scaled to [-0.9, 0.9]" in joints.axes[0].get_ylabel()
+    assert tactile.axes[0].get_ylabel() == "module force, sum of 4 taxels (N)"
+    assert FULL_MODEL.replace("_", " + ") in pca.axes[0].get_title()
+    assert [t.get_text() for t in pca.axes[0].get_legend().get_texts()] == ["cube (2)", "bowl (2)", "untrained_1 (3)"]
+    for fig in (joints, tactile, pca):
+        plt.close(fig)
+
+
+def test_a_cae_sequence_is_named_as_a_reader_names_it():
+    """cae.png's titles: experiment 1's learned trial as 'experiment 1, trial N', a demonstration as logged."""
+    from bootstrap.learned.keys import EXP1_LEARNED
+    from bootstrap.report.mtrnn_plots import _sequence_name
+
+    assert _sequence_name(f"{EXP1_LEARNED} 1") == "experiment 1, trial 1"
+    assert _sequence_name("demonstration 2") == "demonstration 2"

@@ -88,7 +88,7 @@ def _cae(out_dir: Path, reconstructions: list[dict], payload: dict) -> list[Path
             ax = axes[2 * k + row, 0]
             ax.imshow(np.concatenate(list(images), axis=1))
             ax.set_axis_off()
-            title = f"{short_label(item['target'])} ({item['sequence']}): {what}"
+            title = f"{short_label(item['target'])} ({_sequence_name(item['sequence'])}): {what}"
             if row == 1:
                 title += f", error {item['error']:.4f} over the sequence"
             ax.set_title(title, fontsize=8)
@@ -99,6 +99,12 @@ def _cae(out_dir: Path, reconstructions: list[dict], payload: dict) -> list[Path
     )
     fig.tight_layout(rect=(0, 0, 1, 1 - 0.4 / fig.get_figheight()))  # room for the title line
     return [save_figure(fig, out_dir / "cae.png", dpi=110), table]
+
+
+def _sequence_name(sequence: str) -> str:
+    """A CAE sequence ("<stage> <iteration>") as a reader names it: experiment 1's learned trial by its number."""
+    stage, _, iteration = sequence.rpartition(" ")
+    return f"experiment 1, trial {iteration}" if stage == EXP1_LEARNED else sequence
 
 
 def _figure_objects(log: RunLog) -> list[str]:
@@ -127,21 +133,23 @@ def _pca(out_dir: Path, mtrnn: dict, cs: np.ndarray, trials: list[tuple[str, lis
     """Fig. 8 from ``cs`` (demonstrations, 13), the training sequences' Cs at step 20, and the trials' (target, Cs)."""
     names = mtrnn["demonstration_targets"]
     pca = PCA(n_components=2).fit(cs)
-    fig, ax = plt.subplots(figsize=(6, 5))
+    fig, ax = plt.subplots(figsize=(7.5, 5))
     colours = {}
     for target in dict.fromkeys(names + [t for t, _ in trials]):
         colours[target] = f"C{len(colours)}"
     train = pca.transform(cs)
     for target in dict.fromkeys(names):
         mine = np.array([n == target for n in names])
-        ax.scatter(*train[mine].T, marker="o", color=colours[target], label=short_label(target))
+        ax.scatter(*train[mine].T, marker="o", color=colours[target], label=f"{short_label(target)} ({int(mine.sum())})")
     if trials:
         points = pca.transform(np.array([c for _, c in trials]))
         for target in dict.fromkeys(t for t, _ in trials):
             mine = np.array([t == target for t, _ in trials])
-            ax.scatter(*points[mine].T, marker="*", s=160, color=colours[target], edgecolor="k", label=short_label(target))
-    ax.set(title=f"Cs at step {CS_STEP}: training (o), untrained (*)", xlabel="PC 1", ylabel="PC 2")
-    ax.legend(fontsize=7)
+            ax.scatter(*points[mine].T, marker="*", s=160, color=colours[target], edgecolor="k",
+                       label=f"{short_label(target)} ({int(mine.sum())})")
+    ax.set(title=f"Cs of the {FULL_MODEL.replace('_', ' + ')} MTRNN at step {CS_STEP}\ntraining (o), untrained (*); (n) points per target",
+           xlabel="PC 1", ylabel="PC 2")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     return save_figure(fig, out_dir / "cs_pca.png", dpi=110)
 
@@ -151,12 +159,13 @@ def _trajectories(out_dir: Path, target: str, arrays: dict, joints: Ranges, demo
     mine = joints.scale(arrays["trial_joints"])
     best_name, best = min(demos, key=lambda demo: float(((demo[1] - mine) ** 2).mean()))
     steps = np.arange(len(mine))
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig, ax = plt.subplots(figsize=(8, 4.4))
     for j in range(mine.shape[1]):
         ax.plot(steps, mine[:, j], color=f"C{j}", label=f"joint {j + 1}")
         ax.plot(steps, best[:, j], ":", color=f"C{j}")
-    ax.set(title=f"{short_label(target)}: generated (solid) and nearest training data {short_label(best_name)} (dotted)", xlabel="step (0.2 s)", ylabel="scaled angle")
-    ax.legend(fontsize=7, ncol=4)
+    ax.set(title=f"{short_label(target)}: generated (solid) and nearest training data {short_label(best_name)} (dotted)",
+           xlabel="step (0.2 s)", ylabel="joint angle, scaled to [-0.9, 0.9]")
+    ax.legend(fontsize=7, ncol=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)
     fig.tight_layout()
     joint_path = save_figure(fig, out_dir / f"joints_{target}.png", dpi=110)
     tactile = arrays["trial_tactile"]
@@ -164,7 +173,7 @@ def _trajectories(out_dir: Path, target: str, arrays: dict, joints: Ranges, demo
     for module in range(3):
         ax.plot(steps, tactile[:, 4 * module:4 * module + 4].sum(axis=1), label=f"module {module + 1}")
     ax.axhline(FORCE_THRESHOLD_N, color="k", lw=0.7, ls="--", label=f"{FORCE_THRESHOLD_N:g} N (wipe rule)")
-    ax.set(title=f"{short_label(target)}: tactile modules", xlabel="step (0.2 s)", ylabel="force (N)")
+    ax.set(title=f"{short_label(target)}: tactile modules", xlabel="step (0.2 s)", ylabel="module force, sum of 4 taxels (N)")
     ax.legend(fontsize=8)
     fig.tight_layout()
     tactile_path = save_figure(fig, out_dir / f"tactile_{target}.png", dpi=110)
