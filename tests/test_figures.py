@@ -178,6 +178,21 @@ def test_sweep_figures_give_a_condition_one_colour_keep_legends_off_the_data_and
     plt.close(fig)
 
 
+def test_sweep_figures_say_how_many_seeds_each_mean_is_over(tmp_path):
+    """The titles give the runs behind each interval (a wide one with 2 seeds may run below zero): one count, or a range."""
+    import matplotlib.pyplot as plt
+
+    from bootstrap.report.sweep_plots import _draw_learning_curve, _runs_label
+
+    stats, curve = _sweep_frames()
+    assert _runs_label(curve) == "2 seeds"
+    assert _runs_label(stats.assign(n=[3, 2, 3, 3])) == "2-3 seeds" and _runs_label(stats.assign(n=1)) == "1 seed"
+    fig, ax = plt.subplots()
+    _draw_learning_curve(ax, curve, ["sensor"])
+    assert ax.get_title().endswith("over 2 seeds")
+    plt.close(fig)
+
+
 class _Motion:
     """A stroke record as the haptic figures read it: time (s), wrist force (N), TCP (m), the pushed samples."""
 

@@ -52,6 +52,18 @@ def _condition_colours(labels: Sequence[str]) -> dict[str, str]:
     return {label: f"C{k % 10}" for k, label in enumerate(dict.fromkeys(labels))}
 
 
+def _runs_label(frame: pd.DataFrame) -> str:
+    """How many runs each mean is over (the frame's ``n``): "3 seeds", or "2-3 seeds" where they differ.
+
+    With few seeds the t-interval is wide and may run below zero; the count says why.
+    """
+    counts = frame["n"].dropna().astype(int) if "n" in frame else pd.Series(dtype=int)
+    if counts.empty:
+        return "seeds"
+    low, high = int(counts.min()), int(counts.max())
+    return f"{low} seed{'s' if high > 1 else ''}" if low == high else f"{low}-{high} seeds"
+
+
 def _outside_legend(ax) -> None:
     """The legend beside the axes, on the right, where it covers no bar, line or error bar."""
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
@@ -84,7 +96,7 @@ def plot_object_stats(stats: pd.DataFrame, by: Sequence[str], out_dir: Path) -> 
     for name, metrics, label in (("amplitude", ("a", "a_hat"), "amplitude"), ("dirt", ("d", "d_hat", "d_truth"), "dirt level")):
         fig, ax = plt.subplots(figsize=(max(8, 0.9 * len(objects)) + 2, 4.2))
         _bars(ax, stats, by, metrics, objects)
-        ax.set(ylabel=label, title=f"{label} per object, mean and 95 % interval over seeds")
+        ax.set(ylabel=label, title=f"{label} per object, mean and 95 % interval over {_runs_label(stats)}")
         fig.tight_layout()
         written.append(save_figure(fig, out_dir / f"{name}.png", 110))
     return written
@@ -118,6 +130,6 @@ def _draw_learning_curve(ax, curve: pd.DataFrame, by: Sequence[str]) -> None:
                         color=colours[label], label=f"{trial} ({label})")
             k += 1
     ax.set(xlabel="object index (iteration)", ylabel="control steps to the force band",
-           title="learning curve: execution with a_hat against adaptation from a0 = 1")
+           title=f"learning curve: execution with a_hat against adaptation from a0 = 1, over {_runs_label(curve)}")
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     _outside_legend(ax)
