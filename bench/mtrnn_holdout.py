@@ -19,7 +19,11 @@ at `TAKEOVER_UNTOUCHED`), else at step `TAKEOVER_LAST`, the teacher takes over f
 pose (joint angles blended onto its own plan over `BLEND_STEPS` steps, then along it).  Each
 recording joins the demonstrations with its loss masked before the switch, so the model
 learns the way back, not the drift (as in DAgger).  ``--train-feedback F`` feeds touch and
-image back at F in training instead of eq. (3)'s 0.9 (the joints keep 0.9).
+image back at F in training instead of eq. (3)'s 0.9 (the joints keep 0.9).  With
+``--ema D`` every checkpoint scores an exponential moving average of the weights instead
+of the weights themselves (`torch.optim.swa_utils.AveragedModel`, updated every
+iteration with the decay min(D, (1 + n) / (10 + n)) after n updates, so that the first
+iterations' weights fade fast).
 
 It prints each (restart, checkpoint) pair's share of sides wiped on both, then the pair
 the run's rule would keep (the most validation sides; on a tie the later checkpoint,
@@ -31,7 +35,7 @@ in-sample seeds 0 and 1 with ``--salt 77``, kept pairs 0.83 and 0.83, pair means
 
     python bench/mtrnn_holdout.py --run runs/m0 [--salt 77] [--restarts 3] [--trials 3]
                                   [--check 500,1000,1500,2000] [--targets DIR]
-                                  [--recoveries 24] [--train-feedback 0.2]
+                                  [--recoveries 24] [--train-feedback 0.2] [--ema 0.998]
 """
 
 from __future__ import annotations
@@ -46,7 +50,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
+import torch  # noqa: E402
 from mtrnn_random import draw_targets  # noqa: E402
+from torch.optim.swa_utils import AveragedModel  # noqa: E402
 
 from bootstrap.learned.cae import encode  # noqa: E402
 from bootstrap.learned.episode import run_episode  # noqa: E402
@@ -102,6 +108,17 @@ class Takeover:
         return self.waypoints[min(t + 1, STEPS - 1)]
 
 
+def ema_update(decay: float):
+    """`AveragedModel`'s multi_avg_fn: an exponential moving average, decay min(``decay``, (1 + n) / (10 + n)) at update n."""
+
+    def update(averaged: list[torch.Tensor], current: list[torch.Tensor], updates: torch.Tensor) -> None:
+        rate = min(decay, (1.0 + float(updates)) / (10.0 + float(updates)))
+        for mean, value in zip(averaged, current):
+            mean.lerp_(value, 1.0 - rate)
+
+    return update
+
+
 def recoveries(run: MtrnnRun, log: RunLog, count: int) -> tuple[np.ndarray, np.ndarray, list[int]]:
     """``count`` recordings of the kept full model with the teacher's takeover, scaled (count, STEPS, 34), their step weights (count, STEPS - 1) and switch steps."""
     cae, models, scalers = run.models()
@@ -139,12 +156,15 @@ def main() -> None:
     parser.add_argument("--targets", type=Path, default=DEFAULT_TARGETS_DIR, help="the target directory the run was made with")
     parser.add_argument("--recoveries", type=int, default=0, help="recordings of the teacher's takeover on random targets to train on as well")
     parser.add_argument("--train-feedback", type=float, default=TRAIN_ALPHA, help="eq. (3)'s rate for touch and image in training")
+    parser.add_argument("--ema", type=float, default=0.0, metavar="D", help="score a moving average of the weights with decay D (0: the weights)")
     args = parser.parse_args()
     checks = sorted({int(c) for c in args.check.split(",")})
     if args.restarts < 1 or args.trials < 1 or not checks or checks[0] < 1 or args.recoveries < 0:
         raise SystemExit("--restarts, --trials and every --check iteration must be >= 1, --recoveries >= 0")
     if not 0.0 <= args.train_feedback <= 1.0:
         raise SystemExit(f"--train-feedback {args.train_feedback}: must be 0-1")
+    if not 0.0 <= args.ema < 1.0:
+        raise SystemExit(f"--ema {args.ema}: must be 0 (off) or a decay below 1")
     targets = load_targets(args.targets)
     log = RunLog.read(args.run)
     try:
@@ -173,9 +193,15 @@ def main() -> None:
         scores: dict[int, list[tuple[float, float]]] = {}
         started = time.perf_counter()
 
+        average = None if not args.ema else AveragedModel(model, multi_avg_fn=ema_update(args.ema))
+
         def score(iteration: int, trained: MTRNN) -> None:
+            if average is not None:
+                average.update_parameters(trained)
             if iteration not in checks:
                 return
+            if average is not None:
+                trained = average.module
             trained.eval()
             validation = run.success_in_loop(cae, trained, scalers, training_ids(targets), chosen.validation_trials, "validation")
             holdout = run.success_in_loop(cae, trained, scalers, untrained_ids(targets), args.trials, "holdout1")
