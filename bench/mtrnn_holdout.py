@@ -11,19 +11,19 @@ restart drives the arm in the loop on
   ``holdout1_*``, which no experiment and no selection uses.
 
 With ``--recoveries N`` the restarts learn from recoveries as well (an attempt of
-docs/decisions.md's, "recoveries on random shapes"): the run's kept image + tactile + joint model drives
-the arm on N random targets (``bench/mtrnn_random.py``'s generator, draw 5000 + the run's
-seed, each at a placement drawn from the run's jitter); at the first loss of contact after
-step `TAKEOVER_AFTER` (a reading of at most 0.1 N after one above it; with no contact yet,
-at `TAKEOVER_UNTOUCHED`), else at step `TAKEOVER_LAST`, the teacher takes over from the measured
-pose (joint angles blended onto its own plan over `BLEND_STEPS` steps, then along it).  Each
-recording joins the demonstrations with its loss masked before the switch, so the model
-learns the way back, not the drift (as in DAgger).  ``--train-feedback F`` feeds touch and
-image back at F in training instead of eq. (3)'s 0.9 (the joints keep 0.9).  With
-``--ema D`` every checkpoint scores an exponential moving average of the weights instead
-of the weights themselves (`torch.optim.swa_utils.AveragedModel`, updated every
-iteration with the decay min(D, (1 + n) / (10 + n)) after n updates, so that the first
-iterations' weights fade fast).
+docs/decisions.md's, "recoveries on random shapes"): the run's kept image + tactile +
+joint model drives the arm on N random targets (``bench/mtrnn_random.py``'s generator,
+draw 5000 + the run's seed, each at a placement drawn from the run's jitter); at the first
+loss of contact after step `TAKEOVER_AFTER` (a reading of at most 0.1 N after one above
+it; with no contact yet, at `TAKEOVER_UNTOUCHED`), else at step `TAKEOVER_LAST`, the
+teacher takes over from the measured pose (joint angles blended onto its own plan over
+`BLEND_STEPS` steps, then along it). Each recording joins the demonstrations with its loss
+masked before the switch, so the model learns the way back, not the drift (as in DAgger).
+``--train-feedback F`` feeds touch and image back at F in training instead of eq. (3)'s
+0.9 (the joints keep 0.9). With ``--ema D`` every checkpoint scores an exponential moving
+average of the weights instead of the weights themselves
+(`torch.optim.swa_utils.AveragedModel`, updated every iteration with the decay min(D, (1 +
+n) / (10 + n)) after n updates, so that the first iterations' weights fade fast).
 
 It prints each (restart, checkpoint) pair's share of sides wiped on both, then the pair
 the run's rule would keep (the most validation sides; on a tie the later checkpoint,
