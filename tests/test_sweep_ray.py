@@ -73,10 +73,13 @@ def server(reply: bytes | None):
             except OSError:
                 continue
             with connection:
-                connection.recv(64)
-                if reply is not None:
-                    connection.sendall(reply)
-                stop.wait(1.0 if reply is not None else 30.0)
+                try:
+                    connection.recv(64)
+                    if reply is not None:
+                        connection.sendall(reply)
+                except OSError:  # a client that only connected and left (the TCP probe)
+                    continue
+                stop.wait(0.2 if reply is not None else 30.0)
 
     thread = threading.Thread(target=serve, daemon=True)
     thread.start()
