@@ -152,6 +152,7 @@ def test_an_address_that_is_not_a_ray_head_is_refused_in_one_line_and_nothing_is
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(
         f"bootstrap: --address 127.0.0.1:{port}: no Ray cluster there (a web server answers, not a Ray head"), result.stderr
+    assert lines[0].endswith("; give the head's HOST:PORT") and "ray start" not in lines[0]  # the port is taken
     assert not (tmp_path / "out").exists()
 
 
