@@ -139,15 +139,14 @@ def ray_cluster(workers: int, address: str | None = None) -> Iterator[None]:
                      log_to_driver=False, configure_logging=False)
         else:
             endpoint = head_endpoint(address)
-            reason = None if endpoint is None else unreachable(endpoint, JOIN_PROBE_S)
-            if reason is not None:
-                raise BadInput(
-                    f"--address {address}: no Ray cluster there ({reason}); start one with "
-                    f"`ray start --head --port {endpoint[1]}` or give the head's HOST:PORT"
-                )
-            reason = None if endpoint is None else not_grpc(endpoint, JOIN_PROBE_S)
-            if reason is not None:  # the port is taken by something else: a head cannot start there
-                raise BadInput(f"--address {address}: no Ray cluster there ({reason}); give the head's HOST:PORT")
+            if endpoint is not None:  # Ray's other forms ("auto", ...) are left to Ray
+                if (reason := unreachable(endpoint, JOIN_PROBE_S)) is not None:
+                    raise BadInput(
+                        f"--address {address}: no Ray cluster there ({reason}); start one with "
+                        f"`ray start --head --port {endpoint[1]}` or give the head's HOST:PORT"
+                    )
+                if (reason := not_grpc(endpoint, JOIN_PROBE_S)) is not None:  # the port is taken: no head can start there
+                    raise BadInput(f"--address {address}: no Ray cluster there ({reason}); give the head's HOST:PORT")
             try:
                 ray.init(address=address, log_to_driver=False, configure_logging=False)
             except (ConnectionError, RuntimeError, ValueError) as error:
