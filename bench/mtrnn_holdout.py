@@ -24,6 +24,10 @@ masked before the switch, so the model learns the way back, not the drift (as in
 average of the weights instead of the weights themselves
 (`torch.optim.swa_utils.AveragedModel`, updated every iteration with the decay min(D, (1 +
 n) / (10 + n)) after n updates, so that the first iterations' weights fade fast).
+With ``--ensemble`` the restarts also drive the arm together after training (an attempt
+of docs/decisions.md's, "An ensemble of the restarts"): each restart's checkpoint with the
+most validation sides (on a tie the later one) joins `MTRNNPolicy`'s ensemble, which is
+scored on the same validation and holdout placements.
 
 It prints each (restart, checkpoint) pair's share of sides wiped on both, then the pair
 the run's rule would keep (the most validation sides; on a tie the later checkpoint,
@@ -36,6 +40,7 @@ in-sample seeds 0 and 1 with ``--salt 77``, kept pairs 0.83 and 0.83, pair means
     python bench/mtrnn_holdout.py --run runs/m0 [--salt 77] [--restarts 3] [--trials 3]
                                   [--check 500,1000,1500,2000] [--targets DIR]
                                   [--recoveries 24] [--train-feedback 0.2] [--ema 0.998]
+                                  [--ensemble]
 """
 
 from __future__ import annotations
@@ -146,6 +151,12 @@ def kept_pair(scores: dict[int, list[tuple[float, float]]]) -> tuple[int, int]:
     return max(pairs, key=lambda p: (round(scores[p[0]][p[1]][0], 9), p[0], -p[1]))
 
 
+def ensemble_members(scores: dict[int, list[tuple[float, float]]]) -> list[int]:
+    """Per restart, the iteration of its checkpoint with the most validation sides (the later one on a tie)."""
+    restarts = len(next(iter(scores.values())))
+    return [max(scores, key=lambda it: (round(scores[it][r][0], 9), it)) for r in range(restarts)]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--run", type=Path, required=True, help="a finished paper-3 run (bootstrap mtrnn run --preset paper)")
@@ -157,6 +168,7 @@ def main() -> None:
     parser.add_argument("--recoveries", type=int, default=0, help="recordings of the teacher's takeover on random targets to train on as well")
     parser.add_argument("--train-feedback", type=float, default=TRAIN_ALPHA, help="eq. (3)'s rate for touch and image in training")
     parser.add_argument("--ema", type=float, default=0.0, metavar="D", help="score a moving average of the weights with decay D (0: the weights)")
+    parser.add_argument("--ensemble", action="store_true", help="also score the restarts' best checkpoints as one ensemble policy")
     args = parser.parse_args()
     checks = sorted({int(c) for c in args.check.split(",")})
     if args.restarts < 1 or args.trials < 1 or not checks or checks[0] < 1 or args.recoveries < 0:
@@ -191,6 +203,7 @@ def main() -> None:
         masks = np.array([io_mask(INPUT_SETS[FULL])] * args.restarts)
         model = MTRNN(masks, torch_generator(np.random.SeedSequence([log.config.seed, args.salt])))
         scores: dict[int, list[tuple[float, float]]] = {}
+        snapshots: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
         started = time.perf_counter()
 
         average = None if not args.ema else AveragedModel(model, multi_avg_fn=ema_update(args.ema))
@@ -202,6 +215,7 @@ def main() -> None:
                 return
             if average is not None:
                 trained = average.module
+            snapshots[iteration] = (trained.weight.detach().clone(), trained.bias.detach().clone())
             trained.eval()
             validation = run.success_in_loop(cae, trained, scalers, training_ids(targets), chosen.validation_trials, "validation")
             holdout = run.success_in_loop(cae, trained, scalers, untrained_ids(targets), args.trials, "holdout1")
@@ -222,6 +236,18 @@ def main() -> None:
         pair_mean = float(np.mean([h for row in scores.values() for _, h in row]))
         print(f"kept: restart {restart} at {iteration} (validation {scores[iteration][restart][0]:.2f}), "
               f"untrained holdout {scores[iteration][restart][1]:.2f}; mean over the {sum(map(len, scores.values()))} pairs {pair_mean:.2f}")
+        if args.ensemble:
+            members = ensemble_members(scores)
+            together = MTRNN(masks, torch_generator(np.random.SeedSequence([0])))
+            with torch.no_grad():
+                for r, it in enumerate(members):
+                    together.weight[r].copy_(snapshots[it][0][r])
+                    together.bias[r].copy_(snapshots[it][1][r])
+            together.eval()
+            validation = run.success_in_loop(cae, together, scalers, training_ids(targets), chosen.validation_trials, "validation", ensemble=True)
+            holdout = run.success_in_loop(cae, together, scalers, untrained_ids(targets), args.trials, "holdout1", ensemble=True)
+            print(f"ensemble of restarts 0-{args.restarts - 1} at " + ", ".join(map(str, members))
+                  + f": validation {validation[0]:.2f}, untrained holdout {holdout[0]:.2f}", flush=True)
     finally:
         log.close()
 

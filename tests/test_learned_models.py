@@ -284,3 +284,51 @@ def test_a_cae_stuck_at_the_mean_image_is_drawn_again_then_refused():
     with pytest.raises(ControlError, match="stayed at the mean image in 2 draws"):
         train_cae_drawn(frames, 1, np.random.SeedSequence(1), lambda **f: seen.append(f), draws=2, stuck_share=0.0)
     assert len(seen) == 2
+
+
+def _policy_inputs(rng: np.random.Generator, steps: int):
+    from bootstrap.learned.normalise import feature_ranges
+    from bootstrap.learned.policy import Scalers
+
+    joints = rng.uniform(-0.5, 0.5, (steps, 7))
+    tactile = rng.uniform(0.0, 2.0, (steps, 12))
+    images = rng.integers(0, 256, (steps, 96, 128, 3), dtype=np.uint8)
+    scalers = Scalers(joint_ranges(joints), tactile_ranges(tactile), feature_ranges(rng.uniform(-1, 1, (20, 15))))
+    return joints, tactile, images, scalers
+
+
+def test_an_ensemble_of_copies_commands_what_one_model_does_and_of_two_the_mean_input():
+    """An ensemble of one model twice commands what the model alone does (to float32's rounding: the batched
+    product may sum in another order); of two models, each gets eq. (3) on their mean output."""
+    from bootstrap.learned.cae import CAE
+    from bootstrap.learned.policy import MTRNNPolicy
+
+    torch.manual_seed(0)
+    cae = CAE().eval()
+    joints, tactile, images, scalers = _policy_inputs(np.random.default_rng(4), 4)
+    full = io_mask(INPUT_SETS["image_tactile_joint"])
+    pair = MTRNN(np.array([full, full]), torch.Generator().manual_seed(9)).eval()
+    one = pair.subset([0])
+    twice = pair.subset([0, 0])
+    alone, copies, both = MTRNNPolicy(cae, one, scalers, 2), MTRNNPolicy(cae, twice, scalers, 2, ensemble=True), MTRNNPolicy(cae, pair, scalers, 2, ensemble=True)
+    for t in range(4):
+        a = alone(t, joints[t], tactile[t], images[t])
+        np.testing.assert_allclose(copies(t, joints[t], tactile[t], images[t]), a, rtol=1e-6, atol=1e-8)
+        both(t, joints[t], tactile[t], images[t])
+    records = both.records()
+    members = [MTRNNPolicy(cae, pair.subset([m]), scalers, 2) for m in range(2)]
+    for m, member in enumerate(members):   # each member stepped on the ensemble's inputs by hand
+        with torch.no_grad():
+            x0 = torch.from_numpy(records["inputs"][0].astype(np.float32)).view(1, 1, IO)
+            state = member.model.initial_state(x0, 2)
+            outs = []
+            for t in range(4):
+                y, state = member.model.step(torch.from_numpy(records["inputs"][t].astype(np.float32)).view(1, 1, IO), state)
+                outs.append(y.view(IO).numpy())
+        members[m] = np.array(outs)
+    np.testing.assert_allclose(records["outputs"], (members[0] + members[1]) / 2, rtol=1e-6, atol=1e-7)
+    with pytest.raises(ValueError, match="one model"):
+        MTRNNPolicy(cae, pair, scalers)
+    mixed = MTRNN(np.array([full, io_mask(INPUT_SETS["image_joint"])]), torch.Generator().manual_seed(9))
+    with pytest.raises(ValueError, match="share one input set"):
+        MTRNNPolicy(cae, mixed, scalers, ensemble=True)

@@ -43,11 +43,19 @@ class Scalers:
 
 
 class MTRNNPolicy:
-    """The closed-loop commander: CAE features + MTRNN, eq. (3) with the generation alphas."""
+    """The closed-loop commander: CAE features + MTRNN, eq. (3) with the generation alphas.
 
-    def __init__(self, cae: CAE, model: MTRNN, scalers: Scalers, settle_steps: int = 0) -> None:
-        if model.n_models != 1:
+    With ``ensemble`` the batch's M models (of one input set) act as one policy: every
+    model gets the same input, eq. (3) applied to the mean of the models' outputs (34,) and
+    the live data, and keeps its own state; the command is their mean joint output.  A
+    bench measures it (docs/decisions.md, "An ensemble of the restarts"); the run uses one model.
+    """
+
+    def __init__(self, cae: CAE, model: MTRNN, scalers: Scalers, settle_steps: int = 0, ensemble: bool = False) -> None:
+        if model.n_models != 1 and not ensemble:
             raise ValueError("MTRNNPolicy drives the arm with one model; use MTRNN.subset([m])")
+        if ensemble and not bool((model.io_mask == model.io_mask[:1]).all()):
+            raise ValueError("an ensemble's models must share one input set")
         self.cae, self.model, self.scalers = cae, model, scalers
         self.alpha = torch.from_numpy(generation_alpha().astype(np.float32))
         self.settle_steps = settle_steps
@@ -62,20 +70,27 @@ class MTRNNPolicy:
         features = encode(self.cae, image[None])[0]
         data = torch.from_numpy(self.scalers.scale(joints, tactile, features).astype(np.float32)).view(1, 1, IO)
         x = data if self.previous is None else self.alpha * self.previous + (1 - self.alpha) * data
+        members = self.model.n_models
         with torch.no_grad():
             if self.previous is None:
-                self.state = self.model.initial_state(data.view(1, 1, IO), self.settle_steps)
-            y, self.state = self.model.step(x, self.state)
+                self.state = self.model.initial_state(data.expand(members, 1, IO), self.settle_steps)
+            y, self.state = self.model.step(x.expand(members, 1, IO), self.state)
+        slow = self.state[1][..., IO + CF:]
+        if members > 1:
+            y, slow = y.mean(dim=0, keepdim=True), slow.mean(dim=0)
         self.previous = y
         self.features.append(features)
         self.inputs.append(x.view(IO).numpy().copy())
         self.outputs.append(y.view(IO).numpy().copy())
-        self.slow.append(self.state[1].view(-1)[IO + CF:].numpy().copy())
+        self.slow.append(slow.reshape(-1).numpy().copy())
         command = self.scalers.joint.unscale(y.view(IO)[MODALITY_SLICES["joint"]].numpy().astype(float))
         return np.clip(command, LOWER_RAD, UPPER_RAD)
 
     def records(self) -> dict[str, np.ndarray]:
-        """Per step: image features (T, 15), model inputs x (T, 34), outputs y (T, 34), Cs outputs (T, 13)."""
+        """Per step: image features (T, 15), model inputs x (T, 34), outputs y (T, 34), Cs outputs (T, 13).
+
+        For an ensemble, y and Cs are the means over its models.
+        """
         return {
             "features": np.array(self.features), "inputs": np.array(self.inputs),
             "outputs": np.array(self.outputs), "cs": np.array(self.slow),

@@ -315,20 +315,22 @@ class MtrnnRun:
         return self.success_in_loop(cae, models, scalers, training_ids(self.targets), self.preset.validation_trials, "validation")
 
     def success_in_loop(
-        self, cae: CAE, models: MTRNN, scalers: Scalers, target_ids: Sequence[str], trials: int, key: str
+        self, cae: CAE, models: MTRNN, scalers: Scalers, target_ids: Sequence[str], trials: int, key: str,
+        ensemble: bool = False,
     ) -> np.ndarray:
         """Each model's share of sides wiped (M,), in the loop on ``trials`` placements of each of ``target_ids``.
 
         Placement k of a target is drawn (within the preset's jitter) from the stage key
         (target, k, ``key + "_placement"``) and its scene from (target, k, ``key + "_trial"``),
         so a ``key`` no experiment uses ("validation", or a bench's "holdout1") never meets
-        an experiment's trials.
+        an experiment's trials.  With ``ensemble`` the M models drive the arm together
+        (`MTRNNPolicy`'s ensemble) and the share is theirs (1,).
         """
-        rates = np.zeros(models.n_models)
-        total = models.n_models * len(target_ids) * trials
+        policies = [models] if ensemble else [models.subset([m]) for m in range(models.n_models)]
+        rates = np.zeros(len(policies))
+        total = len(policies) * len(target_ids) * trials
         done = 0
-        for m in range(models.n_models):
-            one = models.subset([m])
+        for m, one in enumerate(policies):
             wiped = []
             for target in target_ids:
                 for k in range(1, trials + 1):
@@ -336,7 +338,7 @@ class MtrnnRun:
                     done += 1
                     offset = placement_jitter(self._rng(target, k, f"{key}_placement"), self.preset.jitter_m)
                     with TargetScene(self.targets[target], self.scene, self._rng(target, k, f"{key}_trial"), offset) as scene:
-                        commander = MTRNNPolicy(cae, one, scalers, self.preset.settle_steps)
+                        commander = MTRNNPolicy(cae, one, scalers, self.preset.settle_steps, ensemble)
                         episode = run_episode(scene, home_pose(scene), commander, keep_images=False)
                     wiped += [v for v in self._scores(target, episode)["success"].values() if v is not None]
             rates[m] = float(np.mean(wiped))
