@@ -73,9 +73,15 @@ class _Session:
 _session = _Session()
 
 
+# The value column of --help: nothing for a flag, DIR or FILE for a path, an upper-case word for a name or a choice, <int> or <float> for a number (its unit if it has one: MM).
+def _flag(default: Optional[bool], *names: str, **options):
+    """A flag option (``--json``, ``--adapt/--no-adapt``): it takes no value, so its help row shows none, not <bool>."""
+    return typer.Option(default, *names, metavar="", **options)
+
+
 @app.callback()
 def _options(
-    debug: bool = typer.Option(False, "--debug", help="On a failure, print the full traceback before the one-line message."),
+    debug: bool = _flag(False, "--debug", help="On a failure, print the full traceback before the one-line message."),
 ) -> None:
     """Structural bootstrapping of robotic wiping in PyBullet."""
     _session.debug = debug
@@ -210,7 +216,7 @@ def _format(fmt: str) -> str:
 @app.command("objects")
 def objects_command(
     catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a table."),
+    as_json: bool = _flag(False, "--json", help="Print one JSON object instead of a table."),
 ) -> None:
     """List the object catalog: id, name, shape and height."""
     from bootstrap.report.console import print_objects
@@ -229,9 +235,9 @@ def objects_command(
 @app.command("probe")
 def probe_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object to probe."),
-    gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
+    gui: bool = _flag(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
     catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of a sentence."),
+    as_json: bool = _flag(False, "--json", help="Print one JSON object instead of a sentence."),
 ) -> None:
     """Measure OBJECT's softness and height: squeeze a deformable (FEM) copy of it between two fingertips."""
     from bootstrap.catalog import get_object
@@ -267,7 +273,7 @@ def wipe_command(
     amplitude: Optional[float] = typer.Option(
         None, "--amplitude", parser=_number("--amplitude", float, AMPLITUDE_ALLOWED), help=f"Starting amplitude a0 of the wiping DMP, > 0 and <= {MAX_AMPLITUDE:g} (default 1.0, the reference sponge's)."
     ),
-    adapt: bool = typer.Option(
+    adapt: bool = _flag(
         True, "--adapt/--no-adapt", help="Explore the amplitude online by the force rule, eq. (5)."
     ),
     periods: int = typer.Option(
@@ -275,12 +281,12 @@ def wipe_command(
         help=f"Number of wiping periods, 1 to {MAX_PERIODS}; with the camera, the most: eq. (1) may stop earlier.",
     ),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of everything random (dirt patch, sensor noise), an integer >= 0."),
-    gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
+    gui: bool = _flag(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
     frames: Optional[Path] = typer.Option(
         None, "--frames", parser=_path("--frames"), help="Directory to save the head camera's PNG into, once per period (created if needed)."
     ),
     video: Optional[Path] = typer.Option(None, "--video", parser=_path("--video", "file"), help="Write the trial as seen by the head camera to FILE.mp4."),
-    camera: Optional[bool] = typer.Option(
+    camera: Optional[bool] = _flag(
         None,
         "--camera/--no-camera",
         help=(
@@ -293,7 +299,7 @@ def wipe_command(
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
     haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the trial's figures."),
+    as_json: bool = _flag(False, "--json", help="Print one JSON object with the trial's figures."),
 ) -> None:
     """Run one wiping experiment: ground the action with the reference sponge, then wipe with OBJECT."""
     from bootstrap.catalog import get_object
@@ -403,10 +409,10 @@ def cycle_command(
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
-    grasp_pose: bool = typer.Option(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
+    grasp_pose: bool = _flag(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
     catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
     haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
-    as_json: bool = typer.Option(False, "--json", help="Print the object's row as one JSON object."),
+    as_json: bool = _flag(False, "--json", help="Print the object's row as one JSON object."),
 ) -> None:
     """Run one iteration of the learning cycle for OBJECT (explore, haptic calibration of a new tool, experiment, ground, model, execution).
 
@@ -436,10 +442,10 @@ def campaign_command(
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
-    grasp_pose: bool = typer.Option(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
+    grasp_pose: bool = _flag(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
     catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
     haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
-    as_json: bool = typer.Option(False, "--json", help="Print run, rows, wall_s, sim_s and physics_steps as one JSON object (no progress bar)."),
+    as_json: bool = _flag(False, "--json", help="Print run, rows, wall_s, sim_s and physics_steps as one JSON object (no progress bar)."),
 ) -> None:
     """Run the learning cycle over a list of objects; running it again on the same --run resumes."""
     _session.resumable = True  # an interrupt from here on: running it again resumes
@@ -502,7 +508,7 @@ def evaluate_command(
     features: Optional[str] = typer.Option(
         None, "--features", help="Model inputs to evaluate with: paper or press (default: the run's own)."
     ),
-    as_json: bool = typer.Option(False, "--json", help="Print rows and summary as one JSON object."),
+    as_json: bool = _flag(False, "--json", help="Print rows and summary as one JSON object."),
 ) -> None:
     """Out-of-sample accuracy of a run's models: per object the sequential prediction, leave-one-object-out and in-sample re-estimate, next to a and d."""
     run_dir = _run_dir(run)
@@ -526,7 +532,7 @@ def haptic_command(
     tool: str = typer.Option(REFERENCE_OBJECT, "--tool", help="Catalog id of the tool the arm holds."),
     push: int = typer.Option(0, "--push", parser=_number("--push", int, PUSHES_ALLOWED), help=f"External pushes on the arm during the motion, like a person's (0-{MAX_PUSHES})."),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of everything random (chippings, pushes, particles, sensor noise), an integer >= 0."),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the figures."),
+    as_json: bool = _flag(False, "--json", help="Print one JSON object with the figures."),
     plot: Optional[Path] = typer.Option(
         None, "--plot", parser=_path("--plot"), help="Directory for the force/height trace and the particle maps (created if needed)."
     ),
@@ -567,7 +573,7 @@ def calibrate_haptic_command(
     out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out", "file"), help="Write the calibration to FILE (JSON) for --haptic-calibration (default: only print it)."),
     seed: int = typer.Option(1000, "--seed", parser=_seed_option, help="Seed of the calibration trials, an integer >= 0 (the shipped calibration's is 1000)."),
     catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
-    as_json: bool = typer.Option(False, "--json", help="Print the calibration as one JSON object."),
+    as_json: bool = _flag(False, "--json", help="Print the calibration as one JSON object."),
 ) -> None:
     """Calibrate OBJECT's haptic contact model from trials the head camera observes (wood table, 1, 3 and 6 periods).
 
@@ -646,7 +652,7 @@ def mtrnn_run_command(
     targets: Optional[Path] = typer.Option(None, "--targets", parser=_path("--targets"), help=TARGETS_HELP),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
     preset: str = typer.Option("paper", "--preset", help="paper (8 demonstrations per object, 3 restarts of 2,000 iterations, 3 and 6 trials per target in experiments 1 and 2; about 15 min) or quick (2 demonstrations per object, one restart of 250 iterations, one trial per target: a check that the run works, about a minute)."),
-    as_json: bool = typer.Option(False, "--json", help="Print stage times, peak memory, Tables IV and V and the paired differences as one JSON object."),
+    as_json: bool = _flag(False, "--json", help="Print stage times, peak memory, Tables IV and V and the paired differences as one JSON object."),
 ) -> None:
     """Collect demonstrations, train the CAE and the three MTRNNs, run experiments 1 and 2; running it again resumes."""
     _need_torch()
@@ -686,8 +692,8 @@ def mtrnn_table_command(
 def mtrnn_plot_command(
     run: str = typer.Option(..., "--run", help="Run directory to read (not modified, but for the default --out DIR/plots; on a read-only run give --out)."),
     out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out"), help="Directory for the figures (default: DIR/plots)."),
-    video: bool = typer.Option(False, "--video", help="Also write a short video of one trial (experiment 1, first trial on the first untrained target)."),
-    cae: bool = typer.Option(
+    video: bool = _flag(False, "--video", help="Also write a short video of one trial (experiment 1, first trial on the first untrained target)."),
+    cae: bool = _flag(
         False, "--cae",
         help="Also draw what the CAE makes of each target's frames (cae.png: a demonstration of each training target, experiment 1's first trial of each untrained one, with the reconstruction error). Needs the learned extra.",
     ),
@@ -783,7 +789,7 @@ def sweep_run_command(
     engine: str = typer.Option("local", "--engine", help="local (a process pool on this machine) or ray (needs the cluster extra of the package)."),
     workers: Optional[int] = typer.Option(None, "--workers", parser=_number("--workers", int, WORKERS_ALLOWED), help="Campaigns at a time (default: the number of cores)."),
     address: Optional[str] = typer.Option(None, "--address", help="With --engine ray: join this Ray cluster (e.g. HEAD:6379)."),
-    as_json: bool = typer.Option(False, "--json", help="Print the final status as one JSON object (no progress bar)."),
+    as_json: bool = _flag(False, "--json", help="Print the final status as one JSON object (no progress bar)."),
 ) -> None:
     """Run every point of SPEC (one campaign each) in --out; running it again resumes. Exit 1 if a point failed."""
     _session.resumable = True  # an interrupt from here on: running it again resumes
@@ -803,7 +809,7 @@ def sweep_run_command(
 @sweep_app.command("status")
 def sweep_status_command(
     sweep_dir: str = typer.Argument(..., metavar="DIR", help=SWEEP_DIR_HELP),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object: sweep, counts, points."),
+    as_json: bool = _flag(False, "--json", help="Print one JSON object: sweep, counts, points."),
 ) -> None:
     """Every point's status: done, failed (with its reason), running or pending, from the run logs."""
     from bootstrap.api import sweep_status
