@@ -170,6 +170,11 @@ def _number(option: str, kind: type[int] | type[float], allowed: str) -> Callabl
     return parse
 
 
+def _path_option(option: str, kind: str = "folder", **options):
+    """An optional path option read by `_path` (``kind`` as there); its help row shows FILE for a file, else DIR."""
+    return typer.Option(None, option, parser=_path(option, kind), metavar="FILE" if kind == "file" else "DIR", **options)
+
+
 _seed_option = _number("--seed", int, SEED_ALLOWED)
 
 
@@ -215,7 +220,7 @@ def _format(fmt: str) -> str:
 
 @app.command("objects")
 def objects_command(
-    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
+    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
     as_json: bool = _flag(False, "--json", help="Print one JSON object instead of a table."),
 ) -> None:
     """List the object catalog: id, name, shape and height."""
@@ -236,7 +241,7 @@ def objects_command(
 def probe_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object to probe."),
     gui: bool = _flag(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
-    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
+    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
     as_json: bool = _flag(False, "--json", help="Print one JSON object instead of a sentence."),
 ) -> None:
     """Measure OBJECT's softness and height: squeeze a deformable (FEM) copy of it between two fingertips."""
@@ -282,10 +287,10 @@ def wipe_command(
     ),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of everything random (dirt patch, sensor noise), an integer >= 0."),
     gui: bool = _flag(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
-    frames: Optional[Path] = typer.Option(
-        None, "--frames", parser=_path("--frames"), help="Directory to save the head camera's PNG into, once per period (created if needed)."
+    frames: Optional[Path] = _path_option(
+        "--frames", help="Directory to save the head camera's PNG into, once per period (created if needed)."
     ),
-    video: Optional[Path] = typer.Option(None, "--video", parser=_path("--video", "file"), help="Write the trial as seen by the head camera to FILE.mp4."),
+    video: Optional[Path] = _path_option("--video", "file", help="Write the trial as seen by the head camera to FILE.mp4."),
     camera: Optional[bool] = _flag(
         None,
         "--camera/--no-camera",
@@ -297,8 +302,8 @@ def wipe_command(
         show_default=False,
     ),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
-    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
-    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
+    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
+    haptic_calibration: Optional[Path] = _path_option("--haptic-calibration", "file", help=CALIBRATION_HELP),
     as_json: bool = _flag(False, "--json", help="Print one JSON object with the trial's figures."),
 ) -> None:
     """Run one wiping experiment: ground the action with the reference sponge, then wipe with OBJECT."""
@@ -404,14 +409,14 @@ def _campaign(
 @app.command("cycle")
 def cycle_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object of this iteration."),
-    run: str = typer.Option(..., "--run", help=RUN_HELP),
+    run: str = typer.Option(..., "--run", metavar="DIR", help=RUN_HELP),
     sensor: str = typer.Option("camera", "--sensor", help=SENSOR_HELP),
     surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
     features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
     grasp_pose: bool = _flag(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
-    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
-    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
+    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
+    haptic_calibration: Optional[Path] = _path_option("--haptic-calibration", "file", help=CALIBRATION_HELP),
     as_json: bool = _flag(False, "--json", help="Print the object's row as one JSON object."),
 ) -> None:
     """Run one iteration of the learning cycle for OBJECT (explore, haptic calibration of a new tool, experiment, ground, model, execution).
@@ -434,7 +439,7 @@ def cycle_command(
 
 @app.command("campaign")
 def campaign_command(
-    run: str = typer.Option(..., "--run", help=RUN_HELP),
+    run: str = typer.Option(..., "--run", metavar="DIR", help=RUN_HELP),
     objects_text: Optional[str] = typer.Option(
         None, "--objects", help="Comma-separated catalog ids, in order (default: the 12 of Table I, sponge_s first)."
     ),
@@ -443,8 +448,8 @@ def campaign_command(
     features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
     grasp_pose: bool = _flag(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
-    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
-    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
+    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
+    haptic_calibration: Optional[Path] = _path_option("--haptic-calibration", "file", help=CALIBRATION_HELP),
     as_json: bool = _flag(False, "--json", help="Print run, rows, wall_s, sim_s and physics_steps as one JSON object (no progress bar)."),
 ) -> None:
     """Run the learning cycle over a list of objects; running it again on the same --run resumes."""
@@ -464,7 +469,7 @@ def campaign_command(
 
 @app.command("table")
 def table_command(
-    run: str = typer.Option(..., "--run", help="Run directory to read (not modified; may be read-only)."),
+    run: str = typer.Option(..., "--run", metavar="DIR", help="Run directory to read (not modified; may be read-only)."),
     fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
 ) -> None:
     """Print the results table (Table I and more) of a run from its log."""
@@ -483,8 +488,8 @@ def table_command(
 
 @app.command("plot")
 def plot_command(
-    run: str = typer.Option(..., "--run", help="Run directory to read (not modified, but for the default --out DIR/plots; on a read-only run give --out)."),
-    out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out"), help="Directory for the PNGs (default: DIR/plots)."),
+    run: str = typer.Option(..., "--run", metavar="DIR", help="Run directory to read (not modified, but for the default --out DIR/plots; on a read-only run give --out)."),
+    out: Optional[Path] = _path_option("--out", help="Directory for the PNGs (default: DIR/plots)."),
 ) -> None:
     """Write the run's figures: force and dirt per phase (Fig. 5), predictions against measurements, dirt fields."""
     run_dir = _run_dir(run)
@@ -504,7 +509,7 @@ def plot_command(
 
 @app.command("evaluate")
 def evaluate_command(
-    run: str = typer.Option(..., "--run", help="Run directory to read (not modified; may be read-only)."),
+    run: str = typer.Option(..., "--run", metavar="DIR", help="Run directory to read (not modified; may be read-only)."),
     features: Optional[str] = typer.Option(
         None, "--features", help="Model inputs to evaluate with: paper or press (default: the run's own)."
     ),
@@ -533,11 +538,11 @@ def haptic_command(
     push: int = typer.Option(0, "--push", parser=_number("--push", int, PUSHES_ALLOWED), help=f"External pushes on the arm during the motion, like a person's (0-{MAX_PUSHES})."),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of everything random (chippings, pushes, particles, sensor noise), an integer >= 0."),
     as_json: bool = _flag(False, "--json", help="Print one JSON object with the figures."),
-    plot: Optional[Path] = typer.Option(
-        None, "--plot", parser=_path("--plot"), help="Directory for the force/height trace and the particle maps (created if needed)."
+    plot: Optional[Path] = _path_option(
+        "--plot", help="Directory for the force/height trace and the particle maps (created if needed)."
     ),
-    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
-    haptic_calibration: Optional[Path] = typer.Option(None, "--haptic-calibration", parser=_path("--haptic-calibration", "file"), help=CALIBRATION_HELP),
+    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
+    haptic_calibration: Optional[Path] = _path_option("--haptic-calibration", "file", help=CALIBRATION_HELP),
 ) -> None:
     """Haptic effect inference in a physical scene: wipe, get pushed, estimate, recover, compare with the truth.
 
@@ -570,9 +575,9 @@ def haptic_command(
 @app.command("calibrate-haptic")
 def calibrate_haptic_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the tool to calibrate."),
-    out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out", "file"), help="Write the calibration to FILE (JSON) for --haptic-calibration (default: only print it)."),
+    out: Optional[Path] = _path_option("--out", "file", help="Write the calibration to FILE (JSON) for --haptic-calibration (default: only print it)."),
     seed: int = typer.Option(1000, "--seed", parser=_seed_option, help="Seed of the calibration trials, an integer >= 0 (the shipped calibration's is 1000)."),
-    catalog: Optional[Path] = typer.Option(None, "--catalog", parser=_path("--catalog"), help=CATALOG_HELP),
+    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
     as_json: bool = _flag(False, "--json", help="Print the calibration as one JSON object."),
 ) -> None:
     """Calibrate OBJECT's haptic contact model from trials the head camera observes (wood table, 1, 3 and 6 periods).
@@ -648,8 +653,8 @@ def _need_torch(what: str = "mtrnn") -> None:
 
 @mtrnn_app.command("run")
 def mtrnn_run_command(
-    run: str = typer.Option(..., "--run", help=RUN_HELP),
-    targets: Optional[Path] = typer.Option(None, "--targets", parser=_path("--targets"), help=TARGETS_HELP),
+    run: str = typer.Option(..., "--run", metavar="DIR", help=RUN_HELP),
+    targets: Optional[Path] = _path_option("--targets", help=TARGETS_HELP),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
     preset: str = typer.Option("paper", "--preset", help="paper (8 demonstrations per object, 3 restarts of 2,000 iterations, 3 and 6 trials per target in experiments 1 and 2; about 15 min) or quick (2 demonstrations per object, one restart of 250 iterations, one trial per target: a check that the run works, about a minute)."),
     as_json: bool = _flag(False, "--json", help="Print stage times, peak memory, Tables IV and V and the paired differences as one JSON object."),
@@ -690,8 +695,8 @@ def mtrnn_table_command(
 
 @mtrnn_app.command("plot")
 def mtrnn_plot_command(
-    run: str = typer.Option(..., "--run", help="Run directory to read (not modified, but for the default --out DIR/plots; on a read-only run give --out)."),
-    out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out"), help="Directory for the figures (default: DIR/plots)."),
+    run: str = typer.Option(..., "--run", metavar="DIR", help="Run directory to read (not modified, but for the default --out DIR/plots; on a read-only run give --out)."),
+    out: Optional[Path] = _path_option("--out", help="Directory for the figures (default: DIR/plots)."),
     video: bool = _flag(False, "--video", help="Also write a short video of one trial (experiment 1, first trial on the first untrained target)."),
     cae: bool = _flag(
         False, "--cae",
@@ -721,9 +726,9 @@ def mtrnn_evaluate_command(
         ..., "--run", metavar="DIR",
         help="Run directory to read (not modified; its models trained); give --run several times to pool runs that differ only in their seed.",
     ),
-    targets: Optional[Path] = typer.Option(None, "--targets", parser=_path("--targets"), help="The 3D target directory the runs were made with (default: the shipped objects/targets/)."),
-    untrained: Optional[Path] = typer.Option(
-        None, "--untrained", parser=_path("--untrained"), metavar="DIR",
+    targets: Optional[Path] = _path_option("--targets", help="The 3D target directory the runs were made with (default: the shipped objects/targets/)."),
+    untrained: Optional[Path] = _path_option(
+        "--untrained",
         help="Targets of your own (*.toml, any role) to meet in place of the runs' untrained targets: objects no part of the run has seen.",
     ),
     jitter_mm: Optional[float] = typer.Option(
@@ -785,7 +790,7 @@ def sweep_init_command(file: Path = typer.Argument(..., parser=_path("FILE", "fi
 @sweep_app.command("run")
 def sweep_run_command(
     spec: Path = typer.Argument(..., parser=_path("SPEC", "file"), metavar="SPEC", help="The sweep specification (TOML; see `sweep init`)."),
-    out: str = typer.Option(..., "--out", help="The sweep's folder (created; an existing one is resumed)."),
+    out: str = typer.Option(..., "--out", metavar="DIR", help="The sweep's folder (created; an existing one is resumed)."),
     engine: str = typer.Option("local", "--engine", help="local (a process pool on this machine) or ray (needs the cluster extra of the package)."),
     workers: Optional[int] = typer.Option(None, "--workers", parser=_number("--workers", int, WORKERS_ALLOWED), help="Campaigns at a time (default: the number of cores)."),
     address: Optional[str] = typer.Option(None, "--address", help="With --engine ray: join this Ray cluster (e.g. HEAD:6379)."),
@@ -845,7 +850,7 @@ def sweep_table_command(
 def sweep_plot_command(
     sweep_dir: str = typer.Argument(..., metavar="DIR", help=SWEEP_DIR_HELP),
     by: Optional[str] = typer.Option(None, "--by", help=BY_HELP),
-    out: Optional[Path] = typer.Option(None, "--out", parser=_path("--out"), help="Directory for the PNGs (default: DIR/plots)."),
+    out: Optional[Path] = _path_option("--out", help="Directory for the PNGs (default: DIR/plots)."),
 ) -> None:
     """Write the sweep's figures with error bars: amplitude and dirt per object per condition, the learning curve."""
     from bootstrap.api import plot_sweep, sweep_status
