@@ -301,7 +301,7 @@ def wipe_command(
         ),
         show_default=False,
     ),
-    surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
+    surface: str = typer.Option("wood", "--surface", metavar="SURFACE", help=SURFACE_HELP),
     catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
     haptic_calibration: Optional[Path] = _path_option("--haptic-calibration", "file", help=CALIBRATION_HELP),
     as_json: bool = _flag(False, "--json", help="Print one JSON object with the trial's figures."),
@@ -410,9 +410,9 @@ def _campaign(
 def cycle_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object of this iteration."),
     run: str = typer.Option(..., "--run", metavar="DIR", help=RUN_HELP),
-    sensor: str = typer.Option("camera", "--sensor", help=SENSOR_HELP),
-    surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
-    features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
+    sensor: str = typer.Option("camera", "--sensor", metavar="SENSOR", help=SENSOR_HELP),
+    surface: str = typer.Option("wood", "--surface", metavar="SURFACE", help=SURFACE_HELP),
+    features: str = typer.Option("paper", "--features", metavar="FEATURES", help=FEATURES_HELP),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
     grasp_pose: bool = _flag(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
     catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
@@ -441,11 +441,11 @@ def cycle_command(
 def campaign_command(
     run: str = typer.Option(..., "--run", metavar="DIR", help=RUN_HELP),
     objects_text: Optional[str] = typer.Option(
-        None, "--objects", help="Comma-separated catalog ids, in order (default: the 12 of Table I, sponge_s first)."
+        None, "--objects", metavar="OBJECT,...", help="Comma-separated catalog ids, in order (default: the 12 of Table I, sponge_s first)."
     ),
-    sensor: str = typer.Option("camera", "--sensor", help=SENSOR_HELP),
-    surface: str = typer.Option("wood", "--surface", help=SURFACE_HELP),
-    features: str = typer.Option("paper", "--features", help=FEATURES_HELP),
+    sensor: str = typer.Option("camera", "--sensor", metavar="SENSOR", help=SENSOR_HELP),
+    surface: str = typer.Option("wood", "--surface", metavar="SURFACE", help=SURFACE_HELP),
+    features: str = typer.Option("paper", "--features", metavar="FEATURES", help=FEATURES_HELP),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
     grasp_pose: bool = _flag(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
     catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
@@ -470,7 +470,7 @@ def campaign_command(
 @app.command("table")
 def table_command(
     run: str = typer.Option(..., "--run", metavar="DIR", help="Run directory to read (not modified; may be read-only)."),
-    fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
+    fmt: str = typer.Option("markdown", "--format", metavar="FORMAT", help="markdown, csv, latex or json."),
 ) -> None:
     """Print the results table (Table I and more) of a run from its log."""
     run_dir = _run_dir(run)
@@ -511,7 +511,7 @@ def plot_command(
 def evaluate_command(
     run: str = typer.Option(..., "--run", metavar="DIR", help="Run directory to read (not modified; may be read-only)."),
     features: Optional[str] = typer.Option(
-        None, "--features", help="Model inputs to evaluate with: paper or press (default: the run's own)."
+        None, "--features", metavar="FEATURES", help="Model inputs to evaluate with: paper or press (default: the run's own)."
     ),
     as_json: bool = _flag(False, "--json", help="Print rows and summary as one JSON object."),
 ) -> None:
@@ -534,7 +534,7 @@ def evaluate_command(
 @app.command("haptic")
 def haptic_command(
     task: str = typer.Argument(..., metavar="TASK", help="absorb, collect or skim."),
-    tool: str = typer.Option(REFERENCE_OBJECT, "--tool", help="Catalog id of the tool the arm holds."),
+    tool: str = typer.Option(REFERENCE_OBJECT, "--tool", metavar="OBJECT", help="Catalog id of the tool the arm holds."),
     push: int = typer.Option(0, "--push", parser=_number("--push", int, PUSHES_ALLOWED), help=f"External pushes on the arm during the motion, like a person's (0-{MAX_PUSHES})."),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of everything random (chippings, pushes, particles, sensor noise), an integer >= 0."),
     as_json: bool = _flag(False, "--json", help="Print one JSON object with the figures."),
@@ -656,7 +656,7 @@ def mtrnn_run_command(
     run: str = typer.Option(..., "--run", metavar="DIR", help=RUN_HELP),
     targets: Optional[Path] = _path_option("--targets", help=TARGETS_HELP),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
-    preset: str = typer.Option("paper", "--preset", help="paper (8 demonstrations per object, 3 restarts of 2,000 iterations, 3 and 6 trials per target in experiments 1 and 2; about 15 min) or quick (2 demonstrations per object, one restart of 250 iterations, one trial per target: a check that the run works, about a minute)."),
+    preset: str = typer.Option("paper", "--preset", metavar="PRESET", help="paper (8 demonstrations per object, 3 restarts of 2,000 iterations, 3 and 6 trials per target in experiments 1 and 2; about 15 min) or quick (2 demonstrations per object, one restart of 250 iterations, one trial per target: a check that the run works, about a minute)."),
     as_json: bool = _flag(False, "--json", help="Print stage times, peak memory, Tables IV and V and the paired differences as one JSON object."),
 ) -> None:
     """Collect demonstrations, train the CAE and the three MTRNNs, run experiments 1 and 2; running it again resumes."""
@@ -676,9 +676,9 @@ def mtrnn_table_command(
         ..., "--run", metavar="DIR",
         help="Run directory to read (not modified); give --run several times to pool the trials of runs that differ only in their seed.",
     ),
-    fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
+    fmt: str = typer.Option("markdown", "--format", metavar="FORMAT", help="markdown, csv, latex or json."),
     table: str = typer.Option(
-        "all", "--table", help="iv, v, diff (the paired differences: the full model minus each method, per run and over the runs with a 95 % t-interval) or all (in csv and latex each follows a comment line naming it).",
+        "all", "--table", metavar="TABLE", help="iv, v, diff (the paired differences: the full model minus each method, per run and over the runs with a 95 % t-interval) or all (in csv and latex each follows a comment line naming it).",
     ),
 ) -> None:
     """Print Table IV (experiment 1) and Table V (experiment 2): success rates per side, beside the paper's; then the paired differences."""
@@ -739,13 +739,13 @@ def mtrnn_evaluate_command(
         None, "--trials", parser=_number("--trials", int, TRIALS_ALLOWED), help=f"Trials per target, 1-{MAX_EVALUATION_TRIALS} (default: the run's experiment 2 trials on training targets, experiment 1's on untrained ones).",
     ),
     methods: Optional[str] = typer.Option(
-        None, "--methods", help="Comma-separated methods (default: all): image_tactile_joint, image_joint, tactile_joint, teacher, replay.",
+        None, "--methods", metavar="METHOD,...", help="Comma-separated methods (default: all): image_tactile_joint, image_joint, tactile_joint, teacher, replay.",
     ),
     only: Optional[str] = typer.Option(
         None, "--only", metavar="SET",
         help="Meet one set of targets alone: training or untrained (default: both; the placements are the same either way).",
     ),
-    fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json (json: every side and placement)."),
+    fmt: str = typer.Option("markdown", "--format", metavar="FORMAT", help="markdown, csv, latex or json (json: every side and placement)."),
 ) -> None:
     """Wipe every target, training and untrained, with each kept model and baseline at fresh placements: how far the policy carries beyond where it was taught."""
     _need_torch()
@@ -791,9 +791,9 @@ def sweep_init_command(file: Path = typer.Argument(..., parser=_path("FILE", "fi
 def sweep_run_command(
     spec: Path = typer.Argument(..., parser=_path("SPEC", "file"), metavar="SPEC", help="The sweep specification (TOML; see `sweep init`)."),
     out: str = typer.Option(..., "--out", metavar="DIR", help="The sweep's folder (created; an existing one is resumed)."),
-    engine: str = typer.Option("local", "--engine", help="local (a process pool on this machine) or ray (needs the cluster extra of the package)."),
+    engine: str = typer.Option("local", "--engine", metavar="ENGINE", help="local (a process pool on this machine) or ray (needs the cluster extra of the package)."),
     workers: Optional[int] = typer.Option(None, "--workers", parser=_number("--workers", int, WORKERS_ALLOWED), help="Campaigns at a time (default: the number of cores)."),
-    address: Optional[str] = typer.Option(None, "--address", help="With --engine ray: join this Ray cluster (e.g. HEAD:6379)."),
+    address: Optional[str] = typer.Option(None, "--address", metavar="ADDRESS", help="With --engine ray: join this Ray cluster (e.g. HEAD:6379)."),
     as_json: bool = _flag(False, "--json", help="Print the final status as one JSON object (no progress bar)."),
 ) -> None:
     """Run every point of SPEC (one campaign each) in --out; running it again resumes. Exit 1 if a point failed."""
@@ -830,8 +830,8 @@ def sweep_status_command(
 @sweep_app.command("table")
 def sweep_table_command(
     sweep_dir: str = typer.Argument(..., metavar="DIR", help=SWEEP_DIR_HELP),
-    by: Optional[str] = typer.Option(None, "--by", help=BY_HELP),
-    fmt: str = typer.Option("markdown", "--format", help="markdown, csv, latex or json."),
+    by: Optional[str] = typer.Option(None, "--by", metavar="KEY,...", help=BY_HELP),
+    fmt: str = typer.Option("markdown", "--format", metavar="FORMAT", help="markdown, csv, latex or json."),
 ) -> None:
     """Per condition and object: n, mean, sd and 95 % t-interval of a, a_hat, d, d_hat, d_truth; per condition: summaries."""
     from bootstrap.api import sweep_status, sweep_tables
@@ -849,7 +849,7 @@ def sweep_table_command(
 @sweep_app.command("plot")
 def sweep_plot_command(
     sweep_dir: str = typer.Argument(..., metavar="DIR", help=SWEEP_DIR_HELP),
-    by: Optional[str] = typer.Option(None, "--by", help=BY_HELP),
+    by: Optional[str] = typer.Option(None, "--by", metavar="KEY,...", help=BY_HELP),
     out: Optional[Path] = _path_option("--out", help="Directory for the PNGs (default: DIR/plots)."),
 ) -> None:
     """Write the sweep's figures with error bars: amplitude and dirt per object per condition, the learning curve."""

@@ -263,6 +263,32 @@ def test_help_states_what_the_options_accept():
     assert "default" in options[("calibrate-haptic", "--out")]
 
 
+def test_every_option_row_of_the_help_says_what_its_value_is(tmp_path, run, monkeypatch):
+    """No command's `--help` shows <bool>, <str> or <Path> for an option (a flag shows nothing, a path DIR or FILE),
+    but for Typer's own --help row."""
+    import re
+
+    import typer
+
+    import cli
+
+    monkeypatch.setenv("COLUMNS", "250")  # wide enough that no value column is folded
+    option_row = re.compile(r"^│\s*(?:\*\s+)?(--[\w-]+)")
+    rows, found = 0, []
+    for path, _ in _commands(typer.main.get_command(cli.app)):
+        result = run([*path, "--help"], tmp_path)
+        assert result.returncode == 0, result.stderr
+        for line in re.sub(r"\x1b\[[0-9;]*m", "", result.stdout).splitlines():
+            match = option_row.match(line)
+            if match is None or match.group(1) == "--help":
+                continue
+            rows += 1
+            if any(word in line for word in ("<bool>", "<str>", "<Path>")):
+                found.append(f"{' '.join(('bootstrap', *path))}: {' '.join(line.strip('│ ').split()[:3])}")
+    assert rows > 50, rows  # the rows were read at all
+    assert found == []
+
+
 @pytest.mark.parametrize(
     "args, fragments",
     [
