@@ -439,8 +439,26 @@ def catalog_hash(catalog: Mapping[str, ObjectSpec]) -> str:
     return digest.hexdigest()
 
 
+def check_kind(where: str, what: str, data: Mapping[str, Any], allowed: tuple[str, ...], own: tuple[str, ...], usage: str) -> None:
+    """BadInput when a file has a key its kind does not allow and none of its kind's ``own`` keys.
+
+    Such a file is of another kind (a 3D target in an object folder, an object in a
+    target folder, some other TOML), and saying so helps more than its first unknown key.
+    ``usage`` says which folders and options take files of ``what`` kind.
+    """
+    if any(key not in allowed for key in data) and not any(key in data for key in own):
+        keys = ", ".join(str(key) for key in data)
+        keys = keys if len(keys) <= _MAX_SHOWN_CHARS else keys[: _MAX_SHOWN_CHARS - 3] + "..."
+        raise BadInput(f"{where}: not {_article(what)} {what} file: it has none of the keys {', '.join(own)} (its keys: {keys}); {usage}")
+
+
+OBJECT_USAGE = "object files go in a folder like objects/, given as --catalog DIR"
+"""Where object files go: the end of `check_kind`'s message for an object folder."""
+
+
 def _spec_from_table(data: dict[str, Any], object_id: str, path: Path, where: str) -> ObjectSpec:
     """Validate a parsed TOML table and build its spec; first problem found wins."""
+    check_kind(where, "object", data, REQUIRED_KEYS, tuple(key for key in REQUIRED_KEYS if key not in ("name", "friction")), OBJECT_USAGE)
     # Unknown keys first: a misspelt key is also a missing one, and the hint helps more.
     for key in data:
         if key not in REQUIRED_KEYS:

@@ -33,7 +33,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from bootstrap.catalog import _display, _number, _require, _show, catalog_files, catalog_hash, check_name, load_entry
+from bootstrap.catalog import _display, _number, _require, _show, catalog_files, catalog_hash, check_kind, check_name, load_entry
 from bootstrap.errors import BadInput
 
 DEFAULT_TARGETS_DIR: Path = Path(__file__).resolve().parent.parent / "objects" / "targets"
@@ -68,6 +68,9 @@ DEPTH_RANGE_MM: tuple[float, float] = (100.0, 300.0)
 
 MIN_UPPER_WIDTH_MM: float = 60.0
 """The flat top must hold the hand's pad across it (60 mm wide), mm."""
+
+TARGET_USAGE = "3D target files go in a folder like objects/targets/, given as --targets DIR or --untrained DIR"
+"""Where target files go: the end of `bootstrap.catalog.check_kind`'s message for a target folder."""
 
 _ELLIPSE_SEGMENTS = 24
 
@@ -243,6 +246,7 @@ def targets_hash(targets: Mapping[str, TargetSpec]) -> str:
 def _spec_from_table(data: dict[str, Any], target_id: str, path: Path, where: str) -> TargetSpec:
     """Validate a parsed TOML table and build its spec; first problem found wins."""
     allowed = REQUIRED_KEYS + OPTIONAL_KEYS
+    check_kind(where, "target", data, allowed, tuple(key for key in allowed if key not in ("name", "friction")), TARGET_USAGE)
     for key in data:
         if key not in allowed:
             close = difflib.get_close_matches(key, allowed, n=1)

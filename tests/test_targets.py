@@ -173,3 +173,19 @@ def test_the_wiping_catalog_ignores_the_targets_folder():
 
     assert DEFAULT_TARGETS_DIR.parent == DEFAULT_CATALOG_DIR
     assert not set(load_catalog()) & set(TARGETS)
+
+
+def test_the_two_kinds_of_folder_given_the_wrong_way_round_say_so():
+    """The shipped targets given as a catalog, or the shipped objects as targets, are refused as files of the other kind."""
+    from bootstrap.catalog import DEFAULT_CATALOG_DIR, load_catalog
+
+    with pytest.raises(BadInput, match=r"big_bowl\.toml: not an object file: it has none of the keys shape, .*--catalog DIR$"):
+        load_catalog(DEFAULT_TARGETS_DIR)
+    with pytest.raises(BadInput, match=r"cardboard_box\.toml: not a target file: it has none of the keys profile, .*--targets DIR"):
+        load_targets(DEFAULT_CATALOG_DIR)
+
+
+def test_a_misspelt_key_still_names_the_key(tmp_path):
+    """A target file with one misspelt key still gets the unknown-key line with its hint, not the other-kind line."""
+    with pytest.raises(BadInput, match="unknown key 'deph_mm'.*did you mean 'depth_mm'"):
+        load_target(write(tmp_path, {"depth_mm": None, "deph_mm": "180"}))
