@@ -76,6 +76,21 @@ Room for everything from foam (about 1e4 Pa) to glass (7e10 Pa); above it no sol
 exists, and PyBullet's contact and FEM solvers crash on such values (1e308 segfaulted).
 """
 
+MIN_SIZE_MM: float = 1.0
+"""Smallest extent accepted (mm, inclusive): below it a value is metres written where mm are asked.
+
+The largest object, 300 mm, is 0.3 m, so every size written in metres falls below it;
+nothing the hand holds is thinner (the probe's mesh needs about 20 mm along the squeeze).
+"""
+
+MIN_YOUNGS_MODULUS_PA: float = 1e3
+"""Softest effective Young's modulus accepted (Pa, inclusive).
+
+The probe measures from about 1e4 Pa; below 1e3 Pa not even the largest box the hand can
+hold (300 x 300 x 150 mm) keeps its shape under its 25 N grip, so no cycle could use such an
+object, and a value this low is mostly kPa, MPa or GPa written where Pa are asked.
+"""
+
 MAX_FILE_BYTES: int = 64 * 1024
 """Largest catalog file read (bytes); an object's file is a few hundred bytes."""
 
@@ -499,6 +514,10 @@ def _spec_from_table(data: dict[str, Any], object_id: str, path: Path, where: st
     for i, value in enumerate(size):
         _require(where, f"size_mm[{i}]", value, value > 0, "must be > 0")
         _require(
+            where, f"size_mm[{i}]", value, value >= MIN_SIZE_MM,
+            f"must be >= {_show(MIN_SIZE_MM)} mm (sizes are in millimetres, not metres)",
+        )
+        _require(
             where, f"size_mm[{i}]", value, value <= MAX_SIZE_MM,
             f"must be <= {_show(MAX_SIZE_MM)} mm, the largest object the hand can hold",
         )
@@ -516,6 +535,11 @@ def _spec_from_table(data: dict[str, Any], object_id: str, path: Path, where: st
     )
     modulus = numbers["youngs_modulus_pa"]
     _require(where, "youngs_modulus_pa", modulus, modulus > 0, "must be > 0")
+    _require(
+        where, "youngs_modulus_pa", modulus, modulus >= MIN_YOUNGS_MODULUS_PA,
+        f"must be >= {MIN_YOUNGS_MODULUS_PA:g} Pa, in pascals (foam is about 1e4 Pa, rubber 2e6, "
+        "wood 1e10; softer, no object keeps its shape in the probe's grip)",
+    )
     _require(
         where, "youngs_modulus_pa", modulus, modulus <= MAX_YOUNGS_MODULUS_PA,
         f"must be <= {MAX_YOUNGS_MODULUS_PA:g} Pa (diamond; glass is 7e10 Pa, foam 1e4 Pa)",
