@@ -49,7 +49,46 @@ except KeyboardInterrupt:
     print("bootstrap: interrupted", file=sys.stderr)
     raise SystemExit(130) from None
 
-app = typer.Typer(
+class _OnceCommand(typer.core.TyperCommand):
+    """A command that refuses an option of one value given more than once, where the last would silently win."""
+
+    def parse_args(self, ctx, args: list[str]) -> list[str]:
+        if not ctx.resilient_parsing:
+            _, _, order = self.make_parser(ctx).parse_args(args=list(args))  # each occurrence, in order
+            seen: set[str] = set()
+            for param in order:
+                if param.param_type_name != "option" or param.multiple or param.count or param.is_flag:
+                    continue
+                if param.name in seen:
+                    values = _values_given(param.opts, args)
+                    raise BadInput(f"{param.opts[0]} given {len(values)} times ({', '.join(values)}): give it once")
+                seen.add(param.name)
+        return super().parse_args(ctx, args)
+
+
+def _values_given(names: list[str], args: list[str]) -> list[str]:
+    """The values an option of these ``names`` was given in ``args``, as ``--name VALUE`` or ``--name=VALUE``."""
+    values = []
+    for index, token in enumerate(args):
+        if token == "--":
+            break
+        for name in names:
+            if token == name and index + 1 < len(args):
+                values.append(args[index + 1])
+            elif token.startswith(f"{name}="):
+                values.append(token[len(name) + 1:])
+    return values
+
+
+class _Typer(typer.Typer):
+    """Typer whose commands are `_OnceCommand`s."""
+
+    def command(self, *args, **kwargs):
+        kwargs.setdefault("cls", _OnceCommand)
+        return super().command(*args, **kwargs)
+
+
+app = _Typer(
     name="bootstrap",
     help=(
         "Structural bootstrapping of robotic wiping in PyBullet: an ARMAR-like arm learns, "
@@ -613,7 +652,7 @@ def calibrate_haptic_command(
 # ---------------------------------------------------------------- mtrnn (paper 3)
 # The learned policy for wiping 3D objects: CAE + MTRNN from image, touch and joints.
 
-mtrnn_app = typer.Typer(
+mtrnn_app = _Typer(
     help=(
         "Wipe 3D objects with a learned policy (CAE + MTRNN, paper 3): collect, train, experiments 1 and 2 (run), "
         "their tables and figures, and fresh placements (evaluate)."
@@ -763,7 +802,7 @@ def mtrnn_evaluate_command(
 # ------------------------------------------------------------ end of mtrnn
 
 
-sweep_app = typer.Typer(
+sweep_app = _Typer(
     help="Sweeps: many campaigns over a grid of seeds and settings (local process pool or Ray), resumable, aggregated over seeds.",
     no_args_is_help=True,
 )

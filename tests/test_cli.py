@@ -472,3 +472,29 @@ def test_the_numeric_parser_gives_numbers_and_passes_defaults_through():
     assert periods(6) == 6 and amplitude(None) is None
     with pytest.raises(__import__("bootstrap.errors").errors.BadInput, match=r"^--periods '1\.0': must be an integer$"):
         periods("1.0")
+
+
+@pytest.mark.parametrize(
+    ("args", "fragments"),
+    [
+        (["objects", "--catalog", "mine", "--catalog", "mine"], ["--catalog given 2 times (mine, mine)", "give it once"]),
+        (["campaign", "--run", "a", "--catalog", "mine", "--objects", "sponge_s", "--run", "b"], ["--run given 2 times (a, b)"]),
+        (["wipe", "sponge_s", "--periods=2", "--periods", "3"], ["--periods given 2 times (2, 3)"]),
+        (["mtrnn", "evaluate", "--run", "m", "--untrained", "u", "--untrained", "v"], ["--untrained given 2 times (u, v)"]),
+    ],
+    ids=["same-catalog-twice", "two-runs", "two-periods", "two-untrained"],
+)
+def test_an_option_of_one_value_given_again_is_refused(tmp_path, run, args, fragments):
+    """A single-valued option given more than once (the last would silently win) exits 2 naming it and its values, before anything is read or written."""
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "sponge_s.toml").write_text(GOOD)
+    assert_bad_input(run(args, tmp_path), *fragments)
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["mine"]
+
+
+def test_options_that_repeat_by_design_still_repeat(tmp_path, run):
+    """Flags given twice and `mtrnn table`'s repeated --run (runs pooled) are not refused as repeats."""
+    result = run(["objects", "--json", "--json"], tmp_path)
+    assert result.returncode == 0, result.stderr
+    result = run(["mtrnn", "table", "--run", "a", "--run", "b"], tmp_path)
+    assert result.returncode == 2 and "given 2 times" not in result.stderr and "--run a" in result.stderr
