@@ -341,7 +341,17 @@ def test_unknown_id_without_close_match_lists_valid_ids(shipped):
         get_object(shipped, "qqq")
     message = str(caught.value)
     assert "did you mean" not in message
-    assert message == "unknown object 'qqq' (valid: " + ", ".join(sorted(shipped)) + ")"
+    assert message.startswith("unknown object 'qqq' (valid: " + ", ".join(sorted(shipped)) + ")")
+
+
+def test_an_id_unknown_to_the_shipped_catalog_names_the_catalog_option(shipped, in_tmp):
+    """An id the shipped catalog lacks says that an object of one's own needs a catalog folder (--catalog DIR); one another catalog lacks does not."""
+    with pytest.raises(BadInput, match=r"\(valid: .*\); an object of your own needs a catalog folder of its own \(--catalog DIR"):
+        get_object(shipped, "tape_roll", "OBJECT")
+    write_object(in_tmp / "objects", {}, stem="sponge_s")
+    with pytest.raises(BadInput) as caught:
+        get_object(load_catalog("objects"), "tape_roll", "OBJECT")
+    assert str(caught.value) == "OBJECT: unknown object 'tape_roll' (valid: sponge_s)"
 
 
 def test_catalog_hash_changes_when_a_file_changes(tmp_path, shipped):
