@@ -263,6 +263,7 @@ def objects_command(
     as_json: bool = _flag(False, "--json", help="Print one JSON object instead of a table."),
 ) -> None:
     """List the object catalog: id, name, shape and height."""
+    from bootstrap.catalog import DEFAULT_CATALOG_DIR
     from bootstrap.report.console import print_objects
 
     objects = _catalog(catalog)
@@ -270,10 +271,11 @@ def objects_command(
         {"id": spec.id, "name": spec.name, "shape": spec.shape, "height_mm": spec.height_mm}
         for spec in objects.values()
     ]
+    folder = DEFAULT_CATALOG_DIR if catalog is None else catalog
     if as_json:
-        print(json.dumps({"objects": rows}))
+        print(json.dumps({"catalog": str(folder.absolute()), "objects": rows}))
     else:
-        print_objects(rows)
+        print_objects(rows, "objects/ (shipped)" if catalog is None else _one_line(str(catalog)))
 
 
 @app.command("probe")

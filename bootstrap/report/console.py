@@ -13,9 +13,9 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 
-def print_objects(rows: Sequence[dict[str, Any]]) -> None:
-    """Print the catalog as a table: id, name, shape, height (mm); names are shown as written (no Rich markup)."""
-    table = Table(title="Object catalog")
+def print_objects(rows: Sequence[dict[str, Any]], folder: str) -> None:
+    """Print the catalog of ``folder`` (as given) as a table: id, name, shape, height (mm); names are shown as written (no Rich markup)."""
+    table = Table(title=f"Object catalog {escape(folder)}")
     for column in ("id", "name", "shape", "height (mm)"):
         # An id is what the user types next: wrapped when long, never cut with an ellipsis.
         table.add_column(
