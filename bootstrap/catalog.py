@@ -388,16 +388,23 @@ def catalog_files(directory: str | Path, option: str, what: str) -> list[Path]:
     ``what`` names the kind of entry in messages ("object", "target").  Hidden entries
     (``.name.toml``) are skipped.  Raises `BadInput` naming ``option`` and the directory
     when it is missing or holds no such file, and naming the entry when a ``*.toml`` is
-    not a file (a directory, a dangling symlink, a FIFO): the user meant it as an entry.
+    not a file (a directory, a dangling symlink, a FIFO) or ends in another case (``.TOML``):
+    the user meant it as an entry.
     """
     directory = Path(directory)
     where = f"{option} {_display(directory)}"
     if not directory.is_dir():
         raise BadInput(f"{where}: {'not a directory' if directory.exists() else 'no such directory'}")
+    try:
+        entries = list(directory.iterdir())
+    except OSError as error:
+        raise BadInput(f"{where}: cannot read the directory: {error.strerror or error}") from None
     files = []
-    for entry in directory.glob("*.toml"):
-        if entry.name.startswith("."):
+    for entry in entries:
+        if entry.name.startswith(".") or entry.suffix.lower() != ".toml":
             continue  # hidden, as a shell's * skips it: an editor's lock or a copier's metadata
+        if entry.suffix != ".toml":
+            raise BadInput(f"{_display(entry)}: ends in {entry.suffix!r}; {what} files must end in '.toml', in lowercase: rename it")
         if not entry.is_file():
             kind = "a dangling symlink" if entry.is_symlink() and not entry.exists() else (
                 "a directory" if entry.is_dir() else "a special file (a FIFO, socket or device)")

@@ -311,6 +311,14 @@ def test_a_toml_entry_that_is_not_a_file_is_bad_input_naming_it(in_tmp, make, ki
         load_catalog("objects")
 
 
+def test_a_file_ending_in_upper_case_toml_is_named_not_skipped(in_tmp):
+    """A foam.TOML (an editor or another system's spelling) is refused naming it: skipped, its object would just be unknown."""
+    write_object(in_tmp / "objects", {}, stem="good")
+    (in_tmp / "objects" / "foam.TOML").write_text("")
+    with pytest.raises(BadInput, match=r"^objects/foam\.TOML: ends in '\.TOML'; object files must end in '\.toml', in lowercase: rename it$"):
+        load_catalog("objects")
+
+
 def test_hidden_toml_files_are_skipped(in_tmp):
     """A hidden *.toml (an editor's lock, a copier's ._ metadata) is not part of the catalog."""
     write_object(in_tmp / "objects", {}, stem="good")
