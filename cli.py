@@ -271,9 +271,8 @@ def objects_command(
         {"id": spec.id, "name": spec.name, "shape": spec.shape, "height_mm": spec.height_mm}
         for spec in objects.values()
     ]
-    folder = DEFAULT_CATALOG_DIR if catalog is None else catalog
-    if as_json:
-        print(json.dumps({"catalog": str(folder.absolute()), "objects": rows}))
+    if as_json:  # the folder as given (as `sweep run --json` prints its folder), the shipped one in full
+        print(json.dumps({"catalog": str(DEFAULT_CATALOG_DIR if catalog is None else catalog), "objects": rows}))
     else:
         print_objects(rows, "objects/ (shipped)" if catalog is None else _one_line(str(catalog)))
 

@@ -45,12 +45,12 @@ def test_objects_json_lists_the_catalog(tmp_path, run):
 
 
 def test_objects_names_the_catalog_it_lists(tmp_path, run):
-    """`objects` says which folder it listed: the shipped one by default, the --catalog DIR given otherwise (JSON: its absolute path)."""
+    """`objects` says which folder it listed: the shipped one by default, the --catalog DIR given otherwise (JSON: as given, the shipped one in full)."""
     (tmp_path / "mine").mkdir()
     (tmp_path / "mine" / "can.toml").write_text(GOOD)
     assert "Object catalog objects/ (shipped)" in run(["objects"], tmp_path).stdout
     assert "Object catalog mine" in run(["objects", "--catalog", "mine"], tmp_path).stdout
-    assert json.loads(run(["objects", "--json", "--catalog", "mine"], tmp_path).stdout)["catalog"] == str(tmp_path / "mine")
+    assert json.loads(run(["objects", "--json", "--catalog", "mine"], tmp_path).stdout)["catalog"] == "mine"
 
 
 def test_objects_table_is_readable(tmp_path, run):
