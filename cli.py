@@ -153,13 +153,13 @@ def _catalog(catalog: Optional[Path], *, reference: bool = False):
     return objects
 
 
-def _calibration(path: Optional[Path]):
-    """The shipped haptic calibration, with the tools of ``--haptic-calibration FILE`` added; None without a file."""
+def _calibration(path: Optional[Path], objects):
+    """The shipped haptic calibration, with the tools of ``--haptic-calibration FILE`` added (checked against the catalog ``objects``); None without a file."""
     if path is None:
         return None
     from bootstrap.haptic.calibration import shipped_with_file
 
-    return shipped_with_file(path)
+    return shipped_with_file(path, objects)
 
 
 def _catalog_option(catalog: Optional[Path]) -> str:
@@ -370,7 +370,7 @@ def wipe_command(
 
     from bootstrap.haptic.calibration import for_catalog
 
-    base = for_catalog(_calibration(haptic_calibration), objects)
+    base = for_catalog(_calibration(haptic_calibration, objects), objects)
     calibration = check_calibration(spec.id, base, surface, _catalog_option(catalog))
 
     options = WipeOptions(
@@ -438,8 +438,9 @@ def _campaign(
     from bootstrap.api import check_campaign_options, run_campaign
 
     check_campaign_options(sensor, surface, features)
-    ids = pick(_catalog(catalog, reference=True))
-    calibration = _calibration(haptic_calibration)
+    objects = _catalog(catalog, reference=True)
+    ids = pick(objects)
+    calibration = _calibration(haptic_calibration, objects)
     return run_campaign(  # imports the simulator, now that the options are checked
         run_dir, ids, sensor, surface, seed, catalog, grasp_pose, features=features, haptic_calibration=calibration,
         catalog_option=_catalog_option(catalog), progress=progress,
@@ -600,7 +601,7 @@ def haptic_command(
     spec = get_object(objects, tool, "--tool")
     from bootstrap.haptic.calibration import for_catalog
 
-    base = for_catalog(_calibration(haptic_calibration), objects)
+    base = for_catalog(_calibration(haptic_calibration, objects), objects)
     if plot_dir is not None:
         make_output_dir("--plot", plot_dir)  # a folder that cannot be made fails before the scenario
     calibration = haptic_calibration_for(spec, objects, options, base, _notify, catalog_dir=catalog)

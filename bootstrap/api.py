@@ -126,7 +126,7 @@ def run_campaign(
     ids = campaign_objects(specs, objects)
     calibration = haptic_calibration
     if isinstance(calibration, (str, Path)):
-        calibration = shipped_with_file(calibration)
+        calibration = shipped_with_file(calibration, specs)
     calibration = for_catalog(calibration, specs)
     check_objects(ids, config, calibration, catalog_option)
     run = Path(run)

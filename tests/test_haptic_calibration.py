@@ -230,3 +230,31 @@ def test_a_model_from_the_users_file_is_kept_for_an_edited_object(tmp_path):
     mine = AbsorbCalibration({"foam": ContactModel(mu=0.5, sigma=0.8, f_max_n=25.0, f_norm_n=25.0)}, 0.7, {"script": "me"})
     calibration = absorb_calibration().merged(mine)
     assert for_catalog(calibration, catalog) is calibration
+
+
+def _file_for(tmp_path, tool: str, material: dict | None):
+    """A one-tool calibration file as calibrate-haptic writes it, with ``material`` as its record (None: a file from before the record)."""
+    provenance = {"script": "bootstrap calibrate-haptic"} if material is None else {"script": "bootstrap calibrate-haptic", "materials": {tool: material}}
+    calibration = AbsorbCalibration({tool: ContactModel(mu=-1.2, sigma=0.8, f_max_n=25.0, f_norm_n=25.0)}, 0.7, provenance)
+    path = tmp_path / f"{tool}.json"
+    path.write_text(json.dumps(calibration.to_dict(), indent=1, sort_keys=True))
+    return path
+
+
+def test_a_calibration_file_is_refused_for_an_object_edited_since(tmp_path):
+    """A file records what its tool was calibrated as: used with that object it is kept, with the object edited it is refused."""
+    import re
+
+    from bootstrap.haptic.calibration import material_record, shipped_with_file
+
+    catalog = _catalog_with(tmp_path)
+    path = _file_for(tmp_path, "foam", material_record(catalog["foam"]))
+    assert shipped_with_file(path, catalog).model_for("foam").mu == -1.2
+    edited = _catalog_with(tmp_path / "edited", lambda text: re.sub(r"(?m)^youngs_modulus_pa = .*$", "youngs_modulus_pa = 2e5", text))
+    with pytest.raises(BadInput) as error:
+        shipped_with_file(path, edited)
+    line = str(error.value)
+    assert "\n" not in line and line.startswith(f"--haptic-calibration {path}: foam was calibrated as another object (youngs_modulus_pa")
+    assert "200000.0 in " in line and "calibrate-haptic foam --out FILE" in line
+    assert shipped_with_file(_file_for(tmp_path, "foam", None), edited).covers("foam")  # a file from before the record
+    assert shipped_with_file(path).covers("foam")  # no catalog to check against

@@ -13,7 +13,7 @@ from bootstrap.catalog import DEFAULT_CATALOG_DIR, load_catalog
 from bootstrap.cycle.results import TABLE_COLUMNS
 from bootstrap.cycle.evaluation import ROW_KEYS
 from bootstrap.cycle.records import ExperimentRecord, ExploreRecord, HapticCalibrationRecord
-from bootstrap.haptic.calibration import AbsorbCalibration, absorb_calibration
+from bootstrap.haptic.calibration import AbsorbCalibration, absorb_calibration, material_record
 from bootstrap.runlog import RunLog
 from conftest import run_process
 
@@ -145,7 +145,16 @@ def test_calibrate_haptic_feeds_wipe_on_glass(catalog_dir, tmp_path):
     path = tmp_path / "brick.json"
     calibrated = _cli(["calibrate-haptic", "test_brick", "--catalog", str(catalog_dir), "--out", str(path)], catalog_dir)
     assert calibrated.returncode == 0, calibrated.stderr
-    assert "test_brick" in json.loads(path.read_text())["models"]
+    written = json.loads(path.read_text())
+    assert "test_brick" in written["models"]
+    assert written["provenance"]["materials"] == {"test_brick": material_record(load_catalog(catalog_dir)["test_brick"])}
+    edited = tmp_path / "edited"
+    shutil.copytree(catalog_dir, edited)
+    brick = edited / "test_brick.toml"
+    brick.write_text(brick.read_text().replace("friction = ", "friction = 1.9\n# was: friction = ", 1))
+    stale = _cli(["wipe", "test_brick", "--catalog", str(edited), "--surface", "glass", "--haptic-calibration", str(path)], edited)
+    assert stale.returncode == 2 and stale.stdout == ""
+    assert stale.stderr.count("\n") == 1 and "test_brick was calibrated as another object (friction" in stale.stderr
     glass = _cli(
         ["wipe", "test_brick", "--catalog", str(catalog_dir), "--surface", "glass", "--periods", "3",
          "--haptic-calibration", str(path), "--json"],

@@ -38,6 +38,7 @@ from bootstrap.haptic.calibration import (
     calibration_or_shipped,
     combine_calibrations,
     fit_absorb_model,
+    material_record,
 )
 from bootstrap.experiments.trial import ground_reference
 from bootstrap.haptic.record import HapticRecord
@@ -155,12 +156,13 @@ def calibrate_standalone(
 
     With the shipped calibration's seed (1000) and its action (grounded on wood with that
     seed) this reproduces the shipped model of a catalog tool.  The trials run on the
-    wood table whatever ``config.surface`` says.
+    wood table whatever ``config.surface`` says.  Its provenance records the tool's
+    `material_record` under ``materials``, so that a file of it is refused for an object
+    edited since (`bootstrap.haptic.calibration.shipped_with_file`).
     """
     config = replace(config, surface=CALIBRATION_SURFACE)
-    calibration, _ = calibrate_tool(
-        spec, action, config, lambda purpose: stage_rng(seed, spec.id, purpose), seed, calibration_provenance(source, seed)
-    )
+    provenance = {**calibration_provenance(source, seed), "materials": {spec.id: material_record(spec)}}
+    calibration, _ = calibrate_tool(spec, action, config, lambda purpose: stage_rng(seed, spec.id, purpose), seed, provenance)
     return calibration
 
 

@@ -195,21 +195,43 @@ def calibration_or_shipped(calibration: AbsorbCalibration | None) -> AbsorbCalib
     return absorb_calibration() if calibration is None else calibration
 
 
-def shipped_with_file(path: str | Path) -> AbsorbCalibration:
-    """The shipped calibration with the tools of a user's ``--haptic-calibration`` file (`load_calibration_file`) added."""
-    return absorb_calibration().merged(load_calibration_file(path))
+def shipped_with_file(path: str | Path, catalog: Mapping[str, ObjectSpec] | None = None) -> AbsorbCalibration:
+    """The shipped calibration with the tools of a user's ``--haptic-calibration`` file (`load_calibration_file`) added.
+
+    With ``catalog``, a tool the file was calibrated on as another object than the
+    catalog's of that id (the file records each tool's `material_record`; a file without
+    the record, from before it, is taken as it is) is `BadInput`: its model would be used
+    on an object it was not fitted to.
+    """
+    calibration = load_calibration_file(path)
+    recorded = calibration.provenance.get("materials", {})
+    for tool in sorted(calibration.models):
+        if catalog is None or tool not in catalog or not isinstance(recorded.get(tool), dict):
+            continue
+        now = material_record(catalog[tool])
+        changed = [key for key in now if recorded[tool].get(key) != now[key]]
+        if changed:
+            key = changed[0]
+            raise BadInput(
+                f"--haptic-calibration {path}: {tool} was calibrated as another object ({key} {recorded[tool].get(key)!r} "
+                f"there, {now[key]!r} in {catalog[tool].source}): calibrate it again with bootstrap calibrate-haptic {tool} --out FILE"
+            )
+    return absorb_calibration().merged(calibration)
 
 
-def _material(spec: ObjectSpec) -> tuple[Any, ...]:
-    """What a contact model depends on: the object's geometry, material and hidden efficacy (not its name)."""
-    return (spec.shape, spec.size_mm, spec.mass_kg, spec.youngs_modulus_pa, spec.poisson_ratio, spec.friction,
-            spec.cleaning_efficacy)
+def material_record(spec: ObjectSpec) -> dict[str, Any]:
+    """What a contact model depends on, as JSON: the object's shape, size (mm), mass, material and hidden efficacy (not its name)."""
+    return {
+        "shape": str(spec.shape), "size_mm": [float(v) for v in spec.size_mm], "mass_kg": spec.mass_kg,
+        "youngs_modulus_pa": spec.youngs_modulus_pa, "poisson_ratio": spec.poisson_ratio, "friction": spec.friction,
+        "cleaning_efficacy": spec.cleaning_efficacy,
+    }
 
 
 @lru_cache(maxsize=1)
-def _shipped_materials() -> dict[str, tuple[Any, ...]]:
-    """`_material` of every object of the shipped catalog, on which the shipped models were calibrated."""
-    return {object_id: _material(spec) for object_id, spec in load_catalog(DEFAULT_CATALOG_DIR).items()}
+def _shipped_materials() -> dict[str, dict[str, Any]]:
+    """`material_record` of every object of the shipped catalog, on which the shipped models were calibrated."""
+    return {object_id: material_record(spec) for object_id, spec in load_catalog(DEFAULT_CATALOG_DIR).items()}
 
 
 def for_catalog(calibration: AbsorbCalibration | None, catalog: Mapping[str, ObjectSpec]) -> AbsorbCalibration | None:
@@ -226,7 +248,7 @@ def for_catalog(calibration: AbsorbCalibration | None, catalog: Mapping[str, Obj
     shipped = _shipped_materials()
     redefined = sorted(
         tool for tool in base.models
-        if tool not in from_file and tool in catalog and tool in shipped and _material(catalog[tool]) != shipped[tool]
+        if tool not in from_file and tool in catalog and tool in shipped and material_record(catalog[tool]) != shipped[tool]
     )
     if not redefined:
         return calibration
