@@ -255,6 +255,6 @@ def test_a_calibration_file_is_refused_for_an_object_edited_since(tmp_path):
         shipped_with_file(path, edited)
     line = str(error.value)
     assert "\n" not in line and line.startswith(f"--haptic-calibration {path}: foam was calibrated as another object (youngs_modulus_pa")
-    assert "200000.0 in " in line and "calibrate-haptic foam --out FILE" in line
+    assert "200000.0 in " in line and f"calibrate-haptic foam --catalog {tmp_path / 'edited' / 'catalog'} --out FILE" in line
     assert shipped_with_file(_file_for(tmp_path, "foam", None), edited).covers("foam")  # a file from before the record
     assert shipped_with_file(path).covers("foam")  # no catalog to check against

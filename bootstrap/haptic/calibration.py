@@ -211,10 +211,12 @@ def shipped_with_file(path: str | Path, catalog: Mapping[str, ObjectSpec] | None
         now = material_record(catalog[tool])
         changed = [key for key in now if recorded[tool].get(key) != now[key]]
         if changed:
-            key = changed[0]
+            key, folder = changed[0], Path(catalog[tool].source).parent
+            option = "" if folder.resolve() == DEFAULT_CATALOG_DIR else f" --catalog {folder}"
             raise BadInput(
                 f"--haptic-calibration {path}: {tool} was calibrated as another object ({key} {recorded[tool].get(key)!r} "
-                f"there, {now[key]!r} in {catalog[tool].source}): calibrate it again with bootstrap calibrate-haptic {tool} --out FILE"
+                f"there, {now[key]!r} in {catalog[tool].source}): calibrate it again with "
+                f"bootstrap calibrate-haptic {tool}{option} --out FILE"
             )
     return absorb_calibration().merged(calibration)
 
