@@ -173,13 +173,14 @@ def test_config_written_once_and_checked_on_reopen(run_dir: Path) -> None:
 
 
 def test_another_catalog_is_named_as_a_hash_of_its_files(run_dir: Path) -> None:
-    """A resume with another catalog says that the figures it names are hashes of the catalogs' object files."""
+    """A resume with another catalog says that the figures it names are hashes of the catalogs' object files, and which folder to give."""
     RunLog.open(run_dir, make_config()).close()
     with pytest.raises(BadInput) as error:
         RunLog.open(run_dir, make_config(catalog_hash="f" * 64))
     assert str(error.value) == (
         f"run {run_dir} was started with a catalog whose object files hash to 3fa29c1d0b2e; "
-        "you asked for a catalog whose object files hash to ffffffffffff: use the same settings or a new --run DIR"
+        "you asked for a catalog whose object files hash to ffffffffffff: use the same settings (the --catalog DIR it "
+        "was made with, or a copy of its files) or a new --run DIR"
     )
 
 

@@ -614,10 +614,9 @@ def _check_same_settings(run_dir: Path, stored: RunConfig, requested: RunConfig)
         old, new = stored.settings(), requested.settings()
         was = ", ".join(_describe(name, old.get(name, ABSENT)) for name in differing)
         asked = ", ".join(_describe(name, new.get(name, ABSENT)) for name in differing)
-        raise BadInput(
-            f"run {run_dir} was started with {was}; you asked for {asked}: "
-            "use the same settings or a new --run DIR"
-        )
+        same = "the same settings (the --catalog DIR it was made with, or a copy of its files)" if "catalog" in differing else (
+            "the same settings")
+        raise BadInput(f"run {run_dir} was started with {was}; you asked for {asked}: use {same} or a new --run DIR")
 
 
 def _refuse_other_settings(run_dir: Path, db_path: Path, requested: RunConfig) -> None:
