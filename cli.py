@@ -60,23 +60,38 @@ class _OnceCommand(typer.core.TyperCommand):
                 if param.param_type_name != "option" or param.multiple or param.count or param.is_flag:
                     continue
                 if param.name in seen:
-                    values = _values_given(param.opts, args)
+                    values = _values_given(param, self.get_params(ctx), args)
                     raise BadInput(f"{param.opts[0]} given {len(values)} times ({', '.join(values)}): give it once")
                 seen.add(param.name)
         return super().parse_args(ctx, args)
 
 
-def _values_given(names: list[str], args: list[str]) -> list[str]:
-    """The values an option of these ``names`` was given in ``args``, as ``--name VALUE`` or ``--name=VALUE``."""
-    values = []
-    for index, token in enumerate(args):
+def _values_given(option, params: list, args: list[str]) -> list[str]:
+    """The values ``option`` was given in ``args`` (``--name VALUE`` or ``--name=VALUE``), read as the parser reads them.
+
+    ``params`` are the command's; a token another option takes as its value (``--address --out``)
+    is that option's, not an occurrence of ``option``.
+    """
+    takes = {}  # each option name: how many tokens after it are its value
+    for param in params:
+        if param.param_type_name == "option":
+            for name in (*param.opts, *param.secondary_opts):
+                takes[name] = 0 if param.is_flag or param.count else param.nargs
+    values, index = [], 0
+    while index < len(args):
+        token = args[index]
+        index += 1
         if token == "--":
             break
-        for name in names:
-            if token == name and index + 1 < len(args):
-                values.append(args[index + 1])
-            elif token.startswith(f"{name}="):
-                values.append(token[len(name) + 1:])
+        name, equals, value = token.partition("=")
+        if equals and name in takes:
+            if name in option.opts:
+                values.append(value)
+            continue
+        count = takes.get(token, 0)
+        if token in option.opts:
+            values.extend(args[index:index + count])
+        index += count
     return values
 
 

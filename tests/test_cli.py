@@ -507,3 +507,18 @@ def test_options_that_repeat_by_design_still_repeat(tmp_path, run):
     assert result.returncode == 0, result.stderr
     result = run(["mtrnn", "table", "--run", "a", "--run", "b"], tmp_path)
     assert result.returncode == 2 and "given 2 times" not in result.stderr and "--run a" in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "fragments"),
+    [
+        (["sweep", "run", "spec.toml", "--out", "--out", "a", "--out", "b"], ["--out given 2 times (--out, b)"]),
+        (["sweep", "run", "spec.toml", "--address", "--out", "--out", "a", "--out", "b"], ["--out given 2 times (a, b)"]),
+        (["wipe", "sponge_s", "--json", "--seed", "1", "--seed=--seed"], ["--seed given 2 times (1, --seed)"]),
+    ],
+    ids=["value-like-the-option", "value-of-another-option", "equals-form"],
+)
+def test_a_repeated_option_names_the_values_it_was_given(tmp_path, run, args, fragments):
+    """The values a repeated option is shown with are the ones the parser gave it: a token that is another option's
+    value (or this one's) is not counted as an occurrence."""
+    assert_bad_input(run(args, tmp_path), *fragments)
