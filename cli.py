@@ -49,12 +49,18 @@ except KeyboardInterrupt:
     print("bootstrap: interrupted", file=sys.stderr)
     raise SystemExit(130) from None
 
+
 class _OnceCommand(typer.core.TyperCommand):
-    """A command that refuses an option of one value given more than once, where the last would silently win."""
+    """A command that refuses an option of one value given more than once, where the last would silently win.
+
+    ``--help`` still wins (as over any bad value), and completion's resilient parse is left alone.
+    """
 
     def parse_args(self, ctx, args: list[str]) -> list[str]:
         if not ctx.resilient_parsing:
             _, _, order = self.make_parser(ctx).parse_args(args=list(args))  # each occurrence, in order
+            if self.get_help_option(ctx) in order:
+                return super().parse_args(ctx, args)
             seen: set[str] = set()
             for param in order:
                 if param.param_type_name != "option" or param.multiple or param.count or param.is_flag:

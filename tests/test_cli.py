@@ -522,3 +522,10 @@ def test_a_repeated_option_names_the_values_it_was_given(tmp_path, run, args, fr
     """The values a repeated option is shown with are the ones the parser gave it: a token that is another option's
     value (or this one's) is not counted as an occurrence."""
     assert_bad_input(run(args, tmp_path), *fragments)
+
+
+def test_help_is_shown_even_with_an_option_given_twice(tmp_path, run):
+    """`--help` wins over the other options, as it does over any bad value: a repeated option does not hide it."""
+    result = run(["objects", "--catalog", "a", "--catalog", "b", "--help"], tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "--catalog" in result.stdout and result.stderr == ""
