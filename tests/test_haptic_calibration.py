@@ -258,3 +258,37 @@ def test_a_calibration_file_is_refused_for_an_object_edited_since(tmp_path):
     assert "200000.0 in " in line and f"calibrate-haptic foam --catalog {tmp_path / 'edited' / 'catalog'} --out FILE" in line
     assert shipped_with_file(_file_for(tmp_path, "foam", None), edited).covers("foam")  # a file from before the record
     assert shipped_with_file(path).covers("foam")  # no catalog to check against
+
+
+@pytest.mark.parametrize(
+    ("materials", "fragment"),
+    [
+        (["foam"], "provenance.materials = ['foam']: must be an object"),
+        ({"foam": "box"}, "provenance.materials.foam = 'box': must be an object"),
+    ],
+    ids=["not-a-table", "tool-not-a-table"],
+)
+def test_a_calibration_file_whose_record_is_malformed_is_bad_input(tmp_path, materials, fragment):
+    """A hand-edited record of what the tools were calibrated as is refused in one line naming it (it was an internal
+    error, or the check silently skipped)."""
+    from bootstrap.haptic.calibration import shipped_with_file
+
+    catalog = _catalog_with(tmp_path)
+    path = _file_for(tmp_path, "foam", None)
+    data = json.loads(path.read_text())
+    data["provenance"]["materials"] = materials
+    path.write_text(json.dumps(data))
+    with pytest.raises(BadInput) as error:
+        shipped_with_file(path, catalog)
+    assert str(error.value).startswith(f"--haptic-calibration {path}: {fragment}")
+
+
+def test_a_key_missing_from_the_record_is_named_as_missing(tmp_path):
+    """A record without one of the keys says the key is not there (it said ``None there``)."""
+    from bootstrap.haptic.calibration import material_record, shipped_with_file
+
+    catalog = _catalog_with(tmp_path)
+    record = material_record(catalog["foam"])
+    del record["mass_kg"]
+    with pytest.raises(BadInput, match=r"foam was calibrated as another object \(no mass_kg there, 0\.\d+ in "):
+        shipped_with_file(_file_for(tmp_path, "foam", record), catalog)

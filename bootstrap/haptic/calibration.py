@@ -201,22 +201,27 @@ def shipped_with_file(path: str | Path, catalog: Mapping[str, ObjectSpec] | None
     With ``catalog``, a tool the file was calibrated on as another object than the
     catalog's of that id (the file records each tool's `material_record`; a file without
     the record, from before it, is taken as it is) is `BadInput`: its model would be used
-    on an object it was not fitted to.
+    on an object it was not fitted to.  So is a record that is not JSON objects (edited by hand).
     """
     calibration = load_calibration_file(path)
+    where = f"--haptic-calibration {path}"
     recorded = calibration.provenance.get("materials", {})
+    if not isinstance(recorded, dict):
+        raise BadInput(f"{where}: provenance.materials = {recorded!r}: must be an object of each tool's record, as calibrate-haptic writes it")
     for tool in sorted(calibration.models):
-        if catalog is None or tool not in catalog or not isinstance(recorded.get(tool), dict):
+        if catalog is None or tool not in catalog or tool not in recorded:
             continue
+        if not isinstance(recorded[tool], dict):
+            raise BadInput(f"{where}: provenance.materials.{tool} = {recorded[tool]!r}: must be an object, as calibrate-haptic writes it")
         now = material_record(catalog[tool])
-        changed = [key for key in now if recorded[tool].get(key) != now[key]]
+        changed = [key for key in now if key not in recorded[tool] or recorded[tool][key] != now[key]]
         if changed:
             key, folder = changed[0], Path(catalog[tool].source).parent
+            there = f"{key} {recorded[tool][key]!r} there" if key in recorded[tool] else f"no {key} there"
             option = "" if folder.resolve() == DEFAULT_CATALOG_DIR else f" --catalog {folder}"
             raise BadInput(
-                f"--haptic-calibration {path}: {tool} was calibrated as another object ({key} {recorded[tool].get(key)!r} "
-                f"there, {now[key]!r} in {catalog[tool].source}): calibrate it again with "
-                f"bootstrap calibrate-haptic {tool}{option} --out FILE"
+                f"{where}: {tool} was calibrated as another object ({there}, {now[key]!r} in {catalog[tool].source}): "
+                f"calibrate it again with bootstrap calibrate-haptic {tool}{option} --out FILE"
             )
     return absorb_calibration().merged(calibration)
 
