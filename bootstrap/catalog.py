@@ -468,9 +468,13 @@ def check_kind(where: str, what: str, data: Mapping[str, Any], allowed: tuple[st
 
     Such a file is of another kind (a 3D target in an object folder, an object in a
     target folder, some other TOML), and saying so helps more than its first unknown key.
-    ``usage`` says which folders and options take files of ``what`` kind.
+    An unknown key close to an allowed one is a typo in a file of this kind, left to the
+    unknown-key line and its hint.  ``usage`` says which folders and options take files of
+    ``what`` kind.
     """
-    if any(key not in allowed for key in data) and not any(key in data for key in own):
+    unknown = [key for key in data if key not in allowed]
+    misspelt = any(difflib.get_close_matches(key, allowed, n=1) for key in unknown)
+    if unknown and not misspelt and not any(key in data for key in own):
         keys = ", ".join(str(key) for key in data)
         keys = keys if len(keys) <= _MAX_SHOWN_CHARS else keys[: _MAX_SHOWN_CHARS - 3] + "..."
         raise BadInput(f"{where}: not {_article(what)} {what} file: it has none of the keys {', '.join(own)} (its keys: {keys}); {usage}")

@@ -441,3 +441,21 @@ def test_an_oversized_file_is_refused_before_it_is_read(in_tmp):
         huge.truncate(2 * 1024**3)
     with pytest.raises(BadInput, match="more than"):
         load_object(path)
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        ('name = "foam"\nshap = "box"\n', "unknown key 'shap' (allowed: name, shape"),
+        ('name = "foam"\nfrction = 0.4\n', "did you mean 'friction'?"),
+    ],
+    ids=["only-the-name-and-a-misspelt-key", "a-misspelt-shared-key"],
+)
+def test_an_object_file_begun_with_a_misspelt_key_gets_the_hint_not_the_other_kind(in_tmp, text, fragment):
+    """A file with the name and a misspelt object key is an object file with a typo: the unknown-key line with its
+    hint, not "not an object file" (which is for a file whose keys are another kind's)."""
+    (in_tmp / "objects").mkdir()
+    (in_tmp / "objects" / "foam.toml").write_text(text)
+    with pytest.raises(BadInput) as caught:
+        load_catalog("objects")
+    assert fragment in str(caught.value) and "not an object file" not in str(caught.value)

@@ -189,3 +189,11 @@ def test_a_misspelt_key_still_names_the_key(tmp_path):
     """A target file with one misspelt key still gets the unknown-key line with its hint, not the other-kind line."""
     with pytest.raises(BadInput, match="unknown key 'deph_mm'.*did you mean 'depth_mm'"):
         load_target(write(tmp_path, {"depth_mm": None, "deph_mm": "180"}))
+
+
+def test_a_target_file_begun_with_a_misspelt_key_gets_the_hint_not_the_other_kind(tmp_path):
+    """A file with the name and one misspelt target key is a target file with a typo, not a file of another kind."""
+    path = tmp_path / "dome.toml"
+    path.write_text('name = "dome"\nhieght_mm = 90\n')
+    with pytest.raises(BadInput, match="unknown key 'hieght_mm'.*did you mean 'height_mm'"):
+        load_target(path)
