@@ -185,7 +185,7 @@ def _calibration(path: Optional[Path], objects):
 
 def _catalog_option(catalog: Optional[Path]) -> str:
     """`` --catalog DIR`` as the user gave it, for messages that name a command to run."""
-    from bootstrap.experiments.haptic_calibration import catalog_option
+    from bootstrap.catalog import catalog_option
 
     return catalog_option(catalog)
 

@@ -436,6 +436,11 @@ def get_object(catalog: Mapping[str, ObjectSpec], object_id: str, option: str | 
     raise BadInput(f"{where}unknown object {object_id!r}{hint} {listing}{own}")
 
 
+def catalog_option(directory: str | Path | None) -> str:
+    """`` --catalog DIR`` as the user gave it (empty for the shipped catalog), for messages that name a command to run."""
+    return "" if directory is None else f" --catalog {directory}"
+
+
 def catalog_hash(catalog: Mapping[str, ObjectSpec]) -> str:
     """SHA-256 (hex) of the catalog's files, for the run log.
 

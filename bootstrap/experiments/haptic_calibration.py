@@ -229,6 +229,3 @@ def calibration_for(
     return base.merged(calibrate())
 
 
-def catalog_option(directory: str | Path | None) -> str:
-    """`` --catalog DIR`` as the user gave it (empty for the shipped catalog), for messages that name a command to run."""
-    return "" if directory is None else f" --catalog {directory}"

@@ -45,10 +45,10 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from bootstrap.catalog import ObjectSpec, check_reference
+from bootstrap.catalog import ObjectSpec, catalog_option, check_reference
 from bootstrap.errors import BadInput, ControlError
 from bootstrap.haptic import ParticleSet, SampleLabel, Task, estimate_effect, recovery_waypoints
-from bootstrap.experiments.haptic_calibration import calibrate_object, calibration_for, catalog_option
+from bootstrap.experiments.haptic_calibration import calibrate_object, calibration_for
 from bootstrap.haptic.calibration import AbsorbCalibration, calibration_or_shipped, contact_model_for
 from bootstrap.haptic.contact_model import ContactModel
 from bootstrap.seeding import check_seed, stage_rng

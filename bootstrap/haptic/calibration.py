@@ -39,7 +39,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from bootstrap.catalog import DEFAULT_CATALOG_DIR, ObjectSpec, is_entry_id, load_catalog
+from bootstrap.catalog import DEFAULT_CATALOG_DIR, ObjectSpec, catalog_option, is_entry_id, load_catalog
 from bootstrap.errors import BadInput, BootstrapError
 from bootstrap.geometry import Footprint
 from bootstrap.haptic.contact_model import PAPER_SPONGE, ContactModel
@@ -218,7 +218,7 @@ def shipped_with_file(path: str | Path, catalog: Mapping[str, ObjectSpec] | None
         if changed:
             key, folder = changed[0], Path(catalog[tool].source).parent
             there = f"{key} {recorded[tool][key]!r} there" if key in recorded[tool] else f"no {key} there"
-            option = "" if folder.resolve() == DEFAULT_CATALOG_DIR else f" --catalog {folder}"
+            option = catalog_option(None if folder.resolve() == DEFAULT_CATALOG_DIR else folder)
             raise BadInput(
                 f"{where}: {tool} was calibrated as another object ({there}, {now[key]!r} in {catalog[tool].source}): "
                 f"calibrate it again with bootstrap calibrate-haptic {tool}{option} --out FILE"
