@@ -22,6 +22,7 @@ import json
 import math
 import os
 import re
+import shlex
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -437,8 +438,11 @@ def get_object(catalog: Mapping[str, ObjectSpec], object_id: str, option: str | 
 
 
 def catalog_option(directory: str | Path | None) -> str:
-    """`` --catalog DIR`` as the user gave it (empty for the shipped catalog), for messages that name a command to run."""
-    return "" if directory is None else f" --catalog {directory}"
+    """`` --catalog DIR`` as the user gave it (empty for the shipped catalog), for messages that name a command to run.
+
+    DIR is quoted for a POSIX shell where it needs it (a space), so that the command runs as written.
+    """
+    return "" if directory is None else f" --catalog {shlex.quote(str(directory))}"
 
 
 def catalog_hash(catalog: Mapping[str, ObjectSpec]) -> str:

@@ -459,3 +459,16 @@ def test_an_object_file_begun_with_a_misspelt_key_gets_the_hint_not_the_other_ki
     with pytest.raises(BadInput) as caught:
         load_catalog("objects")
     assert fragment in str(caught.value) and "not an object file" not in str(caught.value)
+
+
+def test_the_catalog_option_of_a_suggested_command_runs_as_written():
+    """`catalog_option` gives nothing for the shipped catalog, the folder as given, and quotes one with a space."""
+    import shlex
+
+    from bootstrap.catalog import catalog_option
+
+    assert catalog_option(None) == ""
+    assert catalog_option("my_objects") == " --catalog my_objects"
+    assert shlex.split(f"bootstrap calibrate-haptic pad{catalog_option('my objects')}") == [
+        "bootstrap", "calibrate-haptic", "pad", "--catalog", "my objects",
+    ]
