@@ -15,7 +15,9 @@ then.  Per model and condition the script prints the share of sides wiped (the w
 on what really touched), and the pad's path against the ``sensed`` trial: over the steps
 from ``--from`` on, the median distance between the two paths' face centres in the
 target's x-z plane (mm), its median over the trials and its largest.  A model that acts
-on a sense leaves another path when it loses it.
+on a sense leaves another path when it loses it.  Then, per model and targets, each
+condition minus ``sensed`` per run (points of % sides wiped) and over the runs their mean
+and 95 % Student's t interval (`bootstrap.intervals.mean_interval`).
 
     python bench/mtrnn_senses.py --run runs/m8 [--run runs/m9 ...] [--trials 3] [--from 30] [--targets DIR]
 """
@@ -30,6 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import numpy as np  # noqa: E402
 
+from bootstrap.intervals import mean_interval  # noqa: E402
 from bootstrap.learned.episode import SAMPLES_PER_STEP, run_episode  # noqa: E402
 from bootstrap.learned.keys import MODELS  # noqa: E402
 from bootstrap.learned.policy import MTRNNPolicy  # noqa: E402
@@ -76,6 +79,7 @@ def main() -> None:
     deterministic(TORCH_THREADS)
     sets = {"training": training_ids(targets), "untrained": untrained_ids(targets)}
     wiped = {(m, c, s): [] for m in MODELS_SEEN for c in CONDITIONS for s in sets}
+    per_run: dict[tuple[str, str, str], list[float]] = {key: [] for key in wiped}  # each run's share, in points
     moved = {(m, c, s): [] for m in MODELS_SEEN for c in CONDITIONS[1:] for s in sets}
     for run_dir in args.run:
         log = RunLog.read(run_dir)
@@ -90,6 +94,7 @@ def main() -> None:
             for model_name in MODELS_SEEN:
                 one = models.subset([names.index(model_name)])
                 for set_name, ids in sets.items():
+                    start = {c: len(wiped[model_name, c, set_name]) for c in CONDITIONS}
                     for target in ids:
                         for k in range(1, args.trials + 1):
                             offset = placement_jitter(np.random.default_rng(log.stage_seed(target, k, f"{KEY}_placement")), chosen.jitter_m)
@@ -105,6 +110,9 @@ def main() -> None:
                             for condition in CONDITIONS[1:]:
                                 gap_mm = 1000.0 * np.linalg.norm(paths[condition] - paths["sensed"], axis=1)
                                 moved[model_name, condition, set_name].append(float(np.median(gap_mm)))
+                    for condition in CONDITIONS:
+                        per_run[model_name, condition, set_name].append(
+                            100.0 * float(np.mean(wiped[model_name, condition, set_name][start[condition]:])))
             print(f"{run_dir}: seed {log.config.seed} done", flush=True)
         finally:
             log.close()
@@ -117,6 +125,14 @@ def main() -> None:
                 shift = moved.get((model_name, condition, set_name))
                 shown = f"{np.median(shift):>26.1f}{max(shift):>9.1f}" if shift else f"{'-':>26}{'-':>9}"
                 print(f"{model_name:<22}{set_name:<11}{condition:<14}{rate:>11.1f}%{shown}")
+    print("\nminus sensed, per run and over the runs: mean [95 % t] (points of % sides wiped)")
+    for model_name in MODELS_SEEN:
+        for set_name in sets:
+            for condition in CONDITIONS[1:]:
+                diffs = [a - b for a, b in zip(per_run[model_name, condition, set_name], per_run[model_name, "sensed", set_name])]
+                mean, _, low, high = mean_interval(diffs)
+                runs = " ".join(f"{d:+.1f}" for d in diffs)
+                print(f"{model_name:<22}{set_name:<11}{condition:<14}{runs}   {mean:+.1f} [{low:+.1f}, {high:+.1f}]")
 
 
 if __name__ == "__main__":
