@@ -39,7 +39,7 @@ try:  # the imports take about 0.2 s; a Ctrl-C in them has nothing to release an
     except ImportError:  # pragma: no cover - older Typer on plain Click
         from click.exceptions import NoArgsIsHelpError, UsageError
 
-    from bootstrap.catalog import REFERENCE_OBJECT
+    from bootstrap.catalog import REFERENCE_OBJECT, catalog_option
     from bootstrap.errors import BadInput, BootstrapError
     from bootstrap.learned.keys import JITTER_ALLOWED, MAX_EVALUATION_JITTER_M, MAX_EVALUATION_TRIALS, TRIALS_ALLOWED
     from bootstrap.seeding import SEED_ALLOWED
@@ -183,13 +183,6 @@ def _calibration(path: Optional[Path], objects):
     return shipped_with_file(path, objects)
 
 
-def _catalog_option(catalog: Optional[Path]) -> str:
-    """`` --catalog DIR`` as the user gave it, for messages that name a command to run."""
-    from bootstrap.catalog import catalog_option
-
-    return catalog_option(catalog)
-
-
 def _notify(message: str) -> None:
     print(f"bootstrap: {message}", file=sys.stderr, flush=True)
 
@@ -237,6 +230,25 @@ def _path_option(option: str, kind: str = "folder", **options):
 
 _seed_option = _number("--seed", int, SEED_ALLOWED)
 
+RUN_HELP = "Run directory (created if needed); an existing one is resumed."
+GRASP_HELP = (
+    "Hold the object with a seeded grasp offset in every trial (a few mm, a degree or two; unknown to the "
+    "robot), as after an operator re-oriented it; off: the nominal grasp."
+)
+
+
+# Options several commands share (one Typer option object serves every signature that names it).
+_RUN = typer.Option(..., "--run", metavar="DIR", help=RUN_HELP)
+_SENSOR = typer.Option("camera", "--sensor", metavar="SENSOR", help=SENSOR_HELP)
+_SURFACE = typer.Option("wood", "--surface", metavar="SURFACE", help=SURFACE_HELP)
+_FEATURES = typer.Option("paper", "--features", metavar="FEATURES", help=FEATURES_HELP)
+_RUN_SEED = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created).")
+_GRASP = _flag(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP)
+_CATALOG = _path_option("--catalog", help=CATALOG_HELP)
+_HAPTIC_CALIBRATION = _path_option("--haptic-calibration", "file", help=CALIBRATION_HELP)
+_READ_RUN = typer.Option(..., "--run", metavar="DIR", help="Run directory to read (not modified; may be read-only).")
+_PLOT_RUN = typer.Option(..., "--run", metavar="DIR", help="Run directory to read (not modified, but for the default --out DIR/plots; on a read-only run give --out).")
+
 
 _run_dir = _path("--run", "run folder")
 """``--run``: a folder path; an empty one would silently mean the current directory."""
@@ -280,7 +292,7 @@ def _format(fmt: str) -> str:
 
 @app.command("objects")
 def objects_command(
-    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
+    catalog: Optional[Path] = _CATALOG,
     as_json: bool = _flag(False, "--json", help="Print one JSON object instead of a table."),
 ) -> None:
     """List the object catalog: id, name, shape and height."""
@@ -302,7 +314,7 @@ def objects_command(
 def probe_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object to probe."),
     gui: bool = _flag(False, "--gui", help="Open the PyBullet viewer (default: headless)."),
-    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
+    catalog: Optional[Path] = _CATALOG,
     as_json: bool = _flag(False, "--json", help="Print one JSON object instead of a sentence."),
 ) -> None:
     """Measure OBJECT's softness and height: squeeze a deformable (FEM) copy of it between two fingertips."""
@@ -362,9 +374,9 @@ def wipe_command(
         ),
         show_default=False,
     ),
-    surface: str = typer.Option("wood", "--surface", metavar="SURFACE", help=SURFACE_HELP),
-    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
-    haptic_calibration: Optional[Path] = _path_option("--haptic-calibration", "file", help=CALIBRATION_HELP),
+    surface: str = _SURFACE,
+    catalog: Optional[Path] = _CATALOG,
+    haptic_calibration: Optional[Path] = _HAPTIC_CALIBRATION,
     as_json: bool = _flag(False, "--json", help="Print one JSON object with the trial's figures."),
 ) -> None:
     """Run one wiping experiment: ground the action with the reference sponge, then wipe with OBJECT."""
@@ -392,7 +404,7 @@ def wipe_command(
     from bootstrap.haptic.calibration import for_catalog
 
     base = for_catalog(_calibration(haptic_calibration, objects), objects)
-    calibration = check_calibration(spec.id, base, surface, _catalog_option(catalog))
+    calibration = check_calibration(spec.id, base, surface, catalog_option(catalog))
 
     options = WipeOptions(
         amplitude_start=1.0 if amplitude is None else amplitude,
@@ -405,20 +417,11 @@ def wipe_command(
         camera=camera,
         surface=surface,
     )
-    result = run_wipe(spec, objects, options, calibration=calibration, notify=_notify, catalog_option=_catalog_option(catalog))
+    result = run_wipe(spec, objects, options, calibration=calibration, notify=_notify, catalog_option=catalog_option(catalog))
     if as_json:
         print(json.dumps(result.to_dict()))
     else:
         print_wipe(result)
-
-
-RUN_HELP = "Run directory (created if needed); an existing one is resumed."
-
-
-GRASP_HELP = (
-    "Hold the object with a seeded grasp offset in every trial (a few mm, a degree or two; unknown to the "
-    "robot), as after an operator re-oriented it; off: the nominal grasp."
-)
 
 
 def _object_list(text: Optional[str], catalog) -> list[str]:
@@ -464,21 +467,21 @@ def _campaign(
     calibration = _calibration(haptic_calibration, objects)
     return run_campaign(  # imports the simulator, now that the options are checked
         run_dir, ids, sensor, surface, seed, catalog, grasp_pose, features=features, haptic_calibration=calibration,
-        catalog_option=_catalog_option(catalog), progress=progress,
+        catalog_option=catalog_option(catalog), progress=progress,
     )
 
 
 @app.command("cycle")
 def cycle_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the object of this iteration."),
-    run: str = typer.Option(..., "--run", metavar="DIR", help=RUN_HELP),
-    sensor: str = typer.Option("camera", "--sensor", metavar="SENSOR", help=SENSOR_HELP),
-    surface: str = typer.Option("wood", "--surface", metavar="SURFACE", help=SURFACE_HELP),
-    features: str = typer.Option("paper", "--features", metavar="FEATURES", help=FEATURES_HELP),
-    seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
-    grasp_pose: bool = _flag(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
-    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
-    haptic_calibration: Optional[Path] = _path_option("--haptic-calibration", "file", help=CALIBRATION_HELP),
+    run: str = _RUN,
+    sensor: str = _SENSOR,
+    surface: str = _SURFACE,
+    features: str = _FEATURES,
+    seed: int = _RUN_SEED,
+    grasp_pose: bool = _GRASP,
+    catalog: Optional[Path] = _CATALOG,
+    haptic_calibration: Optional[Path] = _HAPTIC_CALIBRATION,
     as_json: bool = _flag(False, "--json", help="Print the object's row as one JSON object."),
 ) -> None:
     """Run one iteration of the learning cycle for OBJECT (explore, haptic calibration of a new tool, experiment, ground, model, execution).
@@ -501,17 +504,17 @@ def cycle_command(
 
 @app.command("campaign")
 def campaign_command(
-    run: str = typer.Option(..., "--run", metavar="DIR", help=RUN_HELP),
+    run: str = _RUN,
     objects_text: Optional[str] = typer.Option(
         None, "--objects", metavar="OBJECT,...", help="Comma-separated catalog ids, in order (default: the 12 of Table I, sponge_s first)."
     ),
-    sensor: str = typer.Option("camera", "--sensor", metavar="SENSOR", help=SENSOR_HELP),
-    surface: str = typer.Option("wood", "--surface", metavar="SURFACE", help=SURFACE_HELP),
-    features: str = typer.Option("paper", "--features", metavar="FEATURES", help=FEATURES_HELP),
-    seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
-    grasp_pose: bool = _flag(False, "--grasp-pose/--no-grasp-pose", help=GRASP_HELP),
-    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
-    haptic_calibration: Optional[Path] = _path_option("--haptic-calibration", "file", help=CALIBRATION_HELP),
+    sensor: str = _SENSOR,
+    surface: str = _SURFACE,
+    features: str = _FEATURES,
+    seed: int = _RUN_SEED,
+    grasp_pose: bool = _GRASP,
+    catalog: Optional[Path] = _CATALOG,
+    haptic_calibration: Optional[Path] = _HAPTIC_CALIBRATION,
     as_json: bool = _flag(False, "--json", help="Print run, rows, wall_s, sim_s and physics_steps as one JSON object (no progress bar)."),
 ) -> None:
     """Run the learning cycle over a list of objects; running it again on the same --run resumes."""
@@ -531,7 +534,7 @@ def campaign_command(
 
 @app.command("table")
 def table_command(
-    run: str = typer.Option(..., "--run", metavar="DIR", help="Run directory to read (not modified; may be read-only)."),
+    run: str = _READ_RUN,
     fmt: str = typer.Option("markdown", "--format", metavar="FORMAT", help="markdown, csv, latex or json."),
 ) -> None:
     """Print the results table (Table I and more) of a run from its log."""
@@ -550,7 +553,7 @@ def table_command(
 
 @app.command("plot")
 def plot_command(
-    run: str = typer.Option(..., "--run", metavar="DIR", help="Run directory to read (not modified, but for the default --out DIR/plots; on a read-only run give --out)."),
+    run: str = _PLOT_RUN,
     out: Optional[Path] = _path_option("--out", help="Directory for the PNGs (default: DIR/plots)."),
 ) -> None:
     """Write the run's figures: force and dirt per phase (Fig. 5), predictions against measurements, dirt fields."""
@@ -571,7 +574,7 @@ def plot_command(
 
 @app.command("evaluate")
 def evaluate_command(
-    run: str = typer.Option(..., "--run", metavar="DIR", help="Run directory to read (not modified; may be read-only)."),
+    run: str = _READ_RUN,
     features: Optional[str] = typer.Option(
         None, "--features", metavar="FEATURES", help="Model inputs to evaluate with: paper or press (default: the run's own)."
     ),
@@ -603,8 +606,8 @@ def haptic_command(
     plot: Optional[Path] = _path_option(
         "--plot", help="Directory for the force/height trace and the particle maps (created if needed)."
     ),
-    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
-    haptic_calibration: Optional[Path] = _path_option("--haptic-calibration", "file", help=CALIBRATION_HELP),
+    catalog: Optional[Path] = _CATALOG,
+    haptic_calibration: Optional[Path] = _HAPTIC_CALIBRATION,
 ) -> None:
     """Haptic effect inference in a physical scene: wipe, get pushed, estimate, recover, compare with the truth.
 
@@ -639,7 +642,7 @@ def calibrate_haptic_command(
     object_id: str = typer.Argument(..., metavar="OBJECT", help="Catalog id of the tool to calibrate."),
     out: Optional[Path] = _path_option("--out", "file", help="Write the calibration to FILE (JSON) for --haptic-calibration (default: only print it)."),
     seed: int = typer.Option(1000, "--seed", parser=_seed_option, help="Seed of the calibration trials, an integer >= 0 (the shipped calibration's is 1000)."),
-    catalog: Optional[Path] = _path_option("--catalog", help=CATALOG_HELP),
+    catalog: Optional[Path] = _CATALOG,
     as_json: bool = _flag(False, "--json", help="Print the calibration as one JSON object."),
 ) -> None:
     """Calibrate OBJECT's haptic contact model from trials the head camera observes (wood table, 1, 3 and 6 periods).
@@ -715,7 +718,7 @@ def _need_torch(what: str = "mtrnn") -> None:
 
 @mtrnn_app.command("run")
 def mtrnn_run_command(
-    run: str = typer.Option(..., "--run", metavar="DIR", help=RUN_HELP),
+    run: str = _RUN,
     targets: Optional[Path] = _path_option("--targets", help=TARGETS_HELP),
     seed: int = typer.Option(0, "--seed", parser=_seed_option, help="Seed of the run, an integer >= 0 (fixed when the run is created)."),
     preset: str = typer.Option("paper", "--preset", metavar="PRESET", help="paper (8 demonstrations per object, 3 restarts of 2,000 iterations, 3 and 6 trials per target in experiments 1 and 2; about 15 min) or quick (2 demonstrations per object, one restart of 250 iterations, one trial per target: a check that the run works, about a minute)."),
@@ -757,7 +760,7 @@ def mtrnn_table_command(
 
 @mtrnn_app.command("plot")
 def mtrnn_plot_command(
-    run: str = typer.Option(..., "--run", metavar="DIR", help="Run directory to read (not modified, but for the default --out DIR/plots; on a read-only run give --out)."),
+    run: str = _PLOT_RUN,
     out: Optional[Path] = _path_option("--out", help="Directory for the figures (default: DIR/plots)."),
     video: bool = _flag(False, "--video", help="Also write a short video of one trial (experiment 1, first trial on the first untrained target)."),
     cae: bool = _flag(

@@ -432,9 +432,14 @@ def get_object(catalog: Mapping[str, ObjectSpec], object_id: str, option: str | 
     hint = f": did you mean {', '.join(close)}?" if close else ""
     listing = f"(valid: {', '.join(valid)})" if valid else "(the catalog is empty)"
     where = "" if option is None else f"{option}: "
-    shipped = bool(catalog) and all(Path(spec.source).resolve().parent == DEFAULT_CATALOG_DIR for spec in catalog.values())
+    shipped = bool(catalog) and all(map(from_shipped_catalog, catalog.values()))
     own = "; an object of your own needs a catalog folder of its own (--catalog DIR; in a sweep spec, catalog = DIR)" if shipped else ""
     raise BadInput(f"{where}unknown object {object_id!r}{hint} {listing}{own}")
+
+
+def from_shipped_catalog(spec: ObjectSpec) -> bool:
+    """Whether ``spec`` was read from the shipped catalog folder (`DEFAULT_CATALOG_DIR`)."""
+    return Path(spec.source).resolve().parent == DEFAULT_CATALOG_DIR
 
 
 def catalog_option(directory: str | Path | None) -> str:

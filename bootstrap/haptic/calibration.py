@@ -39,7 +39,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from bootstrap.catalog import DEFAULT_CATALOG_DIR, ObjectSpec, catalog_option, is_entry_id, load_catalog
+from bootstrap.catalog import DEFAULT_CATALOG_DIR, ObjectSpec, catalog_option, from_shipped_catalog, is_entry_id, load_catalog
 from bootstrap.errors import BadInput, BootstrapError
 from bootstrap.geometry import Footprint
 from bootstrap.haptic.contact_model import PAPER_SPONGE, ContactModel
@@ -216,9 +216,9 @@ def shipped_with_file(path: str | Path, catalog: Mapping[str, ObjectSpec] | None
         now = material_record(catalog[tool])
         changed = [key for key in now if key not in recorded[tool] or recorded[tool][key] != now[key]]
         if changed:
-            key, folder = changed[0], Path(catalog[tool].source).parent
+            key, spec = changed[0], catalog[tool]
             there = f"{key} {recorded[tool][key]!r} there" if key in recorded[tool] else f"no {key} there"
-            option = catalog_option(None if folder.resolve() == DEFAULT_CATALOG_DIR else folder)
+            option = catalog_option(None if from_shipped_catalog(spec) else Path(spec.source).parent)
             raise BadInput(
                 f"{where}: {tool} was calibrated as another object ({there}, {now[key]!r} in {catalog[tool].source}): "
                 f"calibrate it again with bootstrap calibrate-haptic {tool}{option} --out FILE"
